@@ -62,6 +62,8 @@
       imu_timeout_s: 2.0
       # Depth of the IMU subscription queue (best effort); deeper rides out bursts (restart).
       imu_queue_depth: 50
+      # The node takes the queued IMU messages every this many s, a batch at a time (restart).
+      imu_poll_period_s: 0.02
       # Period of /diagnostics and the estimate topics, s (restart).
       publish_period_s: 1.0
       # A one-off input warning stays visible in the inputs status this long, s.

@@ -1,10 +1,12 @@
 """`roll_monitor_node`: the ROS 2 adapter around the RollMonitor engine.
 
 Subscriptions hand each sample to the engine (times from header.stamp; std_msgs/Float64
-has none, so the node clock's now); a timer (node.publish_period_s, default 1 Hz) takes a
-snapshot and publishes /diagnostics, the typed estimate topics (SI, only when estimated)
-and the latched ~/risk and ~/advisory statuses. Every parameter, node.* included, comes from
-the one table (roll_monitor.params.SPECS) and is validated by the engine when changed at run time.
+has none, so the node clock's now): IMU messages in batches, taken from their queue every
+node.imu_poll_period_s (steady clock), the other inputs as they come. A timer
+(node.publish_period_s, default 1 Hz) takes a snapshot and publishes /diagnostics, the
+typed estimate topics (SI, only when estimated) and the latched ~/risk and ~/advisory
+statuses. Every parameter, node.* included, comes from the one table
+(roll_monitor.params.SPECS) and is validated by the engine when changed at run time.
 """
 from __future__ import annotations
 
@@ -17,8 +19,10 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy._rclpy_pybind11 import RCLError  # rclpy raises it and exports it nowhere else
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, ReliabilityPolicy, qos_check_compatible,
@@ -44,6 +48,19 @@ ESTIMATE_TOPICS = {
 }
 
 
+class PolledGroup(CallbackGroup):
+    """A callback group the executor never runs: the node drains its subscription from a timer."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
 class RollMonitorNode(Node):
     """Node `roll_monitor`; keyword arguments go to rclpy.node.Node (context, overrides...)."""
 
@@ -58,7 +75,8 @@ class RollMonitorNode(Node):
         self.inputs = {name: InputState() for name in
                        ("imu", "speed", "heading", "wave_period", "wave_direction")}
         self.callback_errors = 0
-        self._reported = ({}, 0)  # rejected_* counters, failed callbacks at the last status
+        self.imu_queue_full = 0
+        self._reported = {}  # rejected_* counters, callback_errors and imu_queue_full at the last status
         self._messages = {}  # risk_levels key -> message of its latest level change
         self._notices = {}  # kind -> (receipt time, latest one-off Event)
         self._frame_id = ""
@@ -71,8 +89,15 @@ class RollMonitorNode(Node):
         topic = {name: values[f"topics.{name}"] for name in self.inputs}
         imu_qos = copy.copy(qos_profile_sensor_data)  # best effort, volatile; a deeper queue rides out bursts
         imu_qos.depth = values["node.imu_queue_depth"]
+        self._imu_depth = imu_qos.depth
+        self._on_imu_guarded = self._guard(self._on_imu)
+        self._imu_subscription = self._subscription(Imu, topic["imu"], self._on_imu_guarded, imu_qos,
+                                                    callback_group=PolledGroup())  # _drain_imu takes its messages
+        # Steady clock: the queue fills in wall time, whatever the ROS time (use_sim_time) does.
+        self.create_timer(values["node.imu_poll_period_s"], self._guard(self._drain_imu),
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._input_subscriptions = [
-            self._subscription(Imu, topic["imu"], self._guard(self._on_imu), imu_qos),
+            self._imu_subscription,
             self._subscription(TwistStamped, topic["speed"], self._guard(self._on_speed), 10)]
         for name in ("heading", "wave_period", "wave_direction"):
             callback = self._guard(functools.partial(self._on_float, name), f"_on_{name}")
@@ -93,8 +118,8 @@ class RollMonitorNode(Node):
     # about a third of the node's CPU at 1 kHz; the node leaves them out and checks its inputs'
     # publishers against the ROS graph at each status instead (`_mismatched_publishers`), which
     # also puts the mismatch on /diagnostics. Subscribers to the outputs are warned on their side.
-    def _subscription(self, message_type, topic, callback, qos):
-        return self.create_subscription(message_type, topic, callback, qos,
+    def _subscription(self, message_type, topic, callback, qos, callback_group=None):
+        return self.create_subscription(message_type, topic, callback, qos, callback_group=callback_group,
                                         event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
     def _publisher(self, message_type, topic, qos):
@@ -141,6 +166,22 @@ class RollMonitorNode(Node):
         state.last_rx_s = now
         state.value = value
         return now
+
+    def _drain_imu(self) -> None:
+        """Take what the IMU queue holds (at most its depth) and hand each message to _on_imu.
+
+        One executor wake per poll instead of one per message: rclpy's executor costs more per
+        wake than the engine per sample (at 1 kHz, 48 % of a core before, 13 % with 20 ms polls).
+        Taking a whole queue means it may have overflowed since the last poll: counted.
+        """
+        subscription = self._imu_subscription
+        with subscription.handle:
+            for _ in range(self._imu_depth):
+                taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    return
+                self._on_imu_guarded(taken[0])
+        self.imu_queue_full += 1
 
     def _on_imu(self, msg: Imu) -> None:
         sample = ros_convert.imu_sample(msg)
@@ -192,14 +233,15 @@ class RollMonitorNode(Node):
         self._update_rates(now)
         settings = self.settings
 
+        node_counts = {"callback_errors": self.callback_errors, "imu_queue_full": self.imu_queue_full}
         parts = {p.name: p for p in (
             ros_convert.stability_part(snap), ros_convert.roll_part(snap),
             ros_convert.resonance_part(snap), ros_convert.advisory_part(snap),
             ros_convert.inputs_part(snap.health, self.inputs, now, self._started_s,
                                     settings["node.imu_timeout_s"], settings["inputs.timeout_s"],
-                                    self._reported, self.callback_errors, self._imu_stamp_lag_s,
+                                    self._reported, node_counts, self._imu_stamp_lag_s,
                                     self._mismatched_publishers()))}
-        self._reported = (ros_convert.rejected_counts(snap.health), self.callback_errors)
+        self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
         ros_convert.apply_levels(parts, snap.risk_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
         self._log_inputs_change(parts["inputs"])

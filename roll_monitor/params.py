@@ -114,6 +114,8 @@ NODE = _specs(
      0.01, 3600.0),
     ("node.imu_queue_depth", 50, "IMU subscription depth (best effort); deeper rides out bursts and pauses.",
      1, 10000, True),
+    ("node.imu_poll_period_s", 0.02, "The node takes the queued IMU messages this often, s "
+     "(node.imu_queue_depth must hold a period's worth).", 0.001, 1.0, True),
     ("node.publish_period_s", 1.0, "Period of /diagnostics and the estimate topics, s (1.0 = 1 Hz).",
      0.05, 60.0, True),
     ("node.event_hold_s", 60.0, "A one-off input warning keeps the inputs status at WARN this long, s.",

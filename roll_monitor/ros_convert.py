@@ -229,13 +229,14 @@ def rejected_counts(health) -> dict[str, int]:
 
 
 def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeout_s: float,
-                stale_after_s: float, before: tuple[dict, int], callback_errors: int,
+                stale_after_s: float, before: dict, node_counts: dict,
                 imu_stamp_lag_s: float | None, mismatched: list[str] = ()) -> Part:
     """Input rates, ages and rejected-sample counts.
 
     ERROR: no IMU message for more than imu_timeout_s (or none since start). WARN: samples
-    rejected or callbacks failed since the last status (`before` = the rejected_* counters and
-    the failed-callback count then; the message names what was rejected), or a speed/heading/wave input that was received went silent for more than
+    rejected, callbacks failed or the IMU queue found full since the last status (`node_counts`:
+    callback_errors, imu_queue_full; `before`: those and the rejected_* counters at the last
+    status; the message names what was rejected), or a speed/heading/wave input that was received went silent for more than
     stale_after_s (inputs.timeout_s, after which the engine stops using the value too; absent
     inputs are normal: the engine falls back to IMU yaw / pitch), or IMU stamps that lead the
     node clock by more than stale_after_s (the engine ages the other inputs against them), or a
@@ -247,7 +248,7 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
               "imu_stamp_lag_s": imu_stamp_lag_s, "samples": health.samples}
     for counter in (*REJECT_COUNTERS, "normalised_quaternion", "gaps"):
         values[counter] = getattr(health, counter)
-    values["callback_errors"] = callback_errors
+    values.update(node_counts)
     scale = {"speed": 1.0 / KNOT, "heading": 1.0, "wave_period": 1.0, "wave_direction": 1.0}
     unit = {"speed": "kn", "heading": "deg", "wave_period": "s", "wave_direction": "from_deg"}
     for name, factor in scale.items():
@@ -264,13 +265,18 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     if imu_stamp_lag_s is not None and -imu_stamp_lag_s > stale_after_s:
         part.raise_to(WARN, f"IMU stamps {-imu_stamp_lag_s:.0f} s ahead of the node clock: "
                       "the engine takes speed, heading and waves as stale")
-    new = {counter: n - before[0].get(counter, 0) for counter, n in rejected_counts(health).items()
-           if n > before[0].get(counter, 0)}
+    new = {counter: n - before.get(counter, 0) for counter, n in rejected_counts(health).items()
+           if n > before.get(counter, 0)}
     if new:
         part.raise_to(WARN, "rejected since the last status: "
                       + ", ".join(f"{n} {REJECT_LABELS.get(counter, counter)}" for counter, n in new.items()))
-    if callback_errors > before[1]:
-        part.raise_to(WARN, f"{callback_errors - before[1]} messages could not be processed (see the log)")
+    failed = node_counts["callback_errors"] - before.get("callback_errors", 0)
+    if failed > 0:
+        part.raise_to(WARN, f"{failed} messages could not be processed (see the log)")
+    full = node_counts["imu_queue_full"] - before.get("imu_queue_full", 0)
+    if full > 0:
+        part.raise_to(WARN, f"IMU queue found full {full} times: samples may have been lost "
+                      "(raise node.imu_queue_depth or shorten node.imu_poll_period_s)")
     if mismatched:
         part.raise_to(WARN, "; ".join(mismatched))
     if imu.last_rx_s is None:

@@ -92,7 +92,8 @@ class Harness:
     def __init__(self, context):
         overrides = [Parameter("use_sim_time", value=True), Parameter("ship.beam_m", value=BEAM),
                      Parameter("ship.rolling_coefficient", value=COEFFICIENT),
-                     Parameter("ship.gm_minimum_m", value=0.05)]
+                     Parameter("ship.gm_minimum_m", value=0.05),
+                     Parameter("node.imu_poll_period_s", value=0.002)]  # the lockstep probe waits for each sample
         self.node = RollMonitorNode(context=context, parameter_overrides=overrides)
         self.probe = rclpy.create_node("roll_monitor_probe", context=context)
         self.imu = self.probe.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
@@ -372,8 +373,8 @@ def test_nan_storm_and_bad_stamps_are_counted_and_survived(ros):
 
 
 def test_a_burst_beyond_the_sensor_queue_is_survived(ros):
-    """50 samples at once into a depth-5 best-effort queue: some may be dropped (by DDS, unseen),
-    none may break the node; a marker sample published after them shows all survivors handled."""
+    """50 samples at once into the best-effort queue: some may be dropped (by DDS, unseen), none
+    may break the node; a marker sample published after them shows all survivors handled."""
     before = ros.status(imu=False)["roll_monitor: inputs"][2]
     received = ros.node.inputs["imu"].count
     for _ in range(50):
@@ -385,6 +386,39 @@ def test_a_burst_beyond_the_sensor_queue_is_survived(ros):
     accepted = int(after["roll_monitor: inputs"][2]["samples"]) - int(before["samples"])
     assert 1 <= accepted <= 51 and accepted == ros.node.inputs["imu"].count - received
     assert number(after["roll_monitor: stability"][2], "natural_period_s") == pytest.approx(T0, rel=0.01)
+
+
+def test_a_queue_too_shallow_for_the_poll_period_is_named_on_diagnostics(ros):
+    """A second node (namespace burst, /diagnostics remapped) whose 5-deep IMU queue is taken
+    every 0.5 s: 40 samples at once overfill it, and its inputs status says so and what to change."""
+    overrides = [Parameter("node.imu_queue_depth", value=5), Parameter("node.imu_poll_period_s", value=0.5),
+                 Parameter("node.publish_period_s", value=0.25)]
+    node = RollMonitorNode(context=ros.node.context, namespace="burst", parameter_overrides=overrides,
+                           cli_args=["--ros-args", "-r", "/diagnostics:=/burst/diagnostics"])
+    imu = ros.probe.create_publisher(Imu, "/burst/imu/data", qos_profile_sensor_data)
+    seen = []
+    listener = ros.probe.create_subscription(DiagnosticArray, "/burst/diagnostics", seen.append, 10)
+    executor = SingleThreadedExecutor(context=ros.node.context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        wait_for(lambda: imu.get_subscription_count() > 0 and seen, "the burst node matched")
+        for i in range(40):
+            imu.publish(imu_msg(EPOCH + i / RATE_HZ, *decay_roll(i / RATE_HZ)))
+        wait_for(lambda: node.imu_queue_full > 0, "a poll that finds the queue full", timeout=3.0)
+        wait_for(lambda: any("IMU queue found full" in statuses(a)["roll_monitor: inputs"][1] for a in seen),
+                 "the inputs status naming it", timeout=3.0)
+        level, message, values = next(statuses(a)["roll_monitor: inputs"] for a in seen
+                                      if "IMU queue found full" in statuses(a)["roll_monitor: inputs"][1])
+        assert level == DiagnosticStatus.WARN[0] and "node.imu_queue_depth" in message, message
+        assert int(values["imu_queue_full"]) >= 1 and 5 <= node.inputs["imu"].count < 40
+    finally:
+        executor.shutdown()
+        thread.join(timeout=5.0)
+        ros.probe.destroy_subscription(listener)
+        ros.probe.destroy_publisher(imu)
+        node.destroy_node()
 
 
 def test_a_callback_exception_is_logged_counted_and_survived(ros, monkeypatch):
@@ -491,7 +525,8 @@ def test_an_imu_clock_far_ahead_of_the_node_clock_is_flagged():
     inputs["imu"].last_rx_s = 99.9
 
     def part(lag_s):
-        return ros_convert.inputs_part(InputHealth(samples=1), inputs, 100.0, 0.0, 2.0, 30.0, ({}, 0), 0, lag_s)
+        return ros_convert.inputs_part(InputHealth(samples=1), inputs, 100.0, 0.0, 2.0, 30.0, {},
+                                       {"callback_errors": 0, "imu_queue_full": 0}, lag_s)
     assert part(-40.0).level == WARN and "40 s ahead" in part(-40.0).message
     assert part(-20.0).level == OK and part(+3600.0).level == OK  # an IMU clock behind harms nothing
 
