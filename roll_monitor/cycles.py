@@ -30,6 +30,7 @@ CHORD_TO_SIGMA = 1.0 / (math.sqrt(1.5) * math.sqrt(2.0 / math.pi))  # E|r| = σ 
 NOISE_EMA = 0.01  # per-sample weight of the noise estimate
 LEVEL_EMA = 0.5  # per-turning-point weight of the level estimate (smooths irregular roll)
 MIN_HYSTERESIS = 1e-6  # rad; only matters for noise-free synthetic data
+HYSTERESIS_PER_NOISE = NOISE_HYSTERESIS * CHORD_TO_SIGMA  # h per unit of the mean |chord deviation|
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,7 @@ class CycleDetector:
     @property
     def hysteresis(self) -> float:
         noise = self.noise_abs
-        return MIN_HYSTERESIS if noise is None else max(NOISE_HYSTERESIS * CHORD_TO_SIGMA * noise, MIN_HYSTERESIS)
+        return MIN_HYSTERESIS if noise is None else max(HYSTERESIS_PER_NOISE * noise, MIN_HYSTERESIS)
 
     def gap_limit(self) -> float:
         if self.max_gap_s > 0:
@@ -125,31 +126,34 @@ class CycleDetector:
 
     # --- per sample ------------------------------------------------------------
     def update(self, t: float, x: float) -> HalfCycle | None:
+        # The hot path of every replay (twice per IMU sample): gap_limit, the dt average and the
+        # noise update are written out here rather than called.
         prev = self._prev
         if prev is not None:
             dt = t - prev[0]
-            if dt > self.gap_limit() or dt <= 0:
+            ema = self.dt_ema
+            if self.max_gap_s > 0 or ema is None or self.last_half_period is None:
+                limit = self.gap_limit()
+            else:
+                limit = max(10.0 * ema, 0.1 * self.last_half_period)
+            if dt > limit or dt <= 0:
                 self.restart()
                 prev = None
             else:
-                ema = self.dt_ema
                 self.dt_ema = dt if ema is None else ema + 0.05 * (min(dt, 3 * ema) - ema)
-                if self._prev2 is not None:
-                    self._update_noise(self._prev2, prev, t, x)
-        h = self.hysteresis
+                prev2 = self._prev2
+                if prev2 is not None:  # noise: deviation of prev from the chord prev2 -> (t, x)
+                    t0, x0 = prev2
+                    r = abs(prev[1] - x0 - (x - x0) * (prev[0] - t0) / (t - t0))
+                    noise = self.noise_abs
+                    # an EMA that clips single jumps, so one spike does not inflate the band
+                    self.noise_abs = r if noise is None else noise + NOISE_EMA * (min(r, 10 * noise + 1e-12) - noise)
+        noise = self.noise_abs
+        h = MIN_HYSTERESIS if noise is None else max(HYSTERESIS_PER_NOISE * noise, MIN_HYSTERESIS)
         self._update_zigzag(t, x, h)
         result = self._update_trigger(t, x, h, prev) if self.level is not None else None
         self._prev2, self._prev = prev, (t, x)
         return result
-
-    def _update_noise(self, a, b, t2, x2):
-        (t0, x0), (t1, x1) = a, b
-        chord = x0 + (x2 - x0) * (t1 - t0) / (t2 - t0)
-        r = abs(x1 - chord)
-        if self.noise_abs is None:
-            self.noise_abs = r
-        else:  # clip single jumps so one spike does not inflate the band
-            self.noise_abs += NOISE_EMA * (min(r, 10 * self.noise_abs + 1e-12) - self.noise_abs)
 
     def _update_zigzag(self, t, x, h):
         if self._zig is None:
@@ -185,19 +189,20 @@ class CycleDetector:
             self.level += LEVEL_EMA * (estimate - self.level)
 
     def _update_trigger(self, t, x, h, prev):
-        dev = x - self.level
+        level, state = self.level, self.state
+        dev = x - level
         result = None
-        if self.state != 0 and prev is not None:
-            prev_dev = prev[1] - self.level
-            if (prev_dev * self.state > 0) and (dev * self.state <= 0):  # crossed the level towards the other side
+        if state != 0 and prev is not None:
+            prev_dev = prev[1] - level
+            if (prev_dev * state > 0) and (dev * state <= 0):  # crossed the level towards the other side
                 tc = prev[0] + (t - prev[0]) * prev_dev / (prev_dev - dev) if prev_dev != dev else t
                 if self._cross_first is None:
                     self._cross_first = tc
                 self._cross_last = tc
-            elif dev * self.state > h:  # back on our side: that was noise
+            elif dev * state > h:  # back on our side: that was noise
                 self._cross_first = self._cross_last = None
-        if dev * self.state < -h or (self.state == 0 and abs(dev) > h):
-            if self.state != 0 and self._cross_first is not None:
+        if dev * state < -h or (state == 0 and abs(dev) > h):
+            if state != 0 and self._cross_first is not None:
                 t_cross = 0.5 * (self._cross_first + self._cross_last)
                 result = self._close(t_cross)
                 self._t_open = t_cross
