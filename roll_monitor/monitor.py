@@ -68,6 +68,7 @@ class RollMonitor:
         self._pitch_te = None  # encounter period measured from pitch
         self._inputs: dict[str, tuple[float, float]] = {}  # name -> (stamp, value), SI
         self._now = None  # the latest stamp seen on any input
+        self._inputs_changed = False  # a speed/heading/wave change not yet evaluated
         self._estimate: DecayResult | None = None
         self._estimate_source = "none"
         self._t0_reference = None  # first measured T0: the baseline for gm_loss
@@ -232,6 +233,7 @@ class RollMonitor:
         pitch_hc = self._pitch_detector.update(t, pitch)
         if pitch_hc is not None:
             self._on_pitch_half_cycle(pitch_hc)
+        if pitch_hc is not None or self._inputs_changed:
             self._evaluate(t)
         return True
 
@@ -252,11 +254,18 @@ class RollMonitor:
             self._set_input("wave_from", t_s, from_rad % (2 * math.pi))
 
     def _set_input(self, name, t_s, value, **health):
+        """Store a speed/heading/wave value; it is evaluated at the next IMU sample or output
+        (snapshot, pop_events). They usually come together: one check for all of them instead
+        of one each (a third of replay time), and no passing mix of a new speed and an old heading."""
         self._inputs[name] = (t_s, value)
         self._now = t_s if self._now is None else max(self._now, t_s)
         if health:
             self._health.update(health)
-        self._evaluate(t_s)
+        self._inputs_changed = True
+
+    def _evaluate_inputs_changed(self):
+        if self._inputs_changed:
+            self._evaluate(self._now)
 
     def _input(self, name):
         """The latest value of an input, or None once it is older than inputs.timeout_s."""
@@ -465,7 +474,8 @@ class RollMonitor:
             self._raise(t, kind or key, level, message, inputs)
 
     def _evaluate(self, t):
-        """Checks that run on every half cycle and input change."""
+        """Checks that run on every pitch half cycle and after input changes."""
+        self._inputs_changed = False
         p = self.parameters
         self.events.extend(self._risk_tracker.update(float(t), self._assess()))
         snap_t0, _, _ = self._natural_period()
@@ -502,6 +512,7 @@ class RollMonitor:
 
     # --- outputs ---------------------------------------------------------------
     def pop_events(self) -> list[Event]:
+        self._evaluate_inputs_changed()
         events, self.events = self.events, []
         return events
 
@@ -509,6 +520,7 @@ class RollMonitor:
         """The current estimates; `now_s` (the node's clock) lets inputs go stale without samples."""
         if now_s is not None and math.isfinite(now_s):
             self._now = now_s if self._now is None else max(self._now, now_s)
+        self._evaluate_inputs_changed()
         t0, t0_std, source = self._natural_period()
         estimate = self._estimate
         last = self._roll_cycles[-1] if self._roll_cycles else None
