@@ -3,7 +3,8 @@
 Each test states the physical or operational fact it checks: a reset clock must not freeze a
 risk level or make fresh inputs stale; changing an unrelated threshold must not recalibrate
 the rolling coefficient (that would hide a GM loss); an IMU without orientation gives no
-heading; a wave period without a direction gives no encounter angle.
+heading; a wave period without a direction gives no encounter angle; a speed and a heading
+that change together are judged together.
 """
 import math
 
@@ -144,3 +145,27 @@ def test_the_period_fit_keeps_the_crossing_offset_right_across_a_gap():
             cycles.append(HalfCycle(start + t0, start + t1, start + 0.5 * (t0 + t1), 0.1 if up else -0.1, 0.0, sequence))
     td_half, std, used = fit_half_period(cycles)
     assert td_half == pytest.approx(half, abs=1e-9) and std < 1e-9 and used == 20
+
+
+def test_a_new_speed_and_heading_are_judged_together_not_one_at_a_time():
+    """Waves of 9 s from the north, ship stopped heading south (Te = 9 s, Te/T0 = 0.35: no risk).
+    She makes way at V and turns to head seas at the same moment. Following seas at V would
+    stretch Te to T0/2 = 12.8 s (omega_e = omega - omega^2 V/g, mu = 0), but head seas shorten
+    it to 5.6 s: the speed is taken with the new heading, so no parametric risk is raised."""
+    from roll_monitor import encounter
+    omega, omega_e = 2 * math.pi / 9.0, 2 * math.pi / 12.8
+    speed = (omega - omega_e) * G / omega**2  # following-sea speed that gives Te = 12.8 s
+    assert encounter.encounter(9.0, speed, 0.0).period_s == pytest.approx(12.8)
+    engine = RollMonitor(SHIP)
+    calm_roll(engine, 1000.0, 5.0)
+    engine.set_speed(1005.0, 0.0)
+    engine.set_heading(1005.0, math.pi)
+    engine.set_wave_direction(1005.0, 0.0)
+    engine.set_wave_period(1005.0, 9.0)
+    calm_roll(engine, 1005.0, 1.0)
+    engine.pop_events()
+    engine.set_speed(1006.05, speed)
+    engine.set_heading(1006.05, 0.0)
+    calm_roll(engine, 1006.1, 1.0)
+    assert engine.snapshot().encounter_period_s == pytest.approx(2 * math.pi / (omega + omega**2 * speed / G))
+    assert [e for e in engine.pop_events() if e.kind == "parametric_risk"] == []
