@@ -57,14 +57,18 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-def best_of(function, repeat: int) -> float:
-    """Shortest wall time of `repeat` calls, s (the least disturbed run)."""
-    times = []
+def best_of(functions: dict, repeat: int) -> dict:
+    """Shortest wall time of `repeat` calls of each function, s (the least disturbed run).
+
+    The calls take turns (a, b, c, a, b, c, ...): a slow spell of a noisy machine then hits
+    every function alike instead of the ones that happened to run during it."""
+    times = {name: [] for name in functions}
     for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        for name, function in functions.items():
+            start = time.perf_counter()
+            function()
+            times[name].append(time.perf_counter() - start)
+    return {name: min(values) for name, values in times.items()}
 
 
 class RollSignal:

@@ -80,10 +80,10 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
         "replay_batched": lambda: replay.replay([path], parameters),
         "analyze": lambda: analyze(path, params_path, out),
     }
-    times = {name: common.best_of(run, repeat) for name, run in runs.items()}
+    times = common.best_of(runs, repeat)
     a, b, t = times["a_plain_mcap"], times["b_rclpy_deserialise"], times["analyze"]
     print(f"  recording: {seconds:.0f} s at 50 Hz, {imu} IMU messages, {os.path.getsize(path) / 1e6:.1f} MB "
-          f"(generated in {generated:.1f} s); best of {repeat}")
+          f"(generated in {generated:.1f} s); best of {repeat}, the runs taking turns")
     for name, value in times.items():
         print(f"  {name:22s} {value:7.3f} s  {value / a:6.2f} x (a)  {value / b:6.2f} x (b)  "
               f"{seconds / value:8.0f} x real time")

@@ -72,7 +72,7 @@ def run(name: str, args, directory: str) -> dict:
     if name == "replay":
         import replay_bench
 
-        return replay_bench.bench(directory, 600.0 if args.quick else 3600.0, 1 if args.quick else 3)
+        return replay_bench.bench(directory, 600.0 if args.quick else 3600.0, 1 if args.quick else 5)
     if name == "engine":
         import engine_bench
 
