@@ -243,6 +243,7 @@ def run_node(rate_hz: float, seconds: float, env: dict, listener: DiagnosticsLis
         samples = listener.samples()
         return {"rate_hz": rate_hz, "seconds": sent["seconds"], "sent": sent["sent"], "samples": samples,
                 "lost": sent["sent"] - samples, "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+                "imu_queue_full": int(listener.values.get("imu_queue_full", 0)),
                 "rss_mb": common.rss_mb(node.pid), "rss_start_mb": rss0,
                 "publisher_worst_late_ms": sent["worst_late_ms"], "alive": node.poll() is None}
     finally:
@@ -281,7 +282,8 @@ def bench(seconds: float) -> dict:
           f"received, CPU {base:.1f} % of one core (baseline)")
     for rate in (100, 1000):
         r = results[f"node_{rate}"]
-        print(f"  node @{rate:5d} Hz for {r['seconds']:.0f} s: {r['samples']}/{r['sent']} samples, lost {r['lost']}, "
+        print(f"  node @{rate:5d} Hz for {r['seconds']:.0f} s: {r['samples']}/{r['sent']} samples, lost {r['lost']} "
+              f"(polls that found the IMU queue full: {r['imu_queue_full']}), "
               f"CPU {r['cpu_percent']:.1f} % of one core ({common.ratio(r['cpu_percent'], base):.2f} x bare), "
               f"RSS {r['rss_mb']:.1f} MB, publisher worst lateness {r['publisher_worst_late_ms']:.1f} ms")
     r = results["node_1000"]

@@ -61,7 +61,7 @@
       # No IMU message for longer than this: inputs status ERROR, s.
       imu_timeout_s: 2.0
       # Depth of the IMU subscription queue (best effort); deeper rides out bursts (restart).
-      imu_queue_depth: 50
+      imu_queue_depth: 100
       # The node takes the queued IMU messages every this many s, a batch at a time (restart).
       imu_poll_period_s: 0.02
       # Period of /diagnostics and the estimate topics, s (restart).

@@ -225,6 +225,7 @@ class RollMonitorNode(Node):
 
     # -- outputs --------------------------------------------------------------------------
     def _on_timer(self) -> None:
+        self._drain_imu()  # the status covers every IMU message received so far
         now = self._now_s()
         if self._started_s is None:
             self._started_s = self._last_tick_s = now

@@ -112,7 +112,7 @@ INPUTS = _specs(
 NODE = _specs(
     ("node.imu_timeout_s", 2.0, "No IMU message for longer than this makes the inputs status ERROR, s.",
      0.01, 3600.0),
-    ("node.imu_queue_depth", 50, "IMU subscription depth (best effort); deeper rides out bursts and pauses.",
+    ("node.imu_queue_depth", 100, "IMU subscription depth (best effort); deeper rides out bursts and pauses.",
      1, 10000, True),
     ("node.imu_poll_period_s", 0.02, "The node takes the queued IMU messages this often, s "
      "(node.imu_queue_depth must hold a period's worth).", 0.001, 1.0, True),

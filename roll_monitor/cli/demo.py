@@ -30,9 +30,8 @@ from . import positive_float, run_subcommand
 REPO = Path(__file__).resolve().parents[2]
 DEFAULT_BAG = REPO / "bags" / "head_sea_parametric.mcap"
 # 15x: the 600 s head-sea voyage plays in 40 s. IMU samples lost per run (of ~5992 due), measured
-# on 2 cores loaded 1.4-2.5 by other jobs: 10x 0, 0; 15x 0, 8, 0; 20x 5, 22, 9; 30x 83, 17.
-# They go in bursts, when the node is paused longer than its best-effort IMU queue lasts
-# (node.imu_queue_depth, default 50).
+# on 2 vCPUs: 15x 0, 0; 30x 0, 0; 60x 0; 100x 0. Samples would go in bursts, when the node is
+# paused longer than its best-effort IMU queue lasts (node.imu_queue_depth, default 100).
 DEFAULT_RATE = 15.0
 PREFIX = "roll_monitor: "
 HEARTBEAT_S = 60.0  # voyage seconds between two lines of the key numbers when nothing changes
