@@ -144,7 +144,7 @@ class CycleDetector:
                 prev2 = self._prev2
                 if prev2 is not None:  # noise: deviation of prev from the chord prev2 -> (t, x)
                     t0, x0 = prev2
-                    r = abs(prev[1] - x0 - (x - x0) * (prev[0] - t0) / (t - t0))
+                    r = abs(prev[1] - (x0 + (x - x0) * (prev[0] - t0) / (t - t0)))
                     noise = self.noise_abs
                     # an EMA that clips single jumps, so one spike does not inflate the band
                     self.noise_abs = r if noise is None else noise + NOISE_EMA * (min(r, 10 * noise + 1e-12) - noise)

@@ -207,6 +207,7 @@ class RollMonitor:
         return self._add(t_s, roll_rad, pitch_rad, yaw_rad)
 
     def _add(self, t, roll, pitch, yaw) -> bool:
+        inputs_changed = self._inputs_changed  # a roll half cycle's check below runs at its earlier crossing
         sequence = self._roll_detector.sequence
         hc = self._roll_detector.update(t, roll)
         if self._roll_detector.sequence != sequence:  # a gap, or a clock re-anchored
@@ -233,7 +234,7 @@ class RollMonitor:
         pitch_hc = self._pitch_detector.update(t, pitch)
         if pitch_hc is not None:
             self._on_pitch_half_cycle(pitch_hc)
-        if pitch_hc is not None or self._inputs_changed:
+        if pitch_hc is not None or inputs_changed:
             self._evaluate(t)
         return True
 
@@ -264,8 +265,10 @@ class RollMonitor:
         self._inputs_changed = True
 
     def _evaluate_inputs_changed(self):
+        """The check of a pending input change, at the latest IMU stamp (the latches' timeline;
+        the node clock in `_now` may lead it), or the input's own stamp when there is no IMU."""
         if self._inputs_changed:
-            self._evaluate(self._now)
+            self._evaluate(self._last_t if self._last_t is not None else self._now)
 
     def _input(self, name):
         """The latest value of an input, or None once it is older than inputs.timeout_s."""
@@ -474,7 +477,7 @@ class RollMonitor:
             self._raise(t, kind or key, level, message, inputs)
 
     def _evaluate(self, t):
-        """Checks that run on every pitch half cycle and after input changes."""
+        """Checks that run on every roll and pitch half cycle and after input changes."""
         self._inputs_changed = False
         p = self.parameters
         self.events.extend(self._risk_tracker.update(float(t), self._assess()))
