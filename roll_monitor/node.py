@@ -23,6 +23,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy._rclpy_pybind11 import RCLError  # rclpy raises it and exports it nowhere else
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, ReliabilityPolicy, qos_check_compatible,
@@ -49,7 +50,10 @@ ESTIMATE_TOPICS = {
 
 
 class PolledGroup(CallbackGroup):
-    """A callback group the executor never runs: the node drains its subscription from a timer."""
+    """A callback group the executor never runs: the node drains its subscription from a timer.
+
+    rclpy's Python executors (SingleThreaded, MultiThreaded) honour it; the experimental
+    EventsExecutor ignores callback groups and would call the subscription per message."""
 
     def can_execute(self, entity) -> bool:
         return False
@@ -91,10 +95,11 @@ class RollMonitorNode(Node):
         imu_qos.depth = values["node.imu_queue_depth"]
         self._imu_depth = imu_qos.depth
         self._on_imu_guarded = self._guard(self._on_imu)
+        self._drain_imu_guarded = self._guard(self._drain_imu)
         self._imu_subscription = self._subscription(Imu, topic["imu"], self._on_imu_guarded, imu_qos,
                                                     callback_group=PolledGroup())  # _drain_imu takes its messages
         # Steady clock: the queue fills in wall time, whatever the ROS time (use_sim_time) does.
-        self.create_timer(values["node.imu_poll_period_s"], self._guard(self._drain_imu),
+        self.create_timer(values["node.imu_poll_period_s"], self._drain_imu_guarded,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._input_subscriptions = [
             self._imu_subscription,
@@ -175,12 +180,15 @@ class RollMonitorNode(Node):
         Taking a whole queue means it may have overflowed since the last poll: counted.
         """
         subscription = self._imu_subscription
-        with subscription.handle:
-            for _ in range(self._imu_depth):
-                taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
-                if taken is None:
-                    return
-                self._on_imu_guarded(taken[0])
+        try:
+            with subscription.handle:
+                for _ in range(self._imu_depth):
+                    taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                    if taken is None:
+                        return
+                    self._on_imu_guarded(taken[0])
+        except InvalidHandle:  # destroy_node() has begun: nothing more to take (as rclpy's executor)
+            return
         self.imu_queue_full += 1
 
     def _on_imu(self, msg: Imu) -> None:
@@ -225,7 +233,7 @@ class RollMonitorNode(Node):
 
     # -- outputs --------------------------------------------------------------------------
     def _on_timer(self) -> None:
-        self._drain_imu()  # the status covers every IMU message received so far
+        self._drain_imu_guarded()  # the status covers every IMU message received so far
         now = self._now_s()
         if self._started_s is None:
             self._started_s = self._last_tick_s = now
