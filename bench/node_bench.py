@@ -129,7 +129,8 @@ def publish(rate_hz: float, seconds: float, faults: bool, seed: int) -> dict:
 # --- child: the bare subscriber (baseline) ----------------------------------------------------
 
 def bare() -> None:
-    """Count sensor_msgs/Imu messages with a plain rclpy subscriber until SIGINT; print the count."""
+    """Count sensor_msgs/Imu messages with a plain rclpy subscriber until SIGINT; print the count
+    every 0.5 s and at the end (a child that hangs on exit and is killed has still told it)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import qos_profile_sensor_data
@@ -142,13 +143,17 @@ def bare() -> None:
     def on_imu(msg):
         count[0] += 1
 
+    def tell():
+        print(json.dumps({"received": count[0]}), flush=True)
+
     node.create_subscription(Imu, "/imu/data", on_imu, qos_profile_sensor_data)
+    node.create_timer(0.5, tell)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        print(json.dumps({"received": count[0]}), flush=True)
+        tell()
         node.destroy_node()
         rclpy.try_shutdown()
 
@@ -260,9 +265,12 @@ def run_bare(rate_hz: float, seconds: float, env: dict) -> dict:
         out = publisher.communicate()[0]
         cpu1, wall1 = common.cpu_seconds(subscriber.pid), time.monotonic()
         sent = json.loads(out.strip().splitlines()[-1])
-        time.sleep(0.5)
+        time.sleep(1.0)  # two more counts printed after the last message
     finally:
-        received = json.loads(_stop(subscriber).strip().splitlines()[-1])["received"]
+        lines = _stop(subscriber).strip().splitlines()
+    if not lines:
+        raise RuntimeError(f"the bare subscriber reported nothing (exit code {subscriber.returncode})")
+    received = json.loads(lines[-1])["received"]
     return {"rate_hz": rate_hz, "sent": sent["sent"], "received": received, "lost": sent["sent"] - received,
             "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0)}
 
