@@ -539,7 +539,8 @@ class _Broken(Exception):
 
 # What damaged bytes raise while parsing (UnicodeDecodeError is a ValueError; lz4 raises
 # RuntimeError; mcap's readers raise McapError subclasses such as EndOfFile).
-_DAMAGE = (_Broken, McapError, ValueError, struct.error, RuntimeError, zstandard.ZstdError)
+# OverflowError: a corrupt length field (2**63) that Python cannot even use as a read size.
+_DAMAGE = (_Broken, McapError, ValueError, struct.error, RuntimeError, OverflowError, zstandard.ZstdError)
 
 
 def _records_in(buf, start: int, stop: int) -> Iterator[tuple[int, int, memoryview]]:

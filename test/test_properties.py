@@ -23,7 +23,7 @@ from dataclasses import asdict, fields, is_dataclass
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from compare import assert_same
@@ -312,6 +312,7 @@ def small_bag(tmp_path_factory):
 @examples(25)
 @given(st.lists(st.tuples(st.floats(0.0, 1.0), st.binary(min_size=1, max_size=16)), min_size=1, max_size=6),
        st.floats(0.05, 1.0))
+@example(hits=[(0.25399408260704665, b"\x00\x00\x00\x00\x00\x00\x00\x80")], keep=1.0)  # a length of 2**63 (found at scale 10)
 def test_damaged_files_never_raise_and_batched_equals_per_record(small_bag, tmp_path_factory, hits, keep):
     data = bytearray(small_bag.read_bytes())
     for where, extra in hits:
