@@ -217,6 +217,8 @@ def imu_payload(sec, nsec, frame_id: bytes, values) -> bytes:
     return head + struct.pack("<37d", *values)
 
 
+# gyro and accelerometer marked absent (their covariance[0], words 16 and 28, = -1; REP-145)
+NO_GYRO_NO_ACCEL = imu_payload(0, 0, b"", [0.0] * 16 + [-1.0] + [0.0] * 11 + [-1.0] + [0.0] * 8)
 float64_bits = st.integers(0, 2**64 - 1).map(lambda bits: struct.unpack("<d", struct.pack("<Q", bits))[0])
 payloads = st.builds(imu_payload, st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1),
                      st.text(max_size=40).map(lambda s: s.replace("\x00", "").encode()),
@@ -239,6 +241,7 @@ def _equal_nan(a, b):
 
 @examples(40)
 @given(st.lists(payloads, min_size=1, max_size=20))
+@example(batch=[NO_GYRO_NO_ACCEL])  # found at scale 20: the test, not the decoder, ignored REP-145 there
 def test_bulk_decoder_reads_what_rclpy_reads(decoding, batch):
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu
@@ -249,13 +252,14 @@ def test_bulk_decoder_reads_what_rclpy_reads(decoding, batch):
     for i, payload in enumerate(batch):
         m = deserialize_message(payload, Imu)
         assert arrays["t_s"][i] == m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-        has = m.orientation_covariance[0] != -1.0 or math.isnan(m.orientation_covariance[0])
-        assert arrays["has_orientation"][i] == has
-        q = m.orientation
-        assert _equal_nan(arrays["orientation"][i], [q.x, q.y, q.z, q.w] if has else [math.nan] * 4)
-        w, a = m.angular_velocity, m.linear_acceleration
-        assert _equal_nan(arrays["angular_velocity"][i], [w.x, w.y, w.z])
-        assert _equal_nan(arrays["linear_acceleration"][i], [a.x, a.y, a.z])
+        q, w, a = m.orientation, m.angular_velocity, m.linear_acceleration
+        for name, values, covariance in (
+                ("orientation", [q.x, q.y, q.z, q.w], m.orientation_covariance),
+                ("angular_velocity", [w.x, w.y, w.z], m.angular_velocity_covariance),
+                ("linear_acceleration", [a.x, a.y, a.z], m.linear_acceleration_covariance)):
+            has = covariance[0] != -1.0  # REP-145: -1 = not provided, read as NaN
+            assert arrays[f"has_{name}"][i] == has
+            assert _equal_nan(arrays[name][i], values if has else [math.nan] * len(values))
 
 
 damage = st.one_of(
@@ -268,6 +272,7 @@ damage = st.one_of(
 @examples(40)
 @given(st.lists(st.one_of(st.tuples(payloads, st.lists(damage, max_size=3)),
                           st.tuples(st.binary(max_size=400), st.just([]))), min_size=1, max_size=12))
+@example(items=[(NO_GYRO_NO_ACCEL, [])])
 def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
     decoder, channel = decoding
     batch = []
@@ -287,11 +292,11 @@ def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
     assert len(arrays["t_s"]) == len(records) and decoded.tolist() == [r is not None for r in singles]
     for i, record in enumerate(records):
         assert arrays["t_s"][i] == record.t_s
-        assert arrays["has_orientation"][i] == (record.orientation_xyzw is not None)
-        if record.orientation_xyzw is not None:
-            assert _equal_nan(arrays["orientation"][i], record.orientation_xyzw)
-        assert _equal_nan(arrays["angular_velocity"][i], record.angular_velocity)
-        assert _equal_nan(arrays["linear_acceleration"][i], record.linear_acceleration)
+        for name, vector, width in (("orientation", record.orientation_xyzw, 4),
+                                    ("angular_velocity", record.angular_velocity, 3),
+                                    ("linear_acceleration", record.linear_acceleration, 3)):
+            assert arrays[f"has_{name}"][i] == (vector is not None)  # None (REP-145 absent) is NaN in bulk
+            assert _equal_nan(arrays[name][i], [math.nan] * width if vector is None else vector)
 
 
 @pytest.fixture(scope="module")
