@@ -126,8 +126,8 @@ class CycleDetector:
 
     # --- per sample ------------------------------------------------------------
     def update(self, t: float, x: float) -> HalfCycle | None:
-        # The hot path of every replay (twice per IMU sample): gap_limit, the dt average and the
-        # noise update are written out here rather than called.
+        # The hot path of every replay (twice per IMU sample): the usual case of gap_limit, the dt
+        # average and the noise update are written out here rather than called.
         prev = self._prev
         if prev is not None:
             dt = t - prev[0]
@@ -148,8 +148,7 @@ class CycleDetector:
                     noise = self.noise_abs
                     # an EMA that clips single jumps, so one spike does not inflate the band
                     self.noise_abs = r if noise is None else noise + NOISE_EMA * (min(r, 10 * noise + 1e-12) - noise)
-        noise = self.noise_abs
-        h = MIN_HYSTERESIS if noise is None else max(HYSTERESIS_PER_NOISE * noise, MIN_HYSTERESIS)
+        h = self.hysteresis
         self._update_zigzag(t, x, h)
         result = self._update_trigger(t, x, h, prev) if self.level is not None else None
         self._prev2, self._prev = prev, (t, x)
