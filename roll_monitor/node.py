@@ -93,7 +93,6 @@ class RollMonitorNode(Node):
         topic = {name: values[f"topics.{name}"] for name in self.inputs}
         imu_qos = copy.copy(qos_profile_sensor_data)  # best effort, volatile; a deeper queue rides out bursts
         imu_qos.depth = values["node.imu_queue_depth"]
-        self._imu_depth = imu_qos.depth
         self._on_imu_guarded = self._guard(self._on_imu)
         self._drain_imu_guarded = self._guard(self._drain_imu)
         self._imu_subscription = self._subscription(Imu, topic["imu"], self._on_imu_guarded, imu_qos,
@@ -182,7 +181,7 @@ class RollMonitorNode(Node):
         subscription = self._imu_subscription
         try:
             with subscription.handle:
-                for _ in range(self._imu_depth):
+                for _ in range(subscription.qos_profile.depth):
                     taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
                     if taken is None:
                         return

@@ -407,10 +407,10 @@ def test_a_queue_too_shallow_for_the_poll_period_is_named_on_diagnostics(ros):
         for i in range(40):
             imu.publish(imu_msg(EPOCH + i / RATE_HZ, *decay_roll(i / RATE_HZ)))
         wait_for(lambda: node.imu_queue_full > 0, "a poll that finds the queue full", timeout=3.0)
-        wait_for(lambda: any("IMU queue found full" in statuses(a)["roll_monitor: inputs"][1] for a in seen),
-                 "the inputs status naming it", timeout=3.0)
-        level, message, values = next(statuses(a)["roll_monitor: inputs"] for a in seen
-                                      if "IMU queue found full" in statuses(a)["roll_monitor: inputs"][1])
+        def queue_full_status():
+            found = (statuses(a)["roll_monitor: inputs"] for a in seen)
+            return next((status for status in found if "IMU queue found full" in status[1]), None)
+        level, message, values = wait_for(queue_full_status, "the inputs status naming it", timeout=3.0)
         assert level == DiagnosticStatus.WARN[0] and "node.imu_queue_depth" in message, message
         assert int(values["imu_queue_full"]) >= 1 and 5 <= node.inputs["imu"].count < 40
     finally:
