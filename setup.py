@@ -12,7 +12,7 @@ setup(
     license="Apache-2.0",
     python_requires=">=3.10",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["scenarios/*.yaml"]},
+    package_data={PACKAGE: ["sim/scenarios/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -41,7 +41,7 @@ setup(
     entry_points={
         "console_scripts": [
             "roll-monitor = roll_monitor.cli:main",
-            "roll_monitor_node = roll_monitor.node:main",
+            "roll_monitor_node = roll_monitor.ros.node:main",
         ],
     },
 )

@@ -17,7 +17,7 @@ for name, value in (("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"), ("RMW_IMPLEM
                     ("AMENT_PREFIX_PATH", sys.prefix), ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog"))):
     os.environ.setdefault(name, value)
 
-from roll_monitor import simulate  # noqa: E402
+from roll_monitor.sim import simulate  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 

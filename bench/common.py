@@ -91,7 +91,7 @@ class RollSignal:
 
     def imu(self, t: np.ndarray) -> dict:
         """add_imu_batch arguments for relative times t (s); stamps from 1.7e9 s."""
-        from roll_monitor.simulate import gravity_body, quaternion_xyzw
+        from roll_monitor.sim.simulate import gravity_body, quaternion_xyzw
 
         roll, pitch = self.angles(t)
         return {"t_s": 1_700_000_000.0 + t, "orientation_xyzw": quaternion_xyzw(roll, pitch, np.zeros_like(t)),

@@ -67,7 +67,7 @@ def deserialise_costs(n: int) -> np.ndarray:
 
 
 def bench(seconds: float, profile: bool = False) -> dict:
-    from roll_monitor.monitor import RollMonitor
+    from roll_monitor.core.monitor import RollMonitor
 
     stamps, quaternions = samples(seconds)
     parameters = {"ship.beam_m": 16.0, "ship.length_m": 100.0, "ship.draught_m": 6.0}
@@ -94,7 +94,7 @@ def bench(seconds: float, profile: bool = False) -> dict:
 
 def hot_spots(stamps, quaternions, parameters, top: int = 18) -> str:
     """cProfile of the same feed: the functions with the most time of their own."""
-    from roll_monitor.monitor import RollMonitor
+    from roll_monitor.core.monitor import RollMonitor
 
     engine = RollMonitor(parameters)
     profiler = cProfile.Profile()

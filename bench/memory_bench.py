@@ -22,7 +22,7 @@ CHUNK_S = 600.0  # samples generated 10 min at a time (the generator's own memor
 
 
 def feed_hours(hours: float, rate_hz: float, with_engine: bool) -> dict:
-    from roll_monitor.monitor import RollMonitor
+    from roll_monitor.core.monitor import RollMonitor
 
     engine = RollMonitor({"ship.beam_m": 16.0, "ship.length_m": 100.0, "ship.draught_m": 6.0}) if with_engine else None
     signal = common.RollSignal()

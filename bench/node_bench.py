@@ -214,7 +214,7 @@ class DiagnosticsListener:
 
 def _node_command() -> list[str]:
     script = shutil.which("roll_monitor_node", path=os.path.dirname(sys.executable))
-    return [script] if script else [sys.executable, "-m", "roll_monitor.node"]
+    return [script] if script else [sys.executable, "-m", "roll_monitor.ros.node"]
 
 
 def _stop(process: subprocess.Popen, timeout: float = 10.0) -> str:

@@ -20,7 +20,7 @@ import common  # noqa: E402
 def generate(directory: str, seconds: float, rate_hz: float = 50.0) -> tuple[str, str]:
     """The irregular_seaway scenario (JONSWAP, speed/heading/waves at 1 Hz) for `seconds`: a bag
     with exactly seconds × rate_hz IMU messages, and its params file."""
-    from roll_monitor import simulate
+    from roll_monitor.sim import simulate
 
     path = os.path.join(directory, "replay_bench.mcap")
     if not os.path.exists(path):
@@ -63,7 +63,9 @@ def analyze(path, params_path, out):
 
 
 def bench(directory: str, seconds: float, repeat: int) -> dict:
-    from roll_monitor import bag, params, replay
+    from roll_monitor.io import bag
+    from roll_monitor.core import config as params
+    from roll_monitor.io import replay
 
     start = time.perf_counter()
     path, params_path = generate(directory, seconds)

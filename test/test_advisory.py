@@ -6,12 +6,12 @@ import math
 
 import pytest
 
-from roll_monitor import params
-from roll_monitor.advisory import State, advise, evaluate, surf_riding
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.advisory import State, advise, evaluate, surf_riding
 from roll_monitor.cli import advise as advise_cli
-from roll_monitor.encounter import KNOT, encounter, mu_from_compass, mu_from_circ1228
-from roll_monitor.resonance import assess
-from roll_monitor.snapshot import ERROR, OK
+from roll_monitor.core.risk.encounter import KNOT, encounter, mu_from_compass, mu_from_circ1228
+from roll_monitor.core.risk.resonance import assess
+from roll_monitor.core.results import ERROR, OK
 
 VALUES = params.validate({"ship.length_m": 300.0, "ship.max_speed_kn": 22.0})
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from rollsim import linear_decay
-from roll_monitor.attitude import GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, rpy_to_quaternion
-from roll_monitor.monitor import RollMonitor
+from roll_monitor.core.estimation.attitude import GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, rpy_to_quaternion
+from roll_monitor.core.monitor import RollMonitor
 
 
 def test_quaternion_round_trip_rep103():

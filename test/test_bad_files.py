@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from roll_monitor import bag
+from roll_monitor.io import bag
 from roll_monitor.cli import main
 
 REPO = Path(__file__).resolve().parent.parent

@@ -1,4 +1,4 @@
-"""roll_monitor.bag: rosbag2 MCAP writer and the tolerant pure-Python reader.
+"""roll_monitor.io.bag: rosbag2 MCAP writer and the tolerant pure-Python reader.
 
 Independent checks: rosbags (its own MCAP reader and CDR decoder) and rclpy's
 deserialize_message read what we write; the KVLCC2 bag reproduces the CSV's angles.
@@ -13,7 +13,8 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from roll_monitor import bag, params
+from roll_monitor.io import bag
+from roll_monitor.core import config as params
 
 REPO = Path(__file__).resolve().parent.parent
 KVLCC2_BAG = REPO / "bags/kvlcc2_decay_21337.mcap"

@@ -17,12 +17,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-from roll_monitor import params
-from roll_monitor.bag import read_imu_arrays
-from roll_monitor.monitor import RollMonitor
-from roll_monitor.replay import LEVEL_NAMES, replay, to_json
-from roll_monitor.report import report_events, roll_trace
-from roll_monitor.snapshot import WARN
+from roll_monitor.core import config as params
+from roll_monitor.io.bag import read_imu_arrays
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.io.replay import LEVEL_NAMES, replay, to_json
+from roll_monitor.report.report import report_events, roll_trace
+from roll_monitor.core.results import WARN
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 ALL_BAGS = sorted(p.stem for p in BAGS.glob("*.mcap"))

@@ -15,7 +15,9 @@ import pytest
 from mcap.reader import make_reader
 
 from compare import assert_same
-from roll_monitor import bag, params, replay
+from roll_monitor.io import bag
+from roll_monitor.core import config as params
+from roll_monitor.io import replay
 
 REPO = Path(__file__).resolve().parent.parent
 T0 = 1_700_000_000.0
@@ -122,8 +124,8 @@ def test_fields_an_imu_does_not_provide_are_read_alike_by_replay_and_node(tmp_pa
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu
 
-    from roll_monitor import ros_convert
-    from roll_monitor.monitor import RollMonitor
+    from roll_monitor.ros import diagnostics as ros_convert
+    from roll_monitor.core.monitor import RollMonitor
 
     path = tmp_path / "no_gyro.mcap"
     with bag.BagWriter(path) as writer:

@@ -7,8 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from roll_monitor import params
-from roll_monitor.cli import analyze, demo, main, play
+from roll_monitor.core import config as params
+from roll_monitor.cli import main
+from roll_monitor.cli import analyze
+from roll_monitor.cli import demo
+from roll_monitor.cli import play
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 BAG, PARAMS = BAGS / "harbour_decay.mcap", BAGS / "harbour_decay.params.yaml"

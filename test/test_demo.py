@@ -85,7 +85,7 @@ def test_missing_params_file_is_a_clear_argument_error(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def harbour_bag(tmp_path_factory):
     """110 s of free decay at 10 Hz (13.7 cycles of the 8.01 s period)."""
-    from roll_monitor import simulate
+    from roll_monitor.sim import simulate
 
     scenario = simulate.apply_overrides(simulate.load_scenario("harbour_decay"),
                                         ["duration_s=110.0", "sensors.rate_hz=10.0"])

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rollsim import jonswap_moment, linear_decay, roll_ode
-from roll_monitor.monitor import RollMonitor
+from roll_monitor.core.monitor import RollMonitor
 
 EPOCH = 1_700_000_000.0
 

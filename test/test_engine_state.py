@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from rollsim import linear_decay
-from roll_monitor import params, replay
-from roll_monitor.monitor import REANCHOR_AFTER, RollMonitor
-from roll_monitor.snapshot import ERROR, OK
+from roll_monitor.core import config as params
+from roll_monitor.io import replay
+from roll_monitor.core.monitor import REANCHOR_AFTER, RollMonitor
+from roll_monitor.core.results import ERROR, OK
 
 G = 9.80665
 SHIP = {"ship.beam_m": 32.0, "ship.rolling_coefficient": 0.4, "ship.gm_reference_m": 1.0}  # prior T0 25.6 s
@@ -109,7 +110,7 @@ def test_an_infinite_encounter_period_is_written_as_null():
 def test_the_wave_period_is_back_solved_from_pitch_once_the_wave_direction_is_known():
     """Tw = 10 s at 15 kn in head seas: Te = 6.692 s (the issue's worked value). Pitch at that
     Te, speed, heading and the wave direction give back Tw = 10 s, with no wave period input."""
-    from roll_monitor.encounter import KNOT
+    from roll_monitor.core.risk.encounter import KNOT
     te = 6.692
     engine = RollMonitor(SHIP)
     for t in np.arange(1000.0, 1200.0, 0.05):
@@ -129,8 +130,8 @@ def test_the_wave_period_is_back_solved_from_pitch_once_the_wave_direction_is_kn
 def test_the_period_fit_keeps_the_crossing_offset_right_across_a_gap():
     """Up- and down-crossings offset by a level error (±0.3 s here) are fitted exactly, also
     when the run after a gap starts on a down-crossing: Td/2 = 5 s with zero standard error."""
-    from roll_monitor.cycles import HalfCycle
-    from roll_monitor.decay import fit_half_period
+    from roll_monitor.core.estimation.cycles import HalfCycle
+    from roll_monitor.core.estimation.decay import fit_half_period
 
     half, delta = 5.0, 0.3
 
@@ -152,7 +153,7 @@ def test_a_new_speed_and_heading_are_judged_together_not_one_at_a_time():
     She makes way at V and turns to head seas at the same moment. Following seas at V would
     stretch Te to T0/2 = 12.8 s (omega_e = omega - omega^2 V/g, mu = 0), but head seas shorten
     it to 5.6 s: the speed is taken with the new heading, so no parametric risk is raised."""
-    from roll_monitor import encounter
+    from roll_monitor.core.risk import encounter
     omega, omega_e = 2 * math.pi / 9.0, 2 * math.pi / 12.8
     speed = (omega - omega_e) * G / omega**2  # following-sea speed that gives Te = 12.8 s
     assert encounter.encounter(9.0, speed, 0.0).period_s == pytest.approx(12.8)

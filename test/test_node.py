@@ -29,9 +29,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float32, Float64
 
-from roll_monitor import params, ros_convert
-from roll_monitor.node import LATCHED, RollMonitorNode
-from roll_monitor.snapshot import ERROR, OK, WARN, Event, InputHealth
+from roll_monitor.core import config as params
+from roll_monitor.ros import diagnostics as ros_convert
+from roll_monitor.ros.node import LATCHED, RollMonitorNode
+from roll_monitor.core.results import ERROR, OK, WARN, Event, InputHealth
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "roll_monitor.yaml"
@@ -308,9 +309,9 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
 
 def test_resonance_inputs_raise_the_latched_risk(ros):
     try:
-        import roll_monitor.resonance  # noqa: F401
+        import roll_monitor.core.risk.resonance  # noqa: F401
     except ImportError:
-        pytest.skip("roll_monitor.resonance is not available yet")
+        pytest.skip("roll_monitor.core.risk.resonance is not available yet")
     # Beam seas (heading 010, waves from 100): mu = 270 deg, Te = Tw whatever the speed. Tw = T0.
     publish_seaway(ros, 5.0, 10.0, T0, 100.0)
     ros.decay(2 * T0)  # the decay's tail keeps the IMU fresh
@@ -533,7 +534,7 @@ def test_an_imu_clock_far_ahead_of_the_node_clock_is_flagged():
 
 def test_params_file_holds_every_parameter_with_its_default():
     # A fresh interpreter: exactly the parameters the engine registers (other tests import more).
-    check = (f"import yaml, roll_monitor.monitor\nfrom roll_monitor import params\n"
+    check = (f"import yaml, roll_monitor.core.monitor\nfrom roll_monitor.core import config as params\n"
              f"tree = yaml.safe_load(open({str(CONFIG)!r}))[params.ANY_NODE]['ros__parameters']\n"
              f"assert sorted(params.flatten(tree)) == sorted(params.SPECS), "
              f"set(params.flatten(tree)) ^ set(params.SPECS)\n"

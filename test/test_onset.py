@@ -7,10 +7,10 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.signal import lsim
 
-from roll_monitor import params
-from roll_monitor.onset import CouplingWindow, OnsetDetector, max_lagged_correlation, roll_pitch_coupling
-from roll_monitor.resonance import RiskTracker, assess
-from roll_monitor.snapshot import ERROR, OK
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector, max_lagged_correlation, roll_pitch_coupling
+from roll_monitor.core.risk.resonance import RiskTracker, assess
+from roll_monitor.core.results import ERROR, OK
 
 V = params.defaults()
 T0, D = 10.0, 0.03

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from roll_monitor import bag
+from roll_monitor.io import bag
 from roll_monitor.cli import play
 
 T0 = 1_700_000_000.0

@@ -27,8 +27,10 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from compare import assert_same
-from roll_monitor import bag, params, replay
-from roll_monitor.monitor import RollMonitor  # registers the risk/onset/advisory parameters
+from roll_monitor.io import bag
+from roll_monitor.core import config as params
+from roll_monitor.io import replay
+from roll_monitor.core.monitor import RollMonitor  # registers the risk/onset/advisory parameters
 
 SCALE = float(os.environ.get("ROLL_MONITOR_FUZZ_SCALE", "1"))
 

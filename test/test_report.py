@@ -1,4 +1,4 @@
-"""`roll-monitor analyze --report` and the report's data preparation (roll_monitor.report)."""
+"""`roll-monitor analyze --report` and the report's data preparation (roll_monitor.report.report)."""
 from __future__ import annotations
 
 import functools
@@ -10,12 +10,14 @@ import pytest
 
 import matplotlib.image
 
-from roll_monitor import params, report, resonance
-from roll_monitor.bag import read_imu_arrays
+from roll_monitor.core import config as params
+from roll_monitor.report import report
+from roll_monitor.core.risk import resonance
+from roll_monitor.io.bag import read_imu_arrays
 from roll_monitor.cli import main
-from roll_monitor.monitor import RollMonitor
-from roll_monitor.replay import replay, to_json
-from roll_monitor.snapshot import WARN
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.io.replay import replay, to_json
+from roll_monitor.core.results import WARN
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"

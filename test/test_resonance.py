@@ -4,10 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from roll_monitor import params
-from roll_monitor.resonance import (LevelLatch, RiskTracker, assess, magnification, mathieu_half_width,
-                                    prior_natural_period)
-from roll_monitor.snapshot import ERROR, OK, WARN
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.resonance import LevelLatch, RiskTracker, assess, magnification, mathieu_half_width, prior_natural_period
+from roll_monitor.core.results import ERROR, OK, WARN
 
 V = params.defaults()
 HEAD, BEAM = math.pi, math.pi / 2

@@ -9,7 +9,8 @@ import pytest
 import yaml
 from scipy.integrate import trapezoid
 
-from roll_monitor import params, simulate
+from roll_monitor.core import config as params
+from roll_monitor.sim import simulate
 
 DEG = math.pi / 180
 
@@ -265,7 +266,7 @@ def test_fixed_seed_is_deterministic_and_seed_matters():
 
 def test_written_bag_sidecars_and_bytes(tmp_path):
     pytest.importorskip("rclpy")
-    bag = pytest.importorskip("roll_monitor.bag")
+    bag = pytest.importorskip("roll_monitor.io.bag")
     scenario = simulate.apply_overrides(simulate.load_scenario("large_ship_decay"), ["duration_s=60"])
     rec = simulate.simulate(scenario)
     paths = simulate.write_recording(rec, tmp_path / "a.mcap")

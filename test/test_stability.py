@@ -3,10 +3,9 @@ import math
 
 import pytest
 
-from roll_monitor.monitor import RollMonitor
-from roll_monitor.stability import (RollingCoefficient, coefficient_from_gm, gm_from_period, imo_rolling_coefficient,
-                                    period_from_gm)
-from roll_monitor import params
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.core.estimation.stability import RollingCoefficient, coefficient_from_gm, gm_from_period, imo_rolling_coefficient, period_from_gm
+from roll_monitor.core import config as params
 
 
 def test_kvlcc2_formula_coefficient_is_far_off():

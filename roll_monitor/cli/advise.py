@@ -6,12 +6,12 @@ import json
 import math
 import sys
 
-import roll_monitor.onset  # noqa: F401  (registers resonance.onset_*: one params file serves every command)
-from roll_monitor import params
-from roll_monitor.advisory import Advice, Option, State, advise
-from roll_monitor.encounter import KNOT
-from roll_monitor.resonance import prior_natural_period
-from roll_monitor.snapshot import LEVEL_NAMES as LEVELS, OK
+import roll_monitor.core.risk.onset  # noqa: F401  (registers resonance.onset_*: one params file serves every command)
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.advisory import Advice, Option, State, advise
+from roll_monitor.core.risk.encounter import KNOT
+from roll_monitor.core.risk.resonance import prior_natural_period
+from roll_monitor.core.results import LEVEL_NAMES as LEVELS, OK
 
 # Bounds of the numeric options: beyond them the input is a typo, and Tw = 1e300 or 1e-300
 # overflows the encounter arithmetic (Tw**2, (2 pi / Tw)**2).
@@ -114,7 +114,7 @@ def run(args) -> int:
         except OSError as error:
             return _fail(f"cannot write {args.json}: {error}")
     if args.plot:
-        from roll_monitor import polar_plot
+        from roll_monitor.report import polar_plot
         try:
             polar_plot.plot(args.plot, state, advice, values)
         except OSError as error:

@@ -1,6 +1,6 @@
 """`roll-monitor analyze`: replay recorded MCAP bags through the engine and report.
 
-With `--report FILE.png` it also draws the one-page report of `roll_monitor.report`; a progress
+With `--report FILE.png` it also draws the one-page report of `roll_monitor.report.report`; a progress
 bar runs on stderr when it is a terminal (not with --quiet).
 
 Exit codes: 0 = estimates written, 1 = nothing usable in the bag(s), 2 = bad arguments
@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .. import params
-from ..bag import BagError, read_imu_arrays, resolve_topics
-from ..monitor import RollMonitor
-from ..replay import replay, to_json
+from roll_monitor.core import config as params
+from roll_monitor.io.bag import BagError, read_imu_arrays, resolve_topics
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.io.replay import replay, to_json
 
 EXIT_OK, EXIT_NOTHING_USABLE, EXIT_BAD_ARGUMENTS = 0, 1, 2
 
@@ -130,7 +130,7 @@ def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
     (outcome, engine or None, recorder or None)."""
     engine = recorder = None
     if want_report:
-        from ..report import Recorder  # matplotlib is imported only when a report is asked for
+        from roll_monitor.report.report import Recorder  # matplotlib is imported only when a report is asked for
 
         engine, recorder = RollMonitor(parameters, keep_history=True), Recorder()
     outcome = replay(voyage, parameters, topics, progress=progress.file_done, progress_records=progress.records,
@@ -139,7 +139,7 @@ def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
 
 
 def _write_report(path: Path, name: str, voyage, outcome, result, engine, recorder, parameters, topics):
-    from .. import report
+    from roll_monitor.report import report
 
     problems: list[str] = []  # already reported by the replay
     parts = [read_imu_arrays(p, topics["imu"], problems) for p in voyage]

@@ -1,6 +1,6 @@
 """`roll-monitor demo [BAG]`: play a recorded voyage into the live node and show what it says.
 
-Starts the real node (`python -m roll_monitor.node --ros-args --params-file P -p
+Starts the real node (`python -m roll_monitor.ros.node --ros-args --params-file P -p
 use_sim_time:=true`) and `roll-monitor play BAG --clock --rate R` as subprocesses on a private
 ROS_DOMAIN_ID, localhost discovery only; listens in-process to /diagnostics and prints one
 console line per change of a status level or per new event (not the 1 Hz stream); at the end
@@ -22,9 +22,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import bag, params
-from ..snapshot import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
-from . import positive_float, run_subcommand
+from roll_monitor.io import bag
+from roll_monitor.core import config as params
+from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
+from roll_monitor.cli import positive_float, run_subcommand
 
 
 REPO = Path(__file__).resolve().parents[2]
@@ -189,7 +190,7 @@ def domain_id(text: str) -> int:
 
 
 def node_command(params_file: Path) -> list[str]:
-    return [sys.executable, "-m", "roll_monitor.node", "--ros-args",
+    return [sys.executable, "-m", "roll_monitor.ros.node", "--ros-args",
             "--params-file", str(params_file), "-p", "use_sim_time:=true"]
 
 

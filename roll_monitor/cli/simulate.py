@@ -23,7 +23,7 @@ scenario keys (default):
 
 
 def _keys_help() -> str:
-    from roll_monitor.simulate import KEYS
+    from roll_monitor.sim.simulate import KEYS
 
     return "\n".join(f"  {name} ({default!r}): {text}" for name, (default, text) in KEYS.items())
 
@@ -57,7 +57,7 @@ def _fail(message: str) -> int:
 
 
 def run(args) -> int:
-    from roll_monitor import simulate
+    from roll_monitor.sim import simulate
 
     if args.list:
         for name in simulate.bundled():

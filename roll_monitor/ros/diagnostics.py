@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
-from roll_monitor.encounter import KNOT
-from roll_monitor.resonance import risk_inputs
-from roll_monitor.snapshot import ERROR, LEVEL_NAMES, OK, STALE, WARN, InputHealth
+from roll_monitor.core.risk.encounter import KNOT
+from roll_monitor.core.risk.resonance import risk_inputs
+from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, STALE, WARN, InputHealth
 
 PREFIX = "roll_monitor: "
 LEVEL_BYTES = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,

@@ -6,7 +6,7 @@ node.imu_poll_period_s (steady clock), the other inputs as they come. A timer
 (node.publish_period_s, default 1 Hz) takes a snapshot and publishes /diagnostics, the
 typed estimate topics (SI, only when estimated) and the latched ~/risk and ~/advisory
 statuses. Every parameter, node.* included, comes from the one table
-(roll_monitor.params.SPECS) and is validated by the engine when changed at run time.
+(roll_monitor.core.config.SPECS) and is validated by the engine when changed at run time.
 """
 from __future__ import annotations
 
@@ -31,10 +31,12 @@ from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, Reliabili
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
-from roll_monitor.monitor import RollMonitor  # importing the engine registers all its parameters
-from roll_monitor import node_params, params, ros_convert
-from roll_monitor.ros_convert import InputState
-from roll_monitor.snapshot import ERROR, WARN
+from roll_monitor.core.monitor import RollMonitor  # importing the engine registers all its parameters
+from roll_monitor.ros import node_config as node_params
+from roll_monitor.core import config as params
+from roll_monitor.ros import diagnostics as ros_convert
+from roll_monitor.ros.diagnostics import InputState
+from roll_monitor.core.results import ERROR, WARN
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -23,10 +23,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roll_monitor import params
-from roll_monitor.encounter import circ1228_alpha_deg
-from roll_monitor.params import ParamSpec
-from roll_monitor.snapshot import ERROR, LEVEL_NAMES, OK, WARN, Event
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.encounter import circ1228_alpha_deg
+from roll_monitor.core.config import ParamSpec
+from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN, Event
 
 
 PARAMS = {spec.name: spec for spec in (

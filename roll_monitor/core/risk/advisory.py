@@ -22,11 +22,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roll_monitor import params
-from roll_monitor.encounter import KNOT, circ1228_alpha_deg, encounter, mu_from_compass
-from roll_monitor.params import ParamSpec
-from roll_monitor.resonance import assess
-from roll_monitor.snapshot import ERROR, OK
+from roll_monitor.core import config as params
+from roll_monitor.core.risk.encounter import KNOT, circ1228_alpha_deg, encounter, mu_from_compass
+from roll_monitor.core.config import ParamSpec
+from roll_monitor.core.risk.resonance import assess
+from roll_monitor.core.results import ERROR, OK
 
 PARAMS = {spec.name: spec for spec in (
     ParamSpec("advisory.heading_step_deg", 5.0, "Heading grid step, deg (a helmsman's practical unit).",

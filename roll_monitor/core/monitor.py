@@ -15,14 +15,17 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import advisory, encounter, onset, resonance
-from . import params as params_module
-from .attitude import NORMALISED, REJECTED, GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy
-from .cycles import CycleDetector, HalfCycle
-from .decay import DecayResult, analyse, decay_points, fit_half_period
-from .randomdec import RandomDecrement
-from .snapshot import ERROR, OK, WARN, Damping, Event, InputHealth, Snapshot
-from .stability import RollingCoefficient
+from roll_monitor.core.risk import advisory
+from roll_monitor.core.risk import encounter
+from roll_monitor.core.risk import onset
+from roll_monitor.core.risk import resonance
+from roll_monitor.core import config as params_module
+from roll_monitor.core.estimation.attitude import NORMALISED, REJECTED, GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy
+from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
+from roll_monitor.core.estimation.decay import DecayResult, analyse, decay_points, fit_half_period
+from roll_monitor.core.estimation.randomdec import RandomDecrement
+from roll_monitor.core.results import ERROR, OK, WARN, Damping, Event, InputHealth, Snapshot
+from roll_monitor.core.estimation.stability import RollingCoefficient
 
 # A half cycle continues a free-decay run when its amplitude has not grown (beyond noise)
 # and its duration matches the run's: forced or irregular roll breaks the run.

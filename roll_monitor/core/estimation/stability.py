@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from .snapshot import Stability
+from roll_monitor.core.results import Stability
 
 # The A.749 formula's scatter is not published with it; 10 % (1σ) is our stated assumption.
 # Some hulls are far off (KVLCC2: formula 0.30, true 0.43): calibrate or give C where possible.

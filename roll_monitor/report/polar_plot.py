@@ -13,9 +13,9 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from roll_monitor.advisory import Advice, State, assess_cell  # noqa: E402
-from roll_monitor.encounter import KNOT  # noqa: E402
-from roll_monitor.snapshot import ERROR, OK, WARN  # noqa: E402
+from roll_monitor.core.risk.advisory import Advice, State, assess_cell  # noqa: E402
+from roll_monitor.core.risk.encounter import KNOT  # noqa: E402
+from roll_monitor.core.results import ERROR, OK, WARN  # noqa: E402
 
 COLOURS = ["#d9f0d3", "#fee08b", "#f46d43", "#7b3294"]  # OK, WARN, ERROR, surf-riding
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cycles import HalfCycle, level_from_extremes
-from .snapshot import Damping
+from roll_monitor.core.estimation.cycles import HalfCycle, level_from_extremes
+from roll_monitor.core.results import Damping
 
 MIN_AMPLITUDE_SPAN = 0.2  # fit D2 only when the amplitudes span ≥ 20 % of their mean
 

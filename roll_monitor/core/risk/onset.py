@@ -36,9 +36,9 @@ from collections import deque
 
 import numpy as np
 
-from roll_monitor import params
-from roll_monitor.params import ParamSpec
-from roll_monitor.snapshot import ERROR, OK, Event
+from roll_monitor.core import config as params
+from roll_monitor.core.config import ParamSpec
+from roll_monitor.core.results import ERROR, OK, Event
 
 PARAMS = {spec.name: spec for spec in (
     ParamSpec("resonance.onset_window_half_cycles", 6,

@@ -1,4 +1,4 @@
-"""ROS 2 parameters generated from the one parameter table (`roll_monitor.params.SPECS`).
+"""ROS 2 parameters generated from the one parameter table (`roll_monitor.core.config.SPECS`).
 
 Each `ParamSpec` becomes a statically typed parameter (type = the default's type) with a
 `ParameterDescriptor`: the description, a `FloatingPointRange` / `IntegerRange` from
@@ -14,7 +14,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 from rclpy.parameter import Parameter
 
-from roll_monitor.params import ParameterError, ParamSpec
+from roll_monitor.core.config import ParameterError, ParamSpec
 
 INT64_MAX = 2**63 - 1
 

@@ -51,8 +51,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from roll_monitor import params as rm_params
-from roll_monitor.encounter import KNOT
+from roll_monitor.core import config as rm_params
+from roll_monitor.core.risk.encounter import KNOT
 
 G = 9.80665  # standard gravity, m/s²
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
@@ -138,7 +138,7 @@ class Recording:
     wave_period_s: np.ndarray
     wave_from_deg: np.ndarray
     truth: dict
-    params: dict  # flat ROS parameters (names from roll_monitor.params)
+    params: dict  # flat ROS parameters (names from roll_monitor.core.config)
     scenario: dict = field(default_factory=dict)
 
 
@@ -600,8 +600,8 @@ def params_document(flat_params: dict) -> dict:
 
 
 def write_recording(rec: Recording, path_mcap) -> list[Path]:
-    """Write the bag (roll_monitor.bag.BagWriter) and its `.truth.yaml` and `.params.yaml`."""
-    from roll_monitor.bag import BagWriter
+    """Write the bag (roll_monitor.io.bag.BagWriter) and its `.truth.yaml` and `.params.yaml`."""
+    from roll_monitor.io.bag import BagWriter
 
     path_mcap = Path(path_mcap)
     path_mcap.parent.mkdir(parents=True, exist_ok=True)
@@ -626,7 +626,7 @@ def write_recording(rec: Recording, path_mcap) -> list[Path]:
             else:
                 writer.write_wave(stamp, float(rec.wave_period_s[i]), float(rec.wave_from_deg[i]))
     truth_path, params_path = _sidecar(path_mcap, "truth"), _sidecar(path_mcap, "params")
-    header = f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.simulate (scenario {rec.truth['scenario']}).\n"
+    header = f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.sim.simulate (scenario {rec.truth['scenario']}).\n"
     truth_path.write_text(header + yaml.safe_dump(rec.truth, sort_keys=False, allow_unicode=True, width=1000))
     params_path.write_text(f"# Ship parameters for {path_mcap.name} (what the bridge knows).\n"
                            + yaml.safe_dump(params_document(rec.params), sort_keys=False))

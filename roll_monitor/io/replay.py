@@ -7,10 +7,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from . import bag
-from .bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
-from .monitor import RollMonitor
-from .snapshot import LEVEL_NAMES, Event, Snapshot
+from roll_monitor.io import bag
+from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.core.results import LEVEL_NAMES, Event, Snapshot
 
 
 @dataclass

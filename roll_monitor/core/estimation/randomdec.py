@@ -22,8 +22,8 @@ from dataclasses import replace
 import numpy as np
 from scipy.signal import butter, find_peaks, sosfiltfilt, welch
 
-from .cycles import CycleDetector
-from .decay import DecayResult, analyse
+from roll_monitor.core.estimation.cycles import CycleDetector
+from roll_monitor.core.estimation.decay import DecayResult, analyse
 
 POINTS_PER_HALF_PERIOD = 16
 BUFFER_HALF_PERIODS = 400  # about 200 apparent cycles of history

@@ -39,7 +39,8 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, ChunkIndex, Footer, Schema
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 
-from . import __version__, params
+from roll_monitor import __version__
+from roll_monitor.core import config as params
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
 SPEED_TYPE = "geometry_msgs/msg/TwistStamped"
