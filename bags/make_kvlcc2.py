@@ -36,7 +36,7 @@ sys.path.insert(0, str(REPO))
 
 from roll_monitor.io.bag import BagWriter  # noqa: E402
 
-DEFAULT_CSV = REPO / "../shared/data/kvlcc2/model_test_21337.csv"
+DEFAULT_CSV = REPO / "data/kvlcc2/model_test_21337.csv"
 DEFAULT_OUT = REPO / "bags/kvlcc2_decay_21337.mcap"
 EPOCH_S = 1_700_000_000.0
 COLUMNS = ["time", "x", "y", "z", "phi", "theta", "psi"]

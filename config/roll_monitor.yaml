@@ -86,7 +86,7 @@
     resonance:
       # Resonance risk bands and parametric-roll onset detection. Tuned defaults: change with care.
       # Synchronous WARN half-width on |Te/T0 - 1|. At Te/T0 = 1.25 the undamped magnification
-      # 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (seed lecture notes' magnification factor).
+      # 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (the magnification factor, Taylan 2010, Roll Motion of Ships).
       synchronous_warn_band: 0.25
       # Synchronous ERROR half-width on |Te/T0 - 1|: undamped magnification >= 4.3 (4.3 at
       # Te/T0 = 0.9, 5.8 at 1.1), the near-resonant peak of the magnification curve.

@@ -19,7 +19,7 @@ from roll_monitor.core import config as params
 REPO = Path(__file__).resolve().parent.parent
 KVLCC2_BAG = REPO / "bags/kvlcc2_decay_21337.mcap"
 KVLCC2_PARAMS = REPO / "bags/kvlcc2_decay_21337.params.yaml"
-KVLCC2_CSV = REPO / "../shared/data/kvlcc2/model_test_21337.csv"
+KVLCC2_CSV = REPO / "data/kvlcc2/model_test_21337.csv"
 T0 = 1_700_000_000.0
 N_IMU = 3000
 

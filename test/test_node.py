@@ -4,7 +4,7 @@ The node runs in-process under simulated time: a probe node publishes /clock tog
 synthetic IMU samples (stamps from a synthetic epoch), so the test runs faster than real time,
 a 10 s IMU gap costs no wall time, and each sample is published only after the node counted
 the previous one (no loss from the depth-5 sensor queue). Truth: a linear free decay
-phi(t) = phi_a exp(-D w0 t) cos(wd t), wd = w0 sqrt(1 - D^2) (DESIGN.md), T0 = 2.0 s, D = 0.03.
+phi(t) = phi_a exp(-D w0 t) cos(wd t), wd = w0 sqrt(1 - D^2) (docs/method.md), T0 = 2.0 s, D = 0.03.
 """
 import math
 import os
@@ -277,7 +277,7 @@ def publish_seaway(ros, speed_mps, heading_deg, wave_period_s, waves_from_deg):
 
 def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
     """Beam seas (heading 010, waves from 100): mu = 270 deg, cos(mu) = 0, so Te = Tw = 3.0 s at
-    any speed (DESIGN.md). Once older than inputs.timeout_s (set to 0.5 s at run time), the engine
+    any speed (docs/method.md). Once older than inputs.timeout_s (set to 0.5 s at run time), the engine
     no longer uses them; the IMU has no pitch, so Te has no source left. No IMU sample follows the
     inputs: only the node clock moves, so they age through engine.snapshot(now_s=node clock)."""
     publish_seaway(ros, 5.0, 10.0, 3.0, 100.0)
@@ -332,7 +332,7 @@ def test_resonance_inputs_raise_the_latched_risk(ros):
     values = {kv.key: kv.value for kv in advice.values}
     assert advice.level[0] >= DiagnosticStatus.WARN[0] and values["recommended_level"] == "OK", advice.message
     assert float(values["current_heading_deg"]) == pytest.approx(10.0)  # deg true in, deg true out
-    # The recommended heading/speed's Te, from the deep-water encounter formula (DESIGN.md):
+    # The recommended heading/speed's Te, from the deep-water encounter formula (docs/method.md):
     # mu = (beta + 180 - psi) mod 360, we = w - w^2 V cos(mu) / g, Te = 2 pi / |we|.
     heading, speed = float(values["recommended_heading_deg"]), float(values["recommended_speed_kn"]) * 1852 / 3600
     mu = math.radians((100.0 + 180.0 - heading) % 360.0)

@@ -21,7 +21,7 @@ from roll_monitor.core.results import WARN
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
-KVLCC2_CSV = ROOT.parent / "shared" / "data" / "kvlcc2" / "model_test_21337.csv"
+KVLCC2_CSV = ROOT / "data" / "kvlcc2" / "model_test_21337.csv"
 
 
 def analyze(*argv) -> int:

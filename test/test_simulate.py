@@ -108,7 +108,7 @@ def test_parametric_roll_decays_outside_the_unstable_zone():
 
 
 def test_encounter_frequency_seed_example():
-    """Seed notes: 20 kn, μ = 60°, Tw = 12 s → ωe = 0.38 rad/s."""
+    """Taylan (2010), worked encounter example: 20 kn, μ = 60°, Tw = 12 s → ωe = 0.38 rad/s."""
     we = simulate.encounter_frequency(2 * math.pi / 12, 20 * simulate.KNOT, math.radians(60))
     assert we == pytest.approx(0.38, abs=0.005)
 

@@ -73,7 +73,7 @@ def key_numbers(latest: dict[str, Status]) -> str:
     """T0, GM, Te, Te/T0, roll amplitude and the advice, from the latest status of each part.
 
     Te/T0 near 0.5 is the principal parametric zone, near 1 synchronous roll and the second
-    parametric zone (MSC.1/Circ.1228 §4.2.3; DESIGN.md "Physics")."""
+    parametric zone (MSC.1/Circ.1228 §4.2.3; docs/method.md)."""
     def value(part, key):
         return _number(latest[part].values, key) if part in latest else None
 

@@ -1,6 +1,6 @@
 """MCAP bags in the rosbag2 layout: write them with rclpy, read them without it.
 
-Layout (DESIGN.md "Bags", the MCAP `ros2` profile, rosbag2_storage_mcap): header profile
+Layout (docs/bags.md, the MCAP `ros2` profile, rosbag2_storage_mcap): header profile
 `ros2`; one schema per type, encoding `ros2msg`, whose data is the type's .msg text followed,
 for each dependency (sorted, depth first, each once), by a line of 80 `=`, `MSG: pkg/Type`
 and that type's .msg text; one channel per topic, message encoding `cdr`, metadata

@@ -125,7 +125,7 @@ def _json_inputs(inputs: dict) -> dict:
 
 
 def to_json(result: Replay) -> dict:
-    """The analyze JSON of DESIGN.md: fields with no estimate are null."""
+    """The analyze JSON (docs/bags.md): fields with no estimate are null."""
     snap = result.snapshot
     damping = snap.damping
     stability = snap.stability

@@ -6,7 +6,7 @@ Agg). Panels, all against time from the bag start except (b):
 (a) roll φ(t) in degrees, the engine's level crossings and refined extremes, and the mean level
     (static list) it tracked;
 (b) the decrement points (φm, D) of the decay estimate's window and the fitted line
-    D(φm) = D1 + D2·φm (DESIGN.md "Amplitude dependence"), with D at the reported amplitude;
+    D(φm) = D1 + D2·φm (Tan Seng Gie & Minkenberg 1977; docs/method.md), with D at the reported amplitude;
 (c) T0 ± σ and GM ± σ after each roll half cycle, coloured by the period's source
     (decay, random decrement, prior = 2 C B / √GM_ref); GM = (2 C B / T0)² (IMO A.749(18));
 (d) the tuning Te/T0 against the risk bands of `resonance.*`: synchronous |Te/T0 − 1| ≤ w,

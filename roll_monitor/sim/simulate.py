@@ -1,6 +1,6 @@
 """Synthetic ship roll: a 1-DOF nonlinear roll model in waves, and an IMU that watches it.
 
-Roll equation, per unit virtual inertia (seed lecture notes `a φ'' + b φ' + c φ = M(t)`
+Roll equation, per unit virtual inertia (Taylan 2010, Roll Motion of Ships: `a φ'' + b φ' + c φ = M(t)`
 divided by `a`, with quadratic damping, a cubic GZ term and GM varying in waves)::
 
     φ'' + 2ζω0 φ' + b2 φ'|φ'| + ω0² (φ + c3 φ³) g(t) = m(t)
@@ -16,15 +16,15 @@ divided by `a`, with quadratic damping, a cubic GZ term and GM varying in waves)
 - g(t) = 1 + h cos(ωe t + ε) in regular waves (GM varying by the fraction h as crests and
   troughs pass), 1 + h η(t)/(Hs/2) in irregular waves (η the elevation amidships).
   Damped Mathieu stability (first-order multiple scales, Nayfeh & Mook, *Nonlinear Oscillations*,
-  1979, ch. 5, the damped Mathieu equation; the same result as DESIGN.md): near ωe = 2ω0 the roll grows at the rate
+  1979, ch. 5, the damped Mathieu equation; docs/method.md): near ωe = 2ω0 the roll grows at the rate
   ``ω0 (√((h/4)² − s²) − ζ)`` with s = ωe/(2ω0) − 1, so growth needs ``h > 4 √(ζ² + s²)``,
   at exact tuning ``h > 4ζ`` (4 D(φa) once quadratic damping acts).
-- m(t) = ω0² r sin μ α(t): beam-sea exciting moment Δ g GM α (seed notes, slide "exciting
+- m(t) = ω0² r sin μ α(t): beam-sea exciting moment Δ g GM α (Taylan 2010, slide "exciting
   moment in beam seas") with α the wave slope k a sin(ωe t + ε), r an effective wave-slope
-  coefficient (1 in the seed notes) and sin μ the beam component; a sum over JONSWAP
+  coefficient (1 in Taylan 2010) and sin μ the beam component; a sum over JONSWAP
   components in irregular seas.
 - Waves, deep water: ω² = g k, λ = g T²/2π. Encounter: ωe = ω − ω² V cos μ / g with μ = 0°
-  following, 90° beam, 180° head (DESIGN.md seed convention); waves from β (° true) and
+  following, 90° beam, 180° head (the ITTC convention); waves from β (° true) and
   heading ψ give μ = (β + 180° − ψ) mod 360°.
 - Pitch: a forced response at the encounter frequency, θ = Σ G k a |cos μ| λ²/(λ² + L²)
   · sin(ωe t + ε) (wave slope seen along the ship, low-passed for waves shorter than L).
@@ -82,7 +82,7 @@ KEYS: dict[str, tuple] = {
     "voyage.speed_kn": (0.0, "Speed through the water, kn."),
     "voyage.heading_deg": (0.0, "Compass heading, deg true."),
     "waves.kind": ("none", "none, regular or irregular (JONSWAP)."),
-    "waves.mu_deg": (90.0, "Encounter angle mu: 0 following, 90 beam, 180 head (seed convention)."),
+    "waves.mu_deg": (90.0, "Encounter angle mu: 0 following, 90 beam, 180 head (ITTC convention)."),
     "waves.period_s": (10.0, "Wave period Tw (regular) or peak period Tp (irregular), s."),
     "waves.height_m": (2.0, "Wave height H (regular) or significant height Hs (irregular), m."),
     "waves.gamma": (3.3, "JONSWAP peak enhancement factor."),

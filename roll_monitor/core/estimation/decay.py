@@ -7,7 +7,7 @@ off), so a least-squares fit of t_k on [1, k, (−1)^k] gives Td/2 from every cr
 half periods used, with its standard error from the residuals. Crossings whose residual
 exceeds `outlier_sigma` robust sigmas are rejected and the fit repeated.
 
-Damping: successive opposite extremes, half a cycle apart (DESIGN.md),
+Damping: successive opposite extremes, half a cycle apart (docs/method.md),
     Λ½ = ln(|φn| / |φn+1|),   D = Λ½ / √(π² + Λ½²),   φm = (|φn| + |φn+1|)/2,
 then D(φm) = D1 + D2·φm by least squares over the cycles (Tan & Minkenberg 1977: damping
 grows linearly with amplitude), reported at a stated amplitude with its standard error.

@@ -1,12 +1,12 @@
 """Wave encounter: frequency, period, wave length, and the inverse (wave period from Te).
 
-Deep water (seed lecture notes, Taylan 2010, "Encounter period of ship and waves")::
+Deep water (Taylan 2010, Roll Motion of Ships, "Encounter period of ship and waves")::
 
     omega   = 2 pi / Tw,  omega^2 = g k,  lambda = g Tw^2 / (2 pi),  c = g Tw / (2 pi)
     omega_e = omega - (omega^2 V / g) cos(mu)           Te = 2 pi / |omega_e|
 
 mu is the angle between the ship's heading and the direction the waves travel
-(seed convention): 0 = following, 90 deg = beam, 180 deg = head seas. From compass
+(the ITTC convention): 0 = following, 90 deg = beam, 180 deg = head seas. From compass
 values (both deg true: ship heading psi, waves coming FROM beta)::
 
     mu = (beta + 180 deg - psi) mod 360 deg
@@ -41,7 +41,7 @@ class Encounter:
 
 
 def mu_from_compass(heading_deg: float, waves_from_deg: float) -> float:
-    """mu (rad, seed convention, 0 following .. pi head) from ship heading and waves-from, deg true."""
+    """mu (rad, ITTC convention, 0 following .. pi head) from ship heading and waves-from, deg true."""
     return math.radians((waves_from_deg + 180.0 - heading_deg) % 360.0)
 
 

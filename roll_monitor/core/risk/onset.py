@@ -3,7 +3,7 @@
 Parametric resonance (principal zone) locks the roll to half the encounter frequency: each roll
 half-cycle lasts one encounter period (Tr = 2 Te), and the amplitude grows geometrically
 (negative apparent damping) while the roll is still small — from 4 deg to 26 deg in about two
-cycles in the TopTier model tests (DESIGN.md). The damped Mathieu equation
+cycles in the TopTier model tests (MARIN TopTier notice; docs/method.md). The damped Mathieu equation
 phi'' + 2 D w0 phi' + w0^2 (1 + h cos we t) phi = 0 at we = 2 w0 grows by
 exp(2 pi (h/4 - D)) per roll cycle (first-order averaging).
 
@@ -17,7 +17,7 @@ The detector fires `parametric_onset` when, over the last N half-cycles
 2. every amplitude exceeds the one a full cycle earlier (same side, immune to a mean offset);
 3. the mean growth per cycle, (a_last / a_first)^(2/(N-1)), is at least
    `resonance.onset_min_growth_per_cycle` (apparent damping D_app = -ln(g)/sqrt(4 pi^2 + ln(g)^2)
-   < 0, the decrement formula of DESIGN.md with the sign of growth);
+   < 0, the logarithmic decrement formula (docs/method.md) with the sign of growth);
 4. the latest amplitude is at least `resonance.onset_min_amplitude_deg` (above sensor noise);
 5. when pitch is available: the roll^2-pitch coupling (`roll_pitch_coupling`, Galeazzi, Blanke &
    Poulsen, "Early detection of parametric roll resonance on container ships", IEEE TCST 2013:

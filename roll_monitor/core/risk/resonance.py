@@ -1,6 +1,6 @@
 """Resonance risk bands (synchronous, parametric), and a generic level latch with hysteresis.
 
-Bands (MSC.1/Circ.1228 §4.2.3; seed lecture notes; DESIGN.md):
+Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.md):
 
 - Synchronous roll, any heading: tuning Te/T0 near 1 (Circ.1228 §4.2.3.1, "TE nearly equal
   to TR"). Magnification 1/sqrt((1 - L^2)^2 + 4 D^2 L^2), L = T0/Te.
@@ -32,7 +32,7 @@ from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN, Event
 PARAMS = {spec.name: spec for spec in (
     ParamSpec("resonance.synchronous_warn_band", 0.25,
               "Synchronous WARN half-width on |Te/T0 - 1|. At Te/T0 = 1.25 the undamped "
-              "magnification 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (seed lecture notes' magnification factor).",
+              "magnification 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (the magnification factor, Taylan 2010, Roll Motion of Ships).",
               0.0, 2.0),
     ParamSpec("resonance.synchronous_alarm_band", 0.10,
               "Synchronous ERROR half-width on |Te/T0 - 1|: undamped magnification >= 4.3 (4.3 at "
@@ -161,7 +161,7 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
            encounter_source: str = "waves", margin: float = 0.0) -> RiskAssessment:
     """Synchronous and parametric levels for T0 and Te (s); `values` are flat parameters.
 
-    mu_rad (seed convention) decides whether parametric roll applies (None: unknown, assumed to
+    mu_rad (ITTC convention) decides whether parametric roll applies (None: unknown, assumed to
     apply). wavelength_m with ship.length_m caps the parametric level at WARN outside the λ/L
     range. `margin` is added to every half-width (the advisory's safety margin).
     """

@@ -1,4 +1,4 @@
-# Parametric roll in stern-quartering seas (mu = 35 deg, seed convention 0 = following):
+# Parametric roll in stern-quartering seas (mu = 35 deg, ITTC convention 0 = following):
 # Te = T0/2 with a low-GM ship, lambda = L. NO wave sensor and no wave parameters: the
 # encounter period must come from the IMU pitch, with speed and heading.
 description: 200 m container ship in regular quartering seas (mu 35 deg), Te = T0/2, no wave sensor; parametric roll

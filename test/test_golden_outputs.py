@@ -1,0 +1,36 @@
+"""The analyze JSON of every bundled bag equals the one recorded in test/golden/.
+
+The golden files were written by `roll-monitor analyze BAG --params BAG.params.yaml --json` before
+the package was split into its layers; a refactor must not change a result. A deliberate change
+of a result or a field name updates the golden file in the same commit and says why; `RENAMED`
+maps a golden key to its new spelling.
+"""
+import json
+from pathlib import Path
+
+import pytest
+
+from roll_monitor.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+GOLDEN = ROOT / "test" / "golden"
+RENAMED: dict[str, str] = {}
+BAGS = sorted(path.stem for path in GOLDEN.glob("*.json"))
+
+
+def renamed(value):
+    if isinstance(value, dict):
+        return {RENAMED.get(key, key): renamed(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [renamed(item) for item in value]
+    return value
+
+
+@pytest.mark.parametrize("name", BAGS)
+def test_analyze_json_equals_the_golden_file(name, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)  # the JSON names the bag by the path it was given
+    out = tmp_path / f"{name}.json"
+    with pytest.raises(SystemExit) as stop:
+        main(["analyze", f"bags/{name}.mcap", "--params", f"bags/{name}.params.yaml", "--json", str(out), "--quiet"])
+    assert stop.value.code == 0, capsys.readouterr().err
+    assert json.loads(out.read_text()) == renamed(json.loads((GOLDEN / f"{name}.json").read_text()))
