@@ -1,7 +1,7 @@
 """The repository stands alone: no tracked file reads or cites a path outside it.
 
-A user has only the clone; a test, a script or a docstring that points at `../shared` or at a
-design note that is not in the repository works (or reads) only on the developers' machines.
+A user has only the clone; a test, a script or a docstring that points at the developers' shared
+folder beside the repository, or at a design note not in it, works (or reads) only on their machines.
 """
 import subprocess
 from pathlib import Path
