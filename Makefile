@@ -12,7 +12,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_LOG_DIR := $(or $(TMPDIR),/tmp)/roll_monitor_ros_log
 export PYTHONUNBUFFERED := 1
 
-.PHONY: all setup test demo bench bags clean
+.PHONY: all setup test demo bench bags clean colcon
 
 all: test
 
@@ -26,6 +26,11 @@ $(STAMP): setup.py setup.cfg package.xml
 
 test: $(STAMP)
 	ROS_PYTHON_CHECK_FIELDS=1 $(PY) -m pytest -q test
+
+# The colcon route (docs/colcon.md) in a temporary workspace: colcon build, colcon test on a subset,
+# the installed node on /diagnostics; fails if colcon is missing. `make test` runs it too.
+colcon: $(STAMP)
+	ROLL_MONITOR_REQUIRE_COLCON=1 $(PY) -m pytest -q test/test_colcon.py
 
 # Real data first (KVLCC2 model decay test), then the head-sea voyage played into the live node
 # at 15x simulated time; both write their report PNG and JSON under out/.

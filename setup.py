@@ -35,7 +35,8 @@ setup(
             "ros-jazzy-common-interfaces",
             "ros-jazzy-rmw-fastrtps-cpp",
         ],
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9"],
+        # colcon from PyPI: test/test_colcon.py builds and tests the package in a colcon workspace
+        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9", "colcon-common-extensions>=0.3"],
     },
     zip_safe=True,
     entry_points={
