@@ -14,14 +14,19 @@ relies on:
   against the installed package (PYTHONSAFEPATH=1: colcon starts pytest in the source folder,
   which Python would otherwise put first on sys.path);
 - the installed roll_monitor_node, started with the installed params file, publishes
-  /diagnostics over real DDS on localhost (private ROS_DOMAIN_ID) and stops on SIGINT, exit 0.
+  /diagnostics over real DDS on localhost (private ROS_DOMAIN_ID) and stops on SIGINT, exit 0;
+- package.xml declares what the code imports: a rosdep key (exec_depend for the package and the
+  launch file, test_depend for the tests), or a pip-only library named in package.xml and
+  docs/colcon.md. This one needs no colcon.
 
 Skipped, with a message, where colcon is not installed in this Python; with CI set or
 ROLL_MONITOR_REQUIRE_COLCON=1 (`make colcon`) a missing colcon fails instead.
 Skipped inside `colcon test` itself (COLCON=1), except the check that needs to be in there.
 """
+import ast
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -191,3 +196,70 @@ def test_the_installed_node_with_the_installed_config_publishes_diagnostics_and_
     text = log.read_text()
     assert process.returncode == 0, text
     assert "Traceback" not in text, text
+
+
+# The module a Python import names -> the package.xml key that provides it, or ("pip", name) for
+# a library rosdep has no key for (checked against ros/rosdistro rosdep/python.yaml).
+PROVIDERS = {
+    **{name: name for name in ("rclpy", "sensor_msgs", "std_msgs", "geometry_msgs", "diagnostic_msgs",
+                               "rosgraph_msgs", "rcl_interfaces", "builtin_interfaces", "ament_index_python",
+                               "launch", "launch_ros")},
+    "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
+    "tqdm": "python3-tqdm", "filterpy": "python3-filterpy-pip", "pytest": "python3-pytest",
+    "hypothesis": "python3-hypothesis",
+    "mcap": ("pip", "mcap"), "mcap_ros2": ("pip", "mcap-ros2-support"), "lz4": ("pip", "lz4"),
+    "zstandard": ("pip", "zstandard"), "rosbags": ("pip", "rosbags"),
+}
+# Keys no import names: what they are for.
+NOT_IMPORTED = {"ros2launch": "the `ros2 launch` command for launch/",
+                "python3-colcon-common-extensions": "test_colcon.py runs colcon"}
+
+
+def imported_modules(paths):
+    """Top-level names of the absolute imports in these files, less the standard library and the
+    repository's own modules."""
+    folders = [p for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith(".")]  # not .venv, .git
+    own = {p.stem for folder in folders for p in folder.rglob("*.py")} | {PACKAGE}
+    found = {}
+    for path in paths:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module]
+            else:
+                continue
+            for name in names:
+                top = name.split(".")[0]
+                if top not in sys.stdlib_module_names and top not in own:
+                    found.setdefault(top, path.relative_to(ROOT))
+    return found
+
+
+def test_package_xml_declares_what_the_code_and_the_tests_import():
+    tree = ElementTree.parse(ROOT / "package.xml").getroot()
+    keys = {tag: {e.text.strip() for e in tree.iter(tag)} for tag in ("depend", "exec_depend", "test_depend")}
+    runtime, testing = keys["depend"] | keys["exec_depend"], keys["test_depend"]
+    documents = [(ROOT / name).read_text() for name in ("package.xml", "docs/colcon.md")]
+    package = imported_modules([*(ROOT / PACKAGE).rglob("*.py"), *(ROOT / "launch").glob("*.py")])
+    tests = imported_modules((ROOT / "test").rglob("*.py"))
+    problems, used = [], set()
+    for modules, declared, where in ((package, runtime, "exec_depend"), (tests, runtime | testing, "test_depend")):
+        for module, path in sorted(modules.items()):
+            provider = PROVIDERS.get(module)
+            if provider is None:
+                problems.append(f"{path} imports {module}: add its rosdep key to package.xml as {where} "
+                                f"(see rosdep/python.yaml), or name it as pip-only there and in docs/colcon.md, "
+                                f"then in PROVIDERS here")
+            elif isinstance(provider, tuple):
+                word = re.compile(rf"(?<![\w-]){re.escape(provider[1])}(?![\w-])")
+                if not all(word.search(text) for text in documents):
+                    problems.append(f"{path} imports {module}, pip-only: name {provider[1]} in package.xml "
+                                    f"and docs/colcon.md")
+            else:
+                used.add(provider)
+                if provider not in declared:
+                    problems.append(f"{path} imports {module}: package.xml lacks <{where}>{provider}</{where}>")
+    stale = (runtime | testing) - used - set(NOT_IMPORTED)
+    problems += [f"package.xml declares {key}, which nothing imports" for key in sorted(stale)]
+    assert not problems, "\n".join(problems)
