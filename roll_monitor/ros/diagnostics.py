@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
+from roll_monitor.core.inputs import provided, speed_from_twist
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.core.risk.resonance import risk_inputs
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, STALE, WARN, InputHealth
@@ -39,21 +40,21 @@ def stamp_s(stamp) -> float:
 
 def imu_sample(msg) -> dict:
     """Keyword arguments of RollMonitor.add_imu from a sensor_msgs/Imu."""
-    def provided(covariance, vector):
-        return None if covariance[0] == -1.0 else vector
+    def given(covariance, vector):
+        return vector if provided(covariance[0]) else None
 
     q, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
     return {
         "t_s": stamp_s(msg.header.stamp),
-        "orientation_xyzw": provided(msg.orientation_covariance, (q.x, q.y, q.z, q.w)),
-        "angular_velocity": provided(msg.angular_velocity_covariance, (w.x, w.y, w.z)),
-        "linear_acceleration": provided(msg.linear_acceleration_covariance, (a.x, a.y, a.z)),
+        "orientation_xyzw": given(msg.orientation_covariance, (q.x, q.y, q.z, q.w)),
+        "angular_velocity": given(msg.angular_velocity_covariance, (w.x, w.y, w.z)),
+        "linear_acceleration": given(msg.linear_acceleration_covariance, (a.x, a.y, a.z)),
     }
 
 
 def speed_mps(msg) -> float:
     """Speed over the ground from a TwistStamped: |(linear.x, linear.y)| (body or ENU twist)."""
-    return math.hypot(msg.twist.linear.x, msg.twist.linear.y)
+    return speed_from_twist(msg.twist.linear.x, msg.twist.linear.y)
 
 
 @dataclass
