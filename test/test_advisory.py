@@ -6,20 +6,20 @@ import math
 
 import pytest
 
-from roll_monitor.core import config as params
-from roll_monitor.core.risk.advisory import State, advise, evaluate, surf_riding
+from roll_monitor.core.config import ShipConfig
+from roll_monitor.core.risk.advisory import Settings, State, advise, evaluate, surf_riding
 from roll_monitor.cli import advise as advise_cli
 from roll_monitor.core.risk.encounter import KNOT, encounter, mu_from_compass, mu_from_circ1228
 from roll_monitor.core.risk.resonance import assess
 from roll_monitor.core.results import ERROR, OK
 
-VALUES = params.validate({"ship.length_m": 300.0, "ship.max_speed_kn": 22.0})
+VALUES = Settings(ship=ShipConfig(length_m=300.0, max_speed_kn=22.0))
 
 
 def _independent_level(state, heading_deg, speed_kn, margin):
     mu = mu_from_compass(heading_deg, state.waves_from_deg)
     enc = encounter(state.wave_period_s, speed_kn * KNOT, mu)
-    return assess(state.natural_period_s, enc.period_s, VALUES, damping=state.damping, mu_rad=mu,
+    return assess(state.natural_period_s, enc.period_s, VALUES.resonance, ship_length_m=VALUES.ship.length_m, damping=state.damping, mu_rad=mu,
                   wavelength_m=enc.wavelength_m, margin=margin).level
 
 
@@ -33,20 +33,20 @@ def test_recommendation_leaves_every_band_with_margin(state):
     assert advice.current.level > OK
     rec = advice.recommendation
     assert rec is not None and rec.safe
-    assert _independent_level(state, rec.heading_deg, rec.speed_kn, VALUES["advisory.margin"]) == OK
-    assert VALUES["advisory.min_speed_kn"] <= rec.speed_kn <= VALUES["ship.max_speed_kn"]
+    assert _independent_level(state, rec.heading_deg, rec.speed_kn, VALUES.advisory.margin) == OK
+    assert VALUES.advisory.min_speed_kn <= rec.speed_kn <= VALUES.ship.max_speed_kn
     # Smallest change: every cheaper cell of the search grid is unsafe.
-    step_h, step_v = VALUES["advisory.heading_step_deg"], VALUES["advisory.speed_step_kn"]
+    step_h, step_v = VALUES.advisory.heading_step_deg, VALUES.advisory.speed_step_kn
     v_now = state.speed_m_s / KNOT
     for k in range(-18, 19):
         for j in range(-30, 30):
             heading, speed = state.heading_deg + k * step_h, v_now + j * step_v
-            if not VALUES["advisory.min_speed_kn"] <= speed <= VALUES["ship.max_speed_kn"]:
+            if not VALUES.advisory.min_speed_kn <= speed <= VALUES.ship.max_speed_kn:
                 continue
-            cost = (abs(k) * step_h / VALUES["advisory.heading_cost_deg"]
-                    + abs(j) * step_v / VALUES["advisory.speed_cost_kn"])
+            cost = (abs(k) * step_h / VALUES.advisory.heading_cost_deg
+                    + abs(j) * step_v / VALUES.advisory.speed_cost_kn)
             if cost < rec.cost - 1e-9:
-                assert _independent_level(state, heading, speed, VALUES["advisory.margin"]) > OK
+                assert _independent_level(state, heading, speed, VALUES.advisory.margin) > OK
 
 
 def test_safe_state_is_left_alone():
@@ -65,7 +65,7 @@ def test_surf_riding_limit_circ1228():
 
 
 def test_surf_riding_cells_are_never_recommended():
-    values = params.validate({"ship.length_m": 100.0, "ship.max_speed_kn": 25.0})
+    values = Settings(ship=ShipConfig(length_m=100.0, max_speed_kn=25.0))
     state = State(20.0, 22.0 * KNOT, 180.0, 9.0, 0.0, 0.05)  # waves from astern, 22 kn > 18 kn
     current = evaluate(state, 180.0, 22.0, values)
     assert current.surf_riding and current.level == ERROR and not current.safe

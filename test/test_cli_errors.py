@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from roll_monitor.core import config as params
+from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig
 from roll_monitor.cli import main
 from roll_monitor.cli import analyze
 from roll_monitor.cli import demo
@@ -48,8 +49,8 @@ def test_analyze_json_write_failure_after_the_replay_exits_2(capsys, monkeypatch
 
 def test_analyze_progress_counts_by_chunk():
     """replay feeds the progress bar through progress_records (no per-record fallback)."""
-    parameters = params.load_yaml(PARAMS)
-    topics = {key.split(".", 1)[1]: parameters[key] for key in params.TOPICS}
+    parameters, node_settings = params.load_file(PARAMS, NODE_SPECS)
+    topics = {key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()}
     progress = analyze._Progress("harbour_decay", quiet=True)
     outcome, engine, recorder = analyze._replay([BAG], parameters, topics, progress, want_report=False)
     assert (engine, recorder) == (None, None)

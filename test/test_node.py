@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -30,6 +31,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float32, Float64
 
 from roll_monitor.core import config as params
+from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
 from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.node import LATCHED, RollMonitorNode
 from roll_monitor.core.results import ERROR, OK, WARN, Event, InputHealth
@@ -308,10 +310,6 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
 
 
 def test_resonance_inputs_raise_the_latched_risk(ros):
-    try:
-        import roll_monitor.core.risk.resonance  # noqa: F401
-    except ImportError:
-        pytest.skip("roll_monitor.core.risk.resonance is not available yet")
     # Beam seas (heading 010, waves from 100): mu = 270 deg, Te = Tw whatever the speed. Tw = T0.
     publish_seaway(ros, 5.0, 10.0, T0, 100.0)
     ros.decay(2 * T0)  # the decay's tail keeps the IMU fresh
@@ -533,15 +531,13 @@ def test_an_imu_clock_far_ahead_of_the_node_clock_is_flagged():
 
 
 def test_params_file_holds_every_parameter_with_its_default():
-    # A fresh interpreter: exactly the parameters the engine registers (other tests import more).
-    check = (f"import yaml, roll_monitor.core.monitor\nfrom roll_monitor.core import config as params\n"
-             f"tree = yaml.safe_load(open({str(CONFIG)!r}))[params.ANY_NODE]['ros__parameters']\n"
-             f"assert sorted(params.flatten(tree)) == sorted(params.SPECS), "
-             f"set(params.flatten(tree)) ^ set(params.SPECS)\n"
-             f"loaded, defaults = params.load_yaml({str(CONFIG)!r}), params.defaults()\n"
-             f"assert loaded == defaults, {{k: (loaded[k], v) for k, v in defaults.items() if loaded[k] != v}}\n")
-    result = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr
+    """config/roll_monitor.yaml names every parameter the node declares (the engine components'
+    and the node's own), each at its default: the table is derived, nothing registers on import."""
+    tree = yaml.safe_load(CONFIG.read_text())[params.ANY_NODE]["ros__parameters"]
+    assert sorted(params.flatten(tree)) == sorted(ALL_SPECS), set(params.flatten(tree)) ^ set(ALL_SPECS)
+    engine, node = params.load_file(CONFIG, NODE_SPECS)
+    assert engine == params.defaults()
+    assert node == {name: spec.default for name, spec in NODE_SPECS.items()}
 
 
 def test_launch_file_byte_compiles(tmp_path):

@@ -7,12 +7,12 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.signal import lsim
 
-from roll_monitor.core import config as params
+from roll_monitor.core.config import OnsetConfig, ResonanceConfig
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector, max_lagged_correlation, roll_pitch_coupling
 from roll_monitor.core.risk.resonance import RiskTracker, assess
 from roll_monitor.core.results import ERROR, OK
 
-V = params.defaults()
+V, BANDS = OnsetConfig(), ResonanceConfig()
 T0, D = 10.0, 0.03
 W0 = 2 * math.pi / T0
 
@@ -192,10 +192,10 @@ def test_in_a_mathieu_build_up_the_band_warns_at_small_roll_and_onset_fires_belo
     detector, which needs the roll itself to grow, fires later but before 10 deg."""
     t, phi = mathieu(0.3, 2 * W0)
     te = math.pi / W0
-    tracker, detector = RiskTracker(V), OnsetDetector(V)
+    tracker, detector = RiskTracker(BANDS), OnsetDetector(V)
     risk_events, onset_events = [], []
     for time_s, amplitude, half in half_cycles(t, phi):
-        for event in tracker.update(time_s, assess(T0, te, V, damping=D, mu_rad=math.pi, encounter_source="pitch")):
+        for event in tracker.update(time_s, assess(T0, te, BANDS, damping=D, mu_rad=math.pi, encounter_source="pitch")):
             risk_events.append((event, amplitude))
         event = detector.update(time_s, amplitude, half, te, "pitch")
         if event:

@@ -11,6 +11,7 @@ import pytest
 import matplotlib.image
 
 from roll_monitor.core import config as params
+from roll_monitor.core.config import ResonanceConfig
 from roll_monitor.report import report
 from roll_monitor.core.risk import resonance
 from roll_monitor.io.bag import read_imu_arrays
@@ -111,9 +112,9 @@ def test_decay_points_are_the_estimates():
 def test_bands_are_the_engines_bands():
     """Each WARN band edge drawn in panel (d) is where resonance.assess changes level (no damping
     given, so no Mathieu widening; wave direction unknown, so parametric roll applies)."""
-    values = params.defaults()
+    values = ResonanceConfig()
     bands = report.risk_bands(values)
-    assert bands["parametric principal"][:2] == (0.5, pytest.approx(0.5 * values["resonance.parametric_warn_band"]))
+    assert bands["parametric principal"][:2] == (0.5, pytest.approx(0.5 * values.parametric_warn_band))
     t0 = 20.0
     for name, (centre, warn, alarm) in bands.items():
         kind = "synchronous_level" if name == "synchronous" else "parametric_level"

@@ -4,11 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from roll_monitor.core import config as params
-from roll_monitor.core.risk.resonance import LevelLatch, RiskTracker, assess, magnification, mathieu_half_width, prior_natural_period
+from dataclasses import replace
+
+from roll_monitor.core.config import ResonanceConfig, ShipConfig
+from roll_monitor.core.estimation.stability import prior_natural_period
+from roll_monitor.core.risk.resonance import LevelLatch, RiskTracker, assess, magnification, mathieu_half_width
 from roll_monitor.core.results import ERROR, OK, WARN
 
-V = params.defaults()
+V = ResonanceConfig()
 HEAD, BEAM = math.pi, math.pi / 2
 T0 = 20.0
 EPS = 1e-6
@@ -54,7 +57,7 @@ def test_mathieu_danger_band_from_damping():
     assert mathieu_half_width(0.03, 0.6) == pytest.approx(math.sqrt(0.15 ** 2 - 0.03 ** 2))  # 0.1470
     assert mathieu_half_width(0.08, 0.3) == 0.0  # h = 0.3 < 4 D = 0.32
     assert mathieu_half_width(None, 0.3) is None
-    values = dict(V, **{"resonance.gm_variation_fraction": 0.6})
+    values = replace(V, gm_variation_fraction=0.6)
     width = math.sqrt(0.15 ** 2 - 0.02 ** 2)  # 0.1487 > default alarm band 0.10
     assert assess(T0, (1 + width - EPS) * T0 / 2, values, damping=0.02, mu_rad=HEAD).parametric_level == ERROR
     assert assess(T0, (1 + width + EPS) * T0 / 2, values, damping=0.02, mu_rad=HEAD).parametric_level == WARN
@@ -63,9 +66,8 @@ def test_mathieu_danger_band_from_damping():
 
 
 def test_wavelength_cap_and_magnification():
-    values = dict(V, **{"ship.length_m": 200.0})
-    assert assess(T0, T0 / 2, values, mu_rad=HEAD, wavelength_m=200.0).parametric_level == ERROR
-    assert assess(T0, T0 / 2, values, mu_rad=HEAD, wavelength_m=60.0).parametric_level == WARN
+    assert assess(T0, T0 / 2, V, ship_length_m=200.0, mu_rad=HEAD, wavelength_m=200.0).parametric_level == ERROR
+    assert assess(T0, T0 / 2, V, ship_length_m=200.0, mu_rad=HEAD, wavelength_m=60.0).parametric_level == WARN
     assert magnification(10.0, 10.0, 0.05) == pytest.approx(10.0)  # peak 1/(2D)
     assert magnification(10.0, 20.0, 0.0) == pytest.approx(1 / 0.75)
 
@@ -79,14 +81,13 @@ def test_unknown_or_infinite_encounter_period_is_ok():
 
 def test_prior_natural_period():
     # KVLCC2 model (1:68): B 0.858 m, d 0.3088 m, L 4.7 m; with a given C = 0.43 and GM 0.0221 m.
-    values = dict(V, **{"ship.beam_m": 0.858, "ship.gm_reference_m": 0.0221, "ship.rolling_coefficient": 0.43})
-    assert prior_natural_period(values) == pytest.approx(2 * 0.43 * 0.858 / math.sqrt(0.0221))
+    ship = ShipConfig(beam_m=0.858, gm_reference_m=0.0221, rolling_coefficient=0.43)
+    assert prior_natural_period(ship) == pytest.approx(2 * 0.43 * 0.858 / math.sqrt(0.0221))
     # IMO formula when C = 0: C = 0.373 + 0.023 B/d - 0.043 L/100
-    values = dict(V, **{"ship.beam_m": 20.0, "ship.draught_m": 8.0, "ship.length_m": 150.0,
-                        "ship.gm_reference_m": 1.0})
+    ship = ShipConfig(beam_m=20.0, draught_m=8.0, length_m=150.0, gm_reference_m=1.0)
     c = 0.373 + 0.023 * 2.5 - 0.043 * 1.5
-    assert prior_natural_period(values) == pytest.approx(2 * c * 20.0)  # 14.62 s
-    assert prior_natural_period(V) is None  # no GM_ref
+    assert prior_natural_period(ship) == pytest.approx(2 * c * 20.0)  # 14.62 s
+    assert prior_natural_period(ShipConfig()) is None  # no GM_ref
 
 
 def test_prior_is_marked_in_the_message():

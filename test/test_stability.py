@@ -5,7 +5,7 @@ import pytest
 
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.estimation.stability import RollingCoefficient, coefficient_from_gm, gm_from_period, imo_rolling_coefficient, period_from_gm
-from roll_monitor.core import config as params
+from roll_monitor.core.config import ShipConfig
 
 
 def test_kvlcc2_formula_coefficient_is_far_off():
@@ -36,11 +36,11 @@ def test_weiss_factor_for_coasters():
 
 def test_gm_uncertainty_propagation():
     """σGM/GM = 2 σT0/T0 with C given; the formula's C adds its own 10 %."""
-    given = RollingCoefficient(params.validate({"ship.beam_m": 30.0, "ship.rolling_coefficient": 0.4}))
+    given = RollingCoefficient(ShipConfig(beam_m=30.0, rolling_coefficient=0.4))
     s = given.stability(12.0, 0.12)
     assert s.gm_std_m / s.gm_m == pytest.approx(0.02)
     assert s.coefficient_source == "given"
-    formula = RollingCoefficient(params.validate({"ship.beam_m": 30.0, "ship.draught_m": 10.0, "ship.length_m": 180.0}))
+    formula = RollingCoefficient(ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0))
     s = formula.stability(12.0, 0.12)
     assert s.coefficient_source == "formula"
     assert s.gm_std_m / s.gm_m == pytest.approx(math.hypot(0.02, 0.20))
@@ -48,8 +48,7 @@ def test_gm_uncertainty_propagation():
 
 def test_calibration_from_reference_gm():
     """C = T0√GM_ref/(2B) once; a later longer period then shows the GM loss."""
-    c = RollingCoefficient(params.validate({"ship.beam_m": 30.0, "ship.gm_reference_m": 1.5,
-                                            "ship.draught_m": 10.0, "ship.length_m": 180.0}))
+    c = RollingCoefficient(ShipConfig(beam_m=30.0, gm_reference_m=1.5, draught_m=10.0, length_m=180.0))
     assert c.calibrate(15.0, 0.03)
     assert c.source == "calibrated"
     assert c.stability(15.0, 0.03).gm_m == pytest.approx(1.5)

@@ -6,11 +6,11 @@ import json
 import math
 import sys
 
-import roll_monitor.core.risk.onset  # noqa: F401  (registers resonance.onset_*: one params file serves every command)
 from roll_monitor.core import config as params
-from roll_monitor.core.risk.advisory import Advice, Option, State, advise
+from roll_monitor.core.config import EngineConfig
+from roll_monitor.core.estimation.stability import prior_natural_period
+from roll_monitor.core.risk.advisory import Advice, Option, Settings, State, advise
 from roll_monitor.core.risk.encounter import KNOT
-from roll_monitor.core.risk.resonance import prior_natural_period
 from roll_monitor.core.results import LEVEL_NAMES as LEVELS, OK
 
 # Bounds of the numeric options: beyond them the input is a typo, and Tw = 1e300 or 1e-300
@@ -71,33 +71,33 @@ def _out_of_range(args) -> str | None:
     return None
 
 
-def _state(args, values) -> State | str:
+def _state(args, config: EngineConfig) -> State | str:
     problem = _out_of_range(args)
     if problem:
         return problem
     source = "given"
     t0 = args.natural_period
     if t0 is None:
-        t0, source = prior_natural_period(values), "prior"
+        t0, source = prior_natural_period(config.ship), "prior"
         if t0 is None:
             return "give --natural-period, or ship.gm_reference_m with ship.beam_m (and C or draught, length) in --params"
-    tw = args.wave_period if args.wave_period is not None else values["waves.period_s"]
+    tw = args.wave_period if args.wave_period is not None else config.waves.period_s
     if not tw > 0:
         return "give a positive --wave-period (or waves.period_s in --params)"
     beta = args.wave_from_deg
     if beta is None:  # as in the engine: waves.from_deg belongs to the file's waves.period_s
-        if not values["waves.period_s"] > 0:
+        if not config.waves.period_s > 0:
             return NEED_DIRECTION
-        beta = values["waves.from_deg"]
+        beta = config.waves.from_deg
     return State(t0, args.speed_kn * KNOT, args.heading_deg % 360.0, tw, beta % 360.0, args.damping, source)
 
 
 def run(args) -> int:
     try:
-        values = params.load_yaml(args.params) if args.params else params.defaults()
+        config = EngineConfig.from_flat(params.load_yaml(args.params) if args.params else params.defaults())
     except params.ParameterError as error:
         return _fail(str(error))
-    state = _state(args, values)
+    state = _state(args, config)
     if isinstance(state, str):
         return _fail(state)
     if args.propose_heading_deg is None and args.propose_speed_kn is None:
@@ -105,7 +105,8 @@ def run(args) -> int:
     else:  # what is not proposed stays as it is
         heading = args.propose_heading_deg if args.propose_heading_deg is not None else args.heading_deg
         proposal = (heading % 360.0, args.propose_speed_kn if args.propose_speed_kn is not None else args.speed_kn)
-    advice = advise(state, values, proposal)
+    settings = Settings(config.advisory, config.resonance, config.ship)
+    advice = advise(state, settings, proposal)
     print(summary(state, advice))
     if args.json:
         try:
@@ -116,7 +117,7 @@ def run(args) -> int:
     if args.plot:
         from roll_monitor.report import polar_plot
         try:
-            polar_plot.plot(args.plot, state, advice, values)
+            polar_plot.plot(args.plot, state, advice, settings)
         except OSError as error:
             return _fail(f"cannot write {args.plot}: {error}")
     return 0

@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from roll_monitor.core import config as params
+from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig
 from roll_monitor.io.bag import BagError, read_imu_arrays, resolve_topics
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import replay, to_json
@@ -36,7 +37,7 @@ def add_parser(subparsers):
     parser.add_argument("--json", metavar="OUT", help="write the result as JSON (one file; with several bags "
                         "and no --merge, a list)")
     parser.add_argument("--merge", action="store_true", help="treat the bags as one voyage split over files")
-    for key, spec in params.TOPICS.items():
+    for key, spec in TopicsConfig.specs().items():
         name = key.split(".", 1)[1].replace("_", "-")
         parser.add_argument(f"--{name}-topic", dest=f"topic_{key.split('.', 1)[1]}", metavar="TOPIC",
                             help=f"{spec.description} (default {spec.default}, or the params file's {key})")
@@ -167,7 +168,8 @@ def _unwritable(path: str) -> str | None:
 
 def run(args) -> int:
     try:
-        parameters = params.load_yaml(args.params) if args.params else params.defaults()
+        parameters, node_settings = (params.load_file(args.params, NODE_SPECS) if args.params
+                                     else (params.defaults(), params.validate({}, specs=NODE_SPECS)))
         files = _bag_files(args.bags)
     except (params.ParameterError, FileNotFoundError) as error:
         print(f"roll-monitor analyze: {error}", file=sys.stderr)
@@ -177,7 +179,7 @@ def run(args) -> int:
         if problem:
             print(f"roll-monitor analyze: {what} not written: {path}: {problem}", file=sys.stderr)
             return EXIT_BAD_ARGUMENTS
-    topics = resolve_topics({key.split(".", 1)[1]: parameters[key] for key in params.TOPICS})
+    topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
     topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
     voyages = [files] if args.merge else [[f] for f in files]
     results, usable, report_failed = [], False, False

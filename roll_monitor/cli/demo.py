@@ -24,6 +24,7 @@ from pathlib import Path
 
 from roll_monitor.io import bag
 from roll_monitor.core import config as params
+from roll_monitor.ros.node_config import NODE_SPECS
 from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
 from roll_monitor.cli import positive_float, run_subcommand
 
@@ -285,7 +286,8 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
     `command` replaces the node's command line (tests). Printing goes through `out`. The
     ROS variables of ros_environment() are also set in this process, for the listener.
     """
-    imu_topic = bag.resolve_topics({"imu": params.load_yaml(params_file)["topics.imu"]})["imu"]
+    node_settings = params.load_file(params_file, NODE_SPECS)[1]
+    imu_topic = bag.resolve_topics({"imu": node_settings["topics.imu"]})["imu"]
     start_ns, imu_times_ns = bag_facts(bag_file, imu_topic)
     result = LiveResult(ConsoleView(), imu_times_ns)
     env = ros_environment(domain_id)

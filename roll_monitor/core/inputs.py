@@ -12,6 +12,16 @@ import math
 
 import numpy as np
 
+# The engine's inputs and the ROS topic each comes on by default (relative: in the node's
+# namespace), shared by the node's topics.* parameters and the bag reader.
+TOPIC_DEFAULTS = {
+    "imu": "imu/data",  # sensor_msgs/Imu, REP-103 FLU body frame
+    "speed": "speed",  # geometry_msgs/TwistStamped
+    "heading": "heading",  # std_msgs/Float64, deg true
+    "wave_period": "wave/period",  # std_msgs/Float64, s
+    "wave_direction": "wave/direction",  # std_msgs/Float64, deg true (waves come from)
+}
+
 NOT_PROVIDED = -1.0  # REP-145: covariance[0] of a field the sensor does not provide
 
 

@@ -20,6 +20,7 @@ from roll_monitor.core.risk import encounter
 from roll_monitor.core.risk import onset
 from roll_monitor.core.risk import resonance
 from roll_monitor.core import config as params_module
+from roll_monitor.core.config import EngineConfig
 from roll_monitor.core.estimation.attitude import NORMALISED, REJECTED, GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.decay import DecayResult, analyse, decay_points, fit_half_period
@@ -87,27 +88,28 @@ class RollMonitor:
         self._apply_parameters()
 
     def _apply_parameters(self):
-        p = self.parameters
-        window = p["estimation.window_cycles"]
+        c = self.config = EngineConfig.from_flat(self.parameters)
+        window = c.estimation.window_cycles
         old = getattr(self, "_roll_cycles", ())
         self._roll_cycles = deque(old, maxlen=2 * window + 3)
         self._decay_run = deque(getattr(self, "_decay_run", ()), maxlen=2 * window + 3)
         if not hasattr(self, "_roll_detector"):
-            self._roll_detector = CycleDetector(p["estimation.max_gap_s"])
-            self._pitch_detector = CycleDetector(p["estimation.max_gap_s"])
-        self._roll_detector.max_gap_s = self._pitch_detector.max_gap_s = p["estimation.max_gap_s"]
-        self._coefficient = RollingCoefficient(p)
+            self._roll_detector = CycleDetector(c.estimation.max_gap_s)
+            self._pitch_detector = CycleDetector(c.estimation.max_gap_s)
+        self._roll_detector.max_gap_s = self._pitch_detector.max_gap_s = c.estimation.max_gap_s
+        self._coefficient = RollingCoefficient(c.ship)
         if self._calibrated_from is not None:  # C is calibrated once, from the first measured T0
             self._coefficient.calibrate(*self._calibrated_from)
         levels = getattr(self, "_risk_tracker", None)
-        self._risk_tracker = resonance.RiskTracker(p)
+        self._risk_tracker = resonance.RiskTracker(c.resonance)
         if levels is not None:  # keep the latched levels across a parameter change
             self._risk_tracker.latches = levels.latches
         if hasattr(self, "_onset"):  # new settings, same history
-            self._onset.configure(p)
-            self._coupling.configure(p)
+            self._onset.configure(c.onset)
+            self._coupling.configure(c.onset)
         else:
-            self._onset, self._coupling = onset.OnsetDetector(p), onset.CouplingWindow(p)
+            self._onset, self._coupling = onset.OnsetDetector(c.onset), onset.CouplingWindow(c.onset)
+        self._advisory_settings = advisory.Settings(c.advisory, c.resonance, c.ship)
 
     @property
     def health(self) -> InputHealth:
@@ -279,7 +281,7 @@ class RollMonitor:
         if stamped is None:
             return None
         t, value = stamped
-        return value if self._now is None or self._now - t <= self.parameters["inputs.timeout_s"] else None
+        return value if self._now is None or self._now - t <= self.config.inputs.timeout_s else None
 
     def _valid_input(self, t_s, value, name, low, high, unit) -> bool:
         """A finite stamp and a value in [low, high] (SI); the message shows `unit` (deg for angles)."""
@@ -293,7 +295,7 @@ class RollMonitor:
 
     # --- estimation ------------------------------------------------------------
     def _on_roll_half_cycle(self, hc: HalfCycle):
-        p = self.parameters
+        estimation = self.config.estimation
         self._roll_cycles.append(hc)
         durations = sorted(h.duration for h in self._roll_cycles)
         self._rd.configure(durations[len(durations) // 2])
@@ -301,9 +303,9 @@ class RollMonitor:
         if run and not self._continues_decay(run, hc):
             run.clear()
         run.append(hc)
-        reference = math.radians(p["estimation.reference_amplitude_deg"])
-        if len(run) >= 2 * p["estimation.min_cycles"]:
-            result = analyse(list(run), reference, p["estimation.outlier_sigma"])
+        reference = estimation.reference_amplitude_rad
+        if len(run) >= 2 * estimation.min_cycles:
+            result = analyse(list(run), reference, estimation.outlier_sigma)
             if result is not None and self._is_decaying(result) and not self._locked_to_waves(result):
                 self._set_estimate(result, "decay", hc.t_end)
         te, te_source, _ = self._encounter()
@@ -314,10 +316,10 @@ class RollMonitor:
         if event is not None:
             self.events.append(event)
         self._since_rd += 1
-        decay_recent = self._estimate_source == "decay" and len(run) >= 2 * p["estimation.min_cycles"]
-        if p["estimation.random_decrement"] and not decay_recent and self._since_rd >= RANDOM_DECREMENT_EVERY:
+        decay_recent = self._estimate_source == "decay" and len(run) >= 2 * estimation.min_cycles
+        if estimation.random_decrement and not decay_recent and self._since_rd >= RANDOM_DECREMENT_EVERY:
             self._since_rd = 0
-            result = self._rd.estimate(reference, p["estimation.outlier_sigma"], self._measured_encounter()[0])
+            result = self._rd.estimate(reference, estimation.outlier_sigma, self._measured_encounter()[0])
             if result is not None and self._plausible_free_response(result):
                 self._set_estimate(result, "random_decrement", hc.t_end)
         self._evaluate(hc.t_end)
@@ -376,7 +378,7 @@ class RollMonitor:
         if self._coefficient.calibrate(result.natural_period_s, result.natural_period_std_s):
             self._calibrated_from = (result.natural_period_s, result.natural_period_std_s)
             self._raise(t, "input", OK, f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
-                        f"from GM_ref {self.parameters['ship.gm_reference_m']:.2f} m", {})
+                        f"from GM_ref {self.config.ship.gm_reference_m:.2f} m", {})
         if self._t0_reference is None:
             self._t0_reference = result.natural_period_s
 
@@ -385,7 +387,7 @@ class RollMonitor:
         self._pitch_cycles.append(hc)
         self._pitch_te = None
         if len(self._pitch_cycles) >= 6:
-            fitted = fit_half_period(list(self._pitch_cycles), self.parameters["estimation.outlier_sigma"])
+            fitted = fit_half_period(list(self._pitch_cycles), self.config.estimation.outlier_sigma)
             if fitted is not None:
                 self._pitch_te = 2 * fitted[0]
 
@@ -394,13 +396,13 @@ class RollMonitor:
 
     def _waves(self):
         """(wave period s, waves-from deg true): topics first, else the waves.* parameters."""
-        p = self.parameters
+        waves = self.config.waves
         period = self._input("wave_period")
-        period = period if period is not None else (p["waves.period_s"] or None)
+        period = period if period is not None else (waves.period_s or None)
         wave_from = self._input("wave_from")
         if wave_from is not None:
             return period, math.degrees(wave_from)
-        return period, p["waves.from_deg"] if period is not None and p["waves.period_s"] > 0 else None
+        return period, waves.from_deg if period is not None and waves.period_s > 0 else None
 
     def _heading_deg(self):
         """Compass heading (deg true): the heading topic, else the IMU yaw (compass = 90° − ENU yaw)."""
@@ -419,7 +421,7 @@ class RollMonitor:
         if period is not None and mu is not None and speed is not None:
             te = encounter.encounter(period, speed, mu).period_s
             if te_pitch is not None:
-                disagree = encounter.encounter_periods_disagree(te, te_pitch, self.parameters["resonance.encounter_tolerance"])
+                disagree = encounter.encounter_periods_disagree(te, te_pitch, self.config.resonance.encounter_tolerance)
                 self._latch(self._last_t or 0.0, "encounter_check", WARN if disagree else OK,
                             f"encounter period from waves {te:.1f} s and from pitch {te_pitch:.1f} s "
                             + ("disagree: check the wave input" if disagree else "agree again"),
@@ -446,7 +448,8 @@ class RollMonitor:
         period, _ = self._waves()
         damping = self._estimate.damping.D if self._estimate is not None and self._estimate.damping else None
         wavelength = encounter.wavelength(period) if period is not None else None
-        return resonance.assess(t0, te, self.parameters, damping=damping, mu_rad=mu, wavelength_m=wavelength,
+        return resonance.assess(t0, te, self.config.resonance, ship_length_m=self.config.ship.length_m,
+                                damping=damping, mu_rad=mu, wavelength_m=wavelength,
                                 natural_period_source=source, encounter_source=te_source)
 
     def _advice(self, risk):
@@ -457,7 +460,7 @@ class RollMonitor:
             return None
         state = advisory.State(risk.natural_period_s, speed, heading, period, waves_from,
                                risk.damping, risk.natural_period_source)
-        return advisory.advise(state, self.parameters)
+        return advisory.advise(state, self._advisory_settings)
 
     # --- warnings --------------------------------------------------------------
     def _reject(self, counter, message):
@@ -482,15 +485,15 @@ class RollMonitor:
     def _evaluate(self, t):
         """Checks that run on every roll and pitch half cycle and after input changes."""
         self._inputs_changed = False
-        p = self.parameters
+        ship, limits = self.config.ship, self.config.limits
         self.events.extend(self._risk_tracker.update(float(t), self._assess()))
         snap_t0, _, _ = self._natural_period()
         stability = self._stability()
         if stability.gm_m is not None:
-            low = stability.gm_m < p["ship.gm_minimum_m"]
+            low = stability.gm_m < ship.gm_minimum_m
             self._latch(t, "low_gm", WARN if low else OK,
                         f"GM {stability.gm_m:.2f} m {'below' if low else 'back above'} the minimum "
-                        f"{p['ship.gm_minimum_m']:.2f} m", {"gm_m": stability.gm_m, "natural_period_s": snap_t0})
+                        f"{ship.gm_minimum_m:.2f} m", {"gm_m": stability.gm_m, "natural_period_s": snap_t0})
         if self._t0_reference and self._estimate_source != "prior":
             rise = snap_t0 / self._t0_reference - 1.0
             lost = rise > GM_LOSS_RISE
@@ -500,7 +503,7 @@ class RollMonitor:
                         {"natural_period_s": snap_t0, "reference_period_s": self._t0_reference})
         if self._roll_cycles:
             amplitude = math.degrees(self._roll_cycles[-1].amplitude)
-            level = ERROR if amplitude >= p["limits.roll_alarm_deg"] else WARN if amplitude >= p["limits.roll_warn_deg"] else OK
+            level = ERROR if amplitude >= limits.roll_alarm_deg else WARN if amplitude >= limits.roll_warn_deg else OK
             self._latch(t, "roll_limit", level, f"roll amplitude {amplitude:.1f} deg", {"roll_amplitude_deg": amplitude})
 
     def _stability(self):

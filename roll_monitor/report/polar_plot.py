@@ -13,30 +13,30 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from roll_monitor.core.risk.advisory import Advice, State, assess_cell  # noqa: E402
+from roll_monitor.core.risk.advisory import Advice, Settings, State, assess_cell  # noqa: E402
 from roll_monitor.core.risk.encounter import KNOT  # noqa: E402
 from roll_monitor.core.results import ERROR, OK, WARN  # noqa: E402
 
 COLOURS = ["#d9f0d3", "#fee08b", "#f46d43", "#7b3294"]  # OK, WARN, ERROR, surf-riding
 
 
-def risk_grid(state: State, values: dict, headings_deg: np.ndarray, speeds_kn: np.ndarray) -> np.ndarray:
+def risk_grid(state: State, settings: Settings, headings_deg: np.ndarray, speeds_kn: np.ndarray) -> np.ndarray:
     """Codes 0 OK, 1 WARN, 2 ERROR (resonance), 3 surf-riding zone; shape (speeds, headings)."""
     grid = np.zeros((speeds_kn.size, headings_deg.size), dtype=int)
     for i, v in enumerate(speeds_kn):
         for j, h in enumerate(headings_deg):
-            _, risk, surf = assess_cell(state, float(h), float(v), values, 0.0)
+            _, risk, surf = assess_cell(state, float(h), float(v), settings, 0.0)
             grid[i, j] = 3 if surf else risk.level
     return grid
 
 
-def plot(path: str, state: State, advice: Advice, values: dict) -> None:
+def plot(path: str, state: State, advice: Advice, settings: Settings) -> None:
     """Write the polar diagram to `path` (PNG)."""
-    v_max = max(values["ship.max_speed_kn"], state.speed_m_s / KNOT, 1.0)
+    v_max = max(settings.ship.max_speed_kn, state.speed_m_s / KNOT, 1.0)
     step_h = 2.0
     headings = np.arange(0.0, 360.0, step_h) + step_h / 2
     speeds = np.linspace(0.0, v_max, 41)[1:] - v_max / 80
-    grid = risk_grid(state, values, headings, speeds)
+    grid = risk_grid(state, settings, headings, speeds)
     theta_edges = np.radians(np.arange(0.0, 360.0 + step_h, step_h))
     r_edges = np.linspace(0.0, v_max, 41)
 

@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from roll_monitor.core.config import ResonanceConfig  # noqa: E402
 from roll_monitor.core.estimation.attitude import gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy  # noqa: E402
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN  # noqa: E402
 
@@ -123,16 +124,15 @@ def report_events(outcome, history) -> list[ReportEvent]:
             for e in outcome.events]
 
 
-def risk_bands(parameters: dict, principal_alarm: float | None = None) -> dict:
-    """Band centres and half-widths on Te/T0 from the `resonance.*` parameters. The principal zone
+def risk_bands(config: ResonanceConfig, principal_alarm: float | None = None) -> dict:
+    """Band centres and half-widths on Te/T0 from the resonance config. The principal zone
     |2 Te/T0 − 1| ≤ w is Te/T0 ∈ 0.5 (1 ± w): half-width w/2 on Te/T0. `principal_alarm` is the
     engine's (possibly Mathieu-widened) alarm half-width on |2 Te/T0 − 1|."""
-    p = parameters
-    alarm = max(p["resonance.parametric_alarm_band"], principal_alarm or 0.0)
+    alarm = max(config.parametric_alarm_band, principal_alarm or 0.0)
     return {
-        "synchronous": (1.0, p["resonance.synchronous_warn_band"], p["resonance.synchronous_alarm_band"]),
-        "parametric principal": (0.5, 0.5 * p["resonance.parametric_warn_band"], 0.5 * alarm),
-        "parametric 2nd zone": (1.0, p["resonance.second_zone_warn_band"], p["resonance.second_zone_alarm_band"]),
+        "synchronous": (1.0, config.synchronous_warn_band, config.synchronous_alarm_band),
+        "parametric principal": (0.5, 0.5 * config.parametric_warn_band, 0.5 * alarm),
+        "parametric 2nd zone": (1.0, config.second_zone_warn_band, config.second_zone_alarm_band),
     }
 
 
@@ -199,7 +199,7 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_m=_opt(point.gm_m for point in history),
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
-        bands=risk_bands(parameters, risk.principal_alarm_half_width if risk is not None else None),
+        bands=risk_bands(ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None),
         coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.coefficient_source})",
         events=report_events(outcome, history),
     )

@@ -5,8 +5,9 @@ has none, so the node clock's now): IMU messages in batches, taken from their qu
 node.imu_poll_period_s (steady clock), the other inputs as they come. A timer
 (node.publish_period_s, default 1 Hz) takes a snapshot and publishes /diagnostics, the
 typed estimate topics (SI, only when estimated) and the latched ~/risk and ~/advisory
-statuses. Every parameter, node.* included, comes from the one table
-(roll_monitor.core.config.SPECS) and is validated by the engine when changed at run time.
+statuses. Every parameter comes from the one table (roll_monitor.ros.node_config.ALL_SPECS:
+the engine components' typed configs, then the node's own node.* and topics.*); a change at
+run time is validated, all or none, before any is applied.
 """
 from __future__ import annotations
 
@@ -31,9 +32,10 @@ from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, Reliabili
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
-from roll_monitor.core.monitor import RollMonitor  # importing the engine registers all its parameters
-from roll_monitor.ros import node_config as node_params
 from roll_monitor.core import config as params
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.ros import parameters as node_params
+from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
 from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.diagnostics import InputState
 from roll_monitor.core.results import ERROR, WARN
@@ -72,10 +74,12 @@ class RollMonitorNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(params.NODE_NAME, **node_kwargs)
-        values = node_params.declare(self, params.SPECS)
+        values = node_params.declare(self, ALL_SPECS)
         node_params.check_no_unknown(self)
-        self.engine = RollMonitor(params.validate(values))
-        self.add_pre_set_parameters_callback(node_params.floats_from_ints(params.SPECS))
+        engine_values, node_values = params.split_node_settings(values)
+        self.engine = RollMonitor(params.validate(engine_values))
+        self._node_settings = params.validate(node_values, specs=NODE_SPECS)
+        self.add_pre_set_parameters_callback(node_params.floats_from_ints(ALL_SPECS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.inputs = {name: InputState() for name in
@@ -218,16 +222,19 @@ class RollMonitorNode(Node):
     # -- parameters -----------------------------------------------------------------------
     @property
     def settings(self) -> dict:
-        """The current flat parameters (node.* included), as the engine validated them."""
-        return self.engine.parameters
+        """The current flat parameters: the engine's, then the node's own (node.*, topics.*)."""
+        return {**self.engine.parameters, **self._node_settings}
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """The engine validates all changes before applying any (ROS built-ins such as
         use_sim_time are not in the table and pass untouched)."""
-        changes = {p.name: p.value for p in parameters if p.name in params.SPECS}
+        engine_changes, node_changes = params.split_node_settings(
+            {p.name: p.value for p in parameters if p.name in ALL_SPECS})
         try:
-            if changes:
-                self.engine.set_parameters(changes)
+            node_settings = params.validate(node_changes, base=self._node_settings, specs=NODE_SPECS)
+            if engine_changes:
+                self.engine.set_parameters(engine_changes)
+            self._node_settings = node_settings
         except params.ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)

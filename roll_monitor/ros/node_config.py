@@ -1,82 +1,49 @@
-"""ROS 2 parameters generated from the one parameter table (`roll_monitor.core.config.SPECS`).
+"""The node's own settings (`node.*`, `topics.*`): typed, with the rows they add to the parameter table.
 
-Each `ParamSpec` becomes a statically typed parameter (type = the default's type) with a
-`ParameterDescriptor`: the description, a `FloatingPointRange` / `IntegerRange` from
-`minimum`/`maximum` (a missing bound is open: +-inf, or the int64 limit) and `read_only`
-where a change needs a restart, so `ros2 param describe` tells the same story as the YAML.
-The node's own settings (`node.*`) are rows of the same table.
+Pure (no rclpy), so `roll-monitor analyze` checks a params file's node section as the node would.
 """
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
+from typing import ClassVar
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, ParameterException
-from rclpy.parameter import Parameter
-
-from roll_monitor.core.config import ParameterError, ParamSpec
-
-INT64_MAX = 2**63 - 1
+from roll_monitor.core.config import SPECS as ENGINE_SPECS
+from roll_monitor.core.config import ParamSpec, Section, param
+from roll_monitor.core.inputs import TOPIC_DEFAULTS
 
 
-def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """The ROS descriptor of one table row (range only for numeric parameters)."""
-    desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
-    kind = type(spec.default)
-    if kind is float:
-        desc.floating_point_range = [FloatingPointRange(
-            from_value=-math.inf if spec.minimum is None else float(spec.minimum),
-            to_value=math.inf if spec.maximum is None else float(spec.maximum),
-            step=0.0)]
-    elif kind is int and (spec.minimum is not None or spec.maximum is not None):
-        desc.integer_range = [IntegerRange(
-            from_value=-INT64_MAX if spec.minimum is None else int(spec.minimum),
-            to_value=INT64_MAX if spec.maximum is None else int(spec.maximum),
-            step=1)]
-    return desc
+@dataclass(frozen=True)
+class NodeConfig(Section):
+    SECTION: ClassVar[str] = "node"
+    imu_timeout_s: float = param(
+        2.0, "No IMU message for longer than this makes the inputs status ERROR, s.", 0.01, 3600.0)
+    imu_queue_depth: int = param(
+        100, "IMU subscription depth (best effort); deeper rides out bursts and pauses.", 1, 10000, True)
+    imu_poll_period_s: float = param(
+        0.02, "The node takes the queued IMU messages this often, s "
+        "(node.imu_queue_depth must hold a period's worth).", 0.001, 1.0, True)
+    publish_period_s: float = param(
+        1.0, "Period of /diagnostics and the estimate topics, s (1.0 = 1 Hz).", 0.05, 60.0, True)
+    event_hold_s: float = param(
+        60.0, "A one-off input warning keeps the inputs status at WARN this long, s.", 0.0, 86400.0)
+    hardware_id: str = param("", "hardware_id of the /diagnostics statuses (empty = the IMU's header.frame_id).")
 
 
-def declare(node, specs: dict[str, ParamSpec]) -> dict:
-    """Declare every spec on `node`; return the effective values (overrides applied), flat.
+@dataclass(frozen=True)
+class TopicsConfig(Section):
+    """Input topics (also remappable with ROS remapping; the bag reader uses the same names)."""
 
-    An integer given for a decimal parameter is taken as that decimal, as analyze reads the same
-    file; a value that does not fit (wrong type, out of range) raises ParameterError naming
-    the parameter, so the node refuses to start with a clear reason.
-    """
-    overrides = getattr(node, "_parameter_overrides", {})  # see check_no_unknown
-    values = {}
-    for name, spec in specs.items():
-        given = overrides.get(name)
-        if given is not None and type(spec.default) is float and given.type_ == Parameter.Type.INTEGER:
-            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(given.value))  # `beam_m: 20` is 20.0
-        try:
-            values[name] = node.declare_parameter(name, spec.default, descriptor(spec)).value
-        except ParameterException as error:
-            hint = f" (expected {type(spec.default).__name__})" if isinstance(error, InvalidParameterTypeException) else ""
-            raise ParameterError(f"{name}: {str(error).removesuffix(f': {name}')}{hint}") from None
-    return values
+    SECTION: ClassVar[str] = "topics"
+    imu: str = param(TOPIC_DEFAULTS["imu"], "sensor_msgs/Imu input (REP-103 FLU body frame).", read_only=True)
+    speed: str = param(TOPIC_DEFAULTS["speed"],
+                       "geometry_msgs/TwistStamped: speed = |(linear.x, linear.y)|, m/s.", read_only=True)
+    heading: str = param(TOPIC_DEFAULTS["heading"], "std_msgs/Float64 ship heading, deg true (absent: IMU yaw).",
+                         read_only=True)
+    wave_period: str = param(TOPIC_DEFAULTS["wave_period"], "std_msgs/Float64 wave period, s.", read_only=True)
+    wave_direction: str = param(TOPIC_DEFAULTS["wave_direction"],
+                                "std_msgs/Float64 direction waves come from, deg true.", read_only=True)
 
 
-def check_no_unknown(node) -> None:
-    """Refuse overrides (params file, -p) that name no declared parameter, as analyze does:
-    a misspelt `ship.beem_m` must not silently leave the beam at 0.
-
-    rclpy ignores such overrides and offers no public accessor, hence `_parameter_overrides`.
-    """
-    unknown = sorted(name for name in getattr(node, "_parameter_overrides", {})
-                     if not node.has_parameter(name) and not name.startswith("qos_overrides."))
-    if unknown:
-        raise ParameterError(f"{', '.join(unknown)}: unknown parameter")
-
-
-def floats_from_ints(specs: dict[str, ParamSpec]):
-    """A pre-set-parameters callback: `ros2 param set ... ship.beam_m 58` means 58.0.
-
-    ParamSpec.check accepts an int for a float parameter; ROS static typing would not.
-    """
-    def convert(parameters: list[Parameter]) -> list[Parameter]:
-        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-                if p.type_ == Parameter.Type.INTEGER and p.name in specs
-                and type(specs[p.name].default) is float else p
-                for p in parameters]
-    return convert
+NODE_SPECS: dict[str, ParamSpec] = {**NodeConfig.specs(), **TopicsConfig.specs()}
+# Every parameter the node declares: the engine's, then its own.
+ALL_SPECS: dict[str, ParamSpec] = {**ENGINE_SPECS, **NODE_SPECS}

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from roll_monitor.core.config import ShipConfig
 from roll_monitor.core.results import Stability
 
 # The A.749 formula's scatter is not published with it; 10 % (1σ) is our stated assumption.
@@ -43,18 +44,15 @@ def coefficient_from_gm(natural_period_s: float, gm_m: float, beam_m: float) -> 
 class RollingCoefficient:
     """Which C to use: given > calibrated once from ship.gm_reference_m > the A.749 formula."""
 
-    def __init__(self, parameters: dict):
-        self.configure(parameters)
-
-    def configure(self, parameters: dict):
-        self.beam = parameters["ship.beam_m"]
-        self.gm_reference = parameters["ship.gm_reference_m"]
-        given = parameters["ship.rolling_coefficient"]
+    def __init__(self, ship: ShipConfig):
+        self.beam = ship.beam_m
+        self.gm_reference = ship.gm_reference_m
+        given = ship.rolling_coefficient
         self.value, self.relative_std, self.source = None, None, "none"
         if given > 0:
             self.value, self.relative_std, self.source = given, 0.0, "given"
-        elif self.beam > 0 and parameters["ship.draught_m"] > 0 and parameters["ship.length_m"] > 0:
-            self.value = imo_rolling_coefficient(self.beam, parameters["ship.draught_m"], parameters["ship.length_m"])
+        elif self.beam > 0 and ship.draught_m > 0 and ship.length_m > 0:
+            self.value = imo_rolling_coefficient(self.beam, ship.draught_m, ship.length_m)
             self.relative_std, self.source = FORMULA_C_RELATIVE_STD, "formula"
             if self.value <= 0:
                 self.value, self.source = None, "none"
@@ -82,3 +80,9 @@ class RollingCoefficient:
             return Stability(gm, None, self.value, self.source)
         gm_std = gm * math.hypot(2 * natural_period_std_s / natural_period_s, 2 * self.relative_std)
         return Stability(gm, gm_std, self.value, self.source)
+
+
+def prior_natural_period(ship: ShipConfig) -> float | None:
+    """Prior T0 = 2 C B / √GM_ref before any measurement, with the C that `RollingCoefficient`
+    chooses (given, else the A.749 formula); None without GM_ref, B or a usable C."""
+    return RollingCoefficient(ship).prior_period()

@@ -22,33 +22,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roll_monitor.core import config as params
+from roll_monitor.core.config import AdvisoryConfig, ResonanceConfig, ShipConfig
 from roll_monitor.core.risk.encounter import KNOT, circ1228_alpha_deg, encounter, mu_from_compass
-from roll_monitor.core.config import ParamSpec
 from roll_monitor.core.risk.resonance import assess
 from roll_monitor.core.results import ERROR, OK
 
-PARAMS = {spec.name: spec for spec in (
-    ParamSpec("advisory.heading_step_deg", 5.0, "Heading grid step, deg (a helmsman's practical unit).",
-              0.5, 45.0),
-    ParamSpec("advisory.speed_step_kn", 0.5, "Speed grid step, kn.", 0.05, 10.0),
-    ParamSpec("advisory.min_speed_kn", 3.0,
-              "Lowest speed the advisory proposes, kn (keep steerage way; set per ship).", 0.0, 60.0),
-    ParamSpec("advisory.max_heading_change_deg", 90.0,
-              "Largest course alteration the advisory proposes, deg.", 0.0, 180.0),
-    ParamSpec("advisory.margin", 0.05,
-              "Added to every band half-width when judging a recommendation safe (a 5 % error in T0 or "
-              "Te, the MSC.363(92) inclinometer period accuracy, must not put it back in a band); also "
-              "lowers the surf-riding speed limit by this fraction.",
-              0.0, 1.0),
-    ParamSpec("advisory.heading_cost_deg", 10.0, "Course alteration that costs as much as "
-              "advisory.speed_cost_kn of speed change, deg (design choice).", 0.1, 360.0),
-    ParamSpec("advisory.speed_cost_kn", 2.0, "Speed change that costs 1, kn (design choice).", 0.01, 60.0),
-    ParamSpec("advisory.surf_riding_factor", 1.8,
-              "k in the surf-riding limit V > k sqrt(L) / cos(180 - alpha), kn, m (MSC.1/Circ.1228 §4.2.1).",
-              0.0, 10.0),
-)}
-params.register(PARAMS)
+@dataclass(frozen=True)
+class Settings:
+    """What the advisory is configured with: its own grid and costs, the resonance bands it
+    keeps clear of, the ship (length for surf-riding and λ/L, service speed)."""
+
+    advisory: AdvisoryConfig = AdvisoryConfig()
+    resonance: ResonanceConfig = ResonanceConfig()
+    ship: ShipConfig = ShipConfig()
 
 
 @dataclass(frozen=True)
@@ -101,20 +87,21 @@ def surf_riding(speed_kn: float, mu_rad: float, length_m: float, factor: float, 
     return speed_kn > (1.0 - margin) * limit
 
 
-def assess_cell(state: State, heading_deg: float, speed_kn: float, values: dict, margin: float = 0.0):
+def assess_cell(state: State, heading_deg: float, speed_kn: float, settings: Settings, margin: float = 0.0):
     """(Encounter, RiskAssessment, surf_riding) at one heading (deg true) and speed (kn)."""
     mu = mu_from_compass(heading_deg, state.waves_from_deg)
     enc = encounter(state.wave_period_s, speed_kn * KNOT, mu)
-    risk = assess(state.natural_period_s, enc.period_s, values, damping=state.damping, mu_rad=mu,
+    risk = assess(state.natural_period_s, enc.period_s, settings.resonance, ship_length_m=settings.ship.length_m,
+                  damping=state.damping, mu_rad=mu,
                   wavelength_m=enc.wavelength_m, natural_period_source=state.natural_period_source,
                   margin=margin)
-    surf = surf_riding(speed_kn, mu, values["ship.length_m"], values["advisory.surf_riding_factor"], margin)
+    surf = surf_riding(speed_kn, mu, settings.ship.length_m, settings.advisory.surf_riding_factor, margin)
     return enc, risk, surf
 
 
-def cell_level(state: State, heading_deg: float, speed_kn: float, values: dict, margin: float = 0.0) -> int:
+def cell_level(state: State, heading_deg: float, speed_kn: float, settings: Settings, margin: float = 0.0) -> int:
     """Worst of synchronous, parametric and surf-riding levels at one heading and speed."""
-    _, risk, surf = assess_cell(state, heading_deg, speed_kn, values, margin)
+    _, risk, surf = assess_cell(state, heading_deg, speed_kn, settings, margin)
     return max(risk.level, ERROR if surf else OK)
 
 
@@ -124,52 +111,52 @@ def _turn(start_deg: float, end_deg: float, step_deg: float) -> list[float]:
     return [(start_deg + delta * k / steps) % 360.0 for k in range(1, steps + 1)]  # after the start
 
 
-def evaluate(state: State, heading_deg: float, speed_kn: float, values: dict) -> Option:
+def evaluate(state: State, heading_deg: float, speed_kn: float, settings: Settings) -> Option:
     """Assess one heading and speed (what-if): levels without margin, safety with margin, the turn."""
-    enc, risk, surf = assess_cell(state, heading_deg, speed_kn, values, 0.0)
-    _, risk_margin, surf_margin = assess_cell(state, heading_deg, speed_kn, values, values["advisory.margin"])
+    enc, risk, surf = assess_cell(state, heading_deg, speed_kn, settings, 0.0)
+    _, risk_margin, surf_margin = assess_cell(state, heading_deg, speed_kn, settings, settings.advisory.margin)
     d_heading = abs((heading_deg - state.heading_deg + 180.0) % 360.0 - 180.0)
     d_speed = abs(speed_kn - state.speed_m_s / KNOT)
-    cost = d_heading / values["advisory.heading_cost_deg"] + d_speed / values["advisory.speed_cost_kn"]
-    path = max(cell_level(state, h, speed_kn, values)
-               for h in _turn(state.heading_deg, heading_deg, values["advisory.heading_step_deg"]))
+    cost = d_heading / settings.advisory.heading_cost_deg + d_speed / settings.advisory.speed_cost_kn
+    path = max(cell_level(state, h, speed_kn, settings)
+               for h in _turn(state.heading_deg, heading_deg, settings.advisory.heading_step_deg))
     return Option(heading_deg % 360.0, speed_kn, enc.period_s, risk.synchronous_level, risk.parametric_level,
                   surf, risk_margin.level == OK and not surf_margin, cost, path)
 
 
-def advise(state: State, values: dict, proposal: tuple[float, float] | None = None) -> Advice:
+def advise(state: State, settings: Settings, proposal: tuple[float, float] | None = None) -> Advice:
     """Current risk, the least-cost safe (heading, speed), and the verdict on a proposed one."""
-    current = evaluate(state, state.heading_deg, state.speed_m_s / KNOT, values)
+    current = evaluate(state, state.heading_deg, state.speed_m_s / KNOT, settings)
     notes = []
     if state.natural_period_source == "prior":
         notes.append("T0 is a prior from the loading-computer GM, not measured")
     if state.natural_period_s > 2.5 * state.wave_period_s:
         notes.append("low-GM ship (T0 >> wave period): linear theory under-predicts roll; keep extra margin")
-    recommendation = current if current.safe else _search(state, values)
+    recommendation = current if current.safe else _search(state, settings)
     if recommendation is None:
         notes.append("no heading/speed within the search limits leaves every band")
     elif recommendation is not current and recommendation.path_level > OK:
         notes.append("the turn to the recommended heading crosses a risk band: reduce speed first or turn quickly")
     chosen = None
     if proposal is not None:
-        chosen = evaluate(state, proposal[0], proposal[1], values)
+        chosen = evaluate(state, proposal[0], proposal[1], settings)
     return Advice(current, recommendation, chosen, tuple(notes))
 
 
-def _search(state: State, values: dict) -> Option | None:
-    step_h, step_v = values["advisory.heading_step_deg"], values["advisory.speed_step_kn"]
-    n_h = int(values["advisory.max_heading_change_deg"] // step_h)
+def _search(state: State, settings: Settings) -> Option | None:
+    step_h, step_v = settings.advisory.heading_step_deg, settings.advisory.speed_step_kn
+    n_h = int(settings.advisory.max_heading_change_deg // step_h)
     v_now = state.speed_m_s / KNOT
-    v_min, v_max = values["advisory.min_speed_kn"], values["ship.max_speed_kn"]
+    v_min, v_max = settings.advisory.min_speed_kn, settings.ship.max_speed_kn
     speeds = {v_now} | {v_now + k * step_v for k in range(-int(v_now / step_v), int(v_max / step_v) + 1)}
     speeds = sorted(v for v in speeds if v == v_now or v_min - 1e-9 <= v <= v_max + 1e-9)
     cells = []
     for k in range(-n_h, n_h + 1):
         d_heading = abs(k) * step_h
         for v in speeds:
-            cost = d_heading / values["advisory.heading_cost_deg"] + abs(v - v_now) / values["advisory.speed_cost_kn"]
+            cost = d_heading / settings.advisory.heading_cost_deg + abs(v - v_now) / settings.advisory.speed_cost_kn
             cells.append((cost, abs(k), v, (state.heading_deg + k * step_h) % 360.0))
     for cost, _, v, heading in sorted(cells):
-        if cell_level(state, heading, v, values, values["advisory.margin"]) == OK:
-            return evaluate(state, heading, v, values)
+        if cell_level(state, heading, v, settings, settings.advisory.margin) == OK:
+            return evaluate(state, heading, v, settings)
     return None

@@ -36,47 +36,25 @@ from collections import deque
 
 import numpy as np
 
-from roll_monitor.core import config as params
-from roll_monitor.core.config import ParamSpec
+from roll_monitor.core.config import OnsetConfig
 from roll_monitor.core.results import ERROR, OK, Event
-
-PARAMS = {spec.name: spec for spec in (
-    ParamSpec("resonance.onset_window_half_cycles", 6,
-              "Roll half-cycles examined for steady growth (6 = three cycles; parametric roll can "
-              "grow from 4 to 26 deg in about two cycles, so the window must stay short).", 4, 40),
-    ParamSpec("resonance.onset_period_tolerance", 0.15,
-              "Each roll cycle (two successive half cycles) must be within this fraction of 2 Te; "
-              "covers the scatter of zero-crossing periods and of Te from pitch.", 0.0, 1.0),
-    ParamSpec("resonance.onset_min_growth_per_cycle", 1.10,
-              "Minimum amplitude growth factor per roll cycle (1.10: apparent damping D <= -0.015; "
-              "Mathieu with h = 0.3, D = 0.03 grows by 1.33 per cycle).", 1.0, 10.0),
-    ParamSpec("resonance.onset_min_amplitude_deg", 0.5,
-              "Growth below this roll amplitude is ignored as sensor noise, deg.", 0.0, 45.0),
-    ParamSpec("resonance.onset_min_coupling", 0.9,
-              "Minimum roll^2-pitch correlation when pitch is given (damped Mathieu: 0.96..1.0 from the "
-              "first cycles; independent irregular roll and pitch: rarely above 0.9 over 8 Te).", 0.0, 1.0),
-    ParamSpec("resonance.coupling_window_periods", 8.0,
-              "Length of the roll^2-pitch correlation window, in encounter periods Te.", 2.0, 100.0),
-)}
-params.register(PARAMS)
-
 
 class OnsetDetector:
     """Feed `update()` once per roll half-cycle; it returns an Event when onset starts or ends."""
 
-    def __init__(self, values: dict):
+    def __init__(self, config: OnsetConfig):
         self.half_cycles = deque()
         self.active = False
         self.rejected = 0
-        self.configure(values)
+        self.configure(config)
 
-    def configure(self, values: dict) -> None:
-        """Apply the resonance.onset_* parameters; the half cycles seen so far are kept."""
-        self.window = values["resonance.onset_window_half_cycles"]
-        self.period_tolerance = values["resonance.onset_period_tolerance"]
-        self.min_growth = values["resonance.onset_min_growth_per_cycle"]
-        self.min_amplitude = math.radians(values["resonance.onset_min_amplitude_deg"])
-        self.min_coupling = values["resonance.onset_min_coupling"]
+    def configure(self, config: OnsetConfig) -> None:
+        """Apply new settings; the half cycles seen so far are kept."""
+        self.window = config.onset_window_half_cycles
+        self.period_tolerance = config.onset_period_tolerance
+        self.min_growth = config.onset_min_growth_per_cycle
+        self.min_amplitude = config.onset_min_amplitude_rad
+        self.min_coupling = config.onset_min_coupling
         self.half_cycles = deque(self.half_cycles, maxlen=self.window)
 
     def update(self, time_s: float, amplitude_rad: float, half_period_s: float,
@@ -199,15 +177,15 @@ class CouplingWindow:
 
     POINTS_PER_PERIOD = 40  # samples kept per Te: memory stays bounded at any IMU rate
 
-    def __init__(self, values: dict):
+    def __init__(self, config: OnsetConfig):
         self.samples = deque()
         self._spacing = 0.0
         self._next_s = -math.inf  # keep the next sample at or after this time
-        self.configure(values)
+        self.configure(config)
 
-    def configure(self, values: dict) -> None:
+    def configure(self, config: OnsetConfig) -> None:
         """Apply resonance.coupling_window_periods; the samples kept so far stay."""
-        self.periods = values["resonance.coupling_window_periods"]
+        self.periods = config.coupling_window_periods
         self.samples = deque(self.samples, maxlen=int(self.periods * self.POINTS_PER_PERIOD * 4))
 
     def clear(self) -> None:

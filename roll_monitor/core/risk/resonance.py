@@ -23,79 +23,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from roll_monitor.core import config as params
+from roll_monitor.core.config import ResonanceConfig
 from roll_monitor.core.risk.encounter import circ1228_alpha_deg
-from roll_monitor.core.config import ParamSpec
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN, Event
-
-
-PARAMS = {spec.name: spec for spec in (
-    ParamSpec("resonance.synchronous_warn_band", 0.25,
-              "Synchronous WARN half-width on |Te/T0 - 1|. At Te/T0 = 1.25 the undamped "
-              "magnification 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (the magnification factor, Taylan 2010, Roll Motion of Ships).",
-              0.0, 2.0),
-    ParamSpec("resonance.synchronous_alarm_band", 0.10,
-              "Synchronous ERROR half-width on |Te/T0 - 1|: undamped magnification >= 4.3 (4.3 at "
-              "Te/T0 = 0.9, 5.8 at 1.1), the near-resonant peak of the magnification curve.", 0.0, 2.0),
-    ParamSpec("resonance.parametric_warn_band", 0.20,
-              "Parametric principal zone WARN half-width on |2 Te/T0 - 1| (Te in 0.4..0.6 T0): "
-              "twice the common 0.9..1.1 screening band, to warn before the zone is entered.",
-              0.0, 2.0),
-    ParamSpec("resonance.parametric_alarm_band", 0.10,
-              "Parametric principal zone ERROR half-width on |2 Te/T0 - 1|: the 0.9..1.1 screening "
-              "band used with Circ.1228 §4.2.3.2 (widened to the Mathieu band when that is wider).",
-              0.0, 2.0),
-    ParamSpec("resonance.second_zone_warn_band", 0.10,
-              "Parametric second zone (Te ~ T0) WARN half-width on |Te/T0 - 1|; the second Mathieu "
-              "zone is narrower than the first (width ~ h^2 instead of h).", 0.0, 2.0),
-    ParamSpec("resonance.second_zone_alarm_band", 0.05,
-              "Parametric second zone ERROR half-width on |Te/T0 - 1|.", 0.0, 2.0),
-    ParamSpec("resonance.gm_variation_fraction", 0.3,
-              "h: amplitude of the GM variation in waves as a fraction of GM, for the damped-Mathieu "
-              "danger band (order 0.2..0.6 for container ships in steep waves of length ~L; set it "
-              "per ship from GM on crest and trough).", 0.0, 2.0),
-    ParamSpec("resonance.parametric_sector_deg", 60.0,
-              "Parametric roll is assessed when the waves come within this angle of the bow or of the "
-              "stern (Circ.1228 names head, bow, quartering and following seas; 60 deg includes "
-              "bow and quartering seas at 45 deg).", 0.0, 90.0),
-    ParamSpec("resonance.wavelength_ratio_min", 0.8,
-              "Below this wave length / ship length the parametric level is capped at WARN "
-              "(Circ.1228 §4.2.2.1 uses lambda > 0.8 L; λ ~ L is the worst case).", 0.0, 10.0),
-    ParamSpec("resonance.wavelength_ratio_max", 2.0,
-              "Above this wave length / ship length the parametric level is capped at WARN "
-              "(very long waves vary GM little over the hull).", 0.0, 10.0),
-    ParamSpec("resonance.hysteresis", 0.2,
-              "A level clears only outside half-width * (1 + this): no flapping on a band edge.",
-              0.0, 5.0),
-    ParamSpec("resonance.hold_periods", 3.0,
-              "A lower level must hold this many natural periods T0 before it is reported "
-              "(minimum hold time; scale-free).", 0.0, 100.0),
-    ParamSpec("resonance.encounter_tolerance", 0.3,
-              "Te from the wave input and Te from pitch disagree when they differ by more than this "
-              "fraction. In irregular seas pitch gives a zero-crossing period, which for a JONSWAP "
-              "sea is about 0.75-0.8 of the peak period a forecast gives, hence 0.3.", 0.0, 5.0),
-)}
-params.register(PARAMS)
-
-
-def prior_natural_period(values: dict) -> float | None:
-    """Prior T0 = 2 C B / sqrt(GM_ref) (IMO A.749(18), 2008 IS Code Part B §2.5, the rolling-period
-    formula), with C = ship.rolling_coefficient, or when that is 0 the IMO formula
-    C = 0.373 + 0.023 (B/d) - 0.043 (L/100). None when GM_ref, B or (for the formula) d, L are unknown.
-    """
-    gm = values["ship.gm_reference_m"]
-    beam = values["ship.beam_m"]
-    c = values["ship.rolling_coefficient"]
-    if gm <= 0.0 or beam <= 0.0:
-        return None
-    if c <= 0.0:
-        draught, length = values["ship.draught_m"], values["ship.length_m"]
-        if draught <= 0.0 or length <= 0.0:
-            return None
-        c = 0.373 + 0.023 * beam / draught - 0.043 * length / 100.0
-        if c <= 0.0:
-            return None
-    return 2.0 * c * beam / math.sqrt(gm)
 
 
 def mathieu_half_width(damping: float | None, h: float) -> float | None:
@@ -155,15 +85,15 @@ def _band_level(distance: float | None, warn: float, alarm: float, widen: float,
     return OK
 
 
-def assess(natural_period_s: float | None, encounter_period_s: float | None, values: dict, *,
-           damping: float | None = None, mu_rad: float | None = None,
+def assess(natural_period_s: float | None, encounter_period_s: float | None, config: ResonanceConfig, *,
+           ship_length_m: float = 0.0, damping: float | None = None, mu_rad: float | None = None,
            wavelength_m: float | None = None, natural_period_source: str = "decay",
            encounter_source: str = "waves", margin: float = 0.0) -> RiskAssessment:
-    """Synchronous and parametric levels for T0 and Te (s); `values` are flat parameters.
+    """Synchronous and parametric levels for T0 and Te (s) with the bands of `config`.
 
     mu_rad (ITTC convention) decides whether parametric roll applies (None: unknown, assumed to
-    apply). wavelength_m with ship.length_m caps the parametric level at WARN outside the λ/L
-    range. `margin` is added to every half-width (the advisory's safety margin).
+    apply). wavelength_m with ship_length_m (0 = unknown) caps the parametric level at WARN outside
+    the λ/L range. `margin` is added to every half-width (the advisory's safety margin).
     """
     notes = []
     usable = (natural_period_s is not None and encounter_period_s is not None
@@ -171,19 +101,19 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
               and encounter_period_s > 0.0 and not math.isnan(encounter_period_s))
     if damping is not None and not math.isfinite(damping):
         damping = None
-    h = values["resonance.gm_variation_fraction"]
+    h = config.gm_variation_fraction
     mathieu = mathieu_half_width(damping, h)
-    principal_alarm = max(values["resonance.parametric_alarm_band"], mathieu or 0.0)
+    principal_alarm = max(config.parametric_alarm_band, mathieu or 0.0)
     if mathieu == 0.0:
         notes.append(f"h = {h:g} <= 4 D = {4 * damping:.3f}: no parametric growth in regular waves")
-    sector = math.radians(values["resonance.parametric_sector_deg"])
+    sector = config.parametric_sector_rad
     applies = mu_rad is None or abs(math.cos(mu_rad)) >= math.cos(sector) - 1e-12
     if mu_rad is None:
         notes.append("wave direction unknown: parametric roll assumed possible")
-    length = values["ship.length_m"]
+    length = ship_length_m
     ratio_l = wavelength_m / length if wavelength_m is not None and length > 0.0 else None
     off_length = ratio_l is not None and not (
-        values["resonance.wavelength_ratio_min"] <= ratio_l <= values["resonance.wavelength_ratio_max"])
+        config.wavelength_ratio_min <= ratio_l <= config.wavelength_ratio_max)
     if not usable:
         if natural_period_s is None:
             notes.append("no natural period")
@@ -195,17 +125,17 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
     tuning = encounter_period_s / natural_period_s  # inf when Te is infinite
     sync_distance = abs(tuning - 1.0)
     principal_distance = abs(2.0 * tuning - 1.0)
-    widened = 1.0 + values["resonance.hysteresis"]
+    widened = 1.0 + config.hysteresis
     levels = []
     for widen in (1.0, widened):
-        sync = _band_level(sync_distance, values["resonance.synchronous_warn_band"],
-                           values["resonance.synchronous_alarm_band"], widen, margin)
+        sync = _band_level(sync_distance, config.synchronous_warn_band,
+                           config.synchronous_alarm_band, widen, margin)
         para = OK
         if applies:
-            para = max(_band_level(principal_distance, values["resonance.parametric_warn_band"],
+            para = max(_band_level(principal_distance, config.parametric_warn_band,
                                    principal_alarm, widen, margin),
-                       _band_level(sync_distance, values["resonance.second_zone_warn_band"],
-                                   values["resonance.second_zone_alarm_band"], widen, margin))
+                       _band_level(sync_distance, config.second_zone_warn_band,
+                                   config.second_zone_alarm_band, widen, margin))
             if off_length:
                 para = min(para, WARN)
         levels.append((sync, para))
@@ -276,8 +206,8 @@ class RiskTracker:
     serves a towing-tank model and a full-scale ship.
     """
 
-    def __init__(self, values: dict):
-        self.hold_periods = values["resonance.hold_periods"]
+    def __init__(self, config: ResonanceConfig):
+        self.hold_periods = config.hold_periods
         self.latches = {"synchronous_risk": LevelLatch(), "parametric_risk": LevelLatch()}
         self._hold_s = 0.0
 
