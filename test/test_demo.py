@@ -7,6 +7,8 @@ import pytest
 
 from roll_monitor.cli import demo
 from roll_monitor.cli.demo import ConsoleView, Status
+from roll_monitor.core.alerts import AlertKind, alert_values
+from roll_monitor.core.results import OK, WARN
 
 # Harbour rolling-period test of a 60 m coaster (IMO A.749(18) Annex 1): B 11 m, d 4 m, L 60 m,
 # GM 1.27 m. T0 = 2 C B / sqrt(GM) with C = 0.373 + 0.023 B/d - 0.043 L/100 = 0.41045.
@@ -20,8 +22,11 @@ def _stability(t0="22.46", source="prior", level=0):
                   {"natural_period_s": t0, "period_source": source, "gm_m": "2.03"})
 
 
-def _resonance(level, message, te="11.187"):
-    return Status("resonance", level, message, {"encounter_period_s": te, "natural_period_s": "22.46"})
+def _resonance(level, message, te="11.187", alert=None):
+    values = {"encounter_period_s": te, "natural_period_s": "22.46"}
+    if alert is not None:
+        values.update(alert_values(AlertKind.PARAMETRIC_ONSET, 2, alert))
+    return Status("resonance", level, message, values)
 
 
 def _advisory(level, heading="5", speed="8"):
@@ -42,9 +47,9 @@ def test_view_prints_level_changes_and_new_events_once_not_the_stream():
     # Same levels, new digits in the messages: nothing to say.
     assert view.update(1.0, [_stability("22.47"), _resonance(2, "parametric ERROR: Te 11.20 s")]) == []
     onset = "parametric ERROR: Te 11.19 s; parametric_onset: amplitude 1.1 deg growing x1.19 per cycle"
-    lines = view.update(83.0, [_resonance(2, onset)])
+    lines = view.update(83.0, [_resonance(2, onset, alert="amplitude 1.1 deg growing x1.19 per cycle")])
     assert lines[0] == "t=   83.0 s  ERROR  resonance  parametric_onset: amplitude 1.1 deg growing x1.19 per cycle"
-    assert view.update(84.0, [_resonance(2, onset)]) == []  # the held event is not repeated
+    assert view.update(84.0, [_resonance(2, onset, alert="amplitude 1.1 deg growing x1.19 per cycle")]) == []  # held
     assert view.update(85.0, [_stability("22.46", "decay")])[0].endswith("T0 22.46 s, GM 2.03 m")  # T0 now measured
     assert view.update(86.0, [_advisory(2, "0", "6")])[-1].endswith("advice: heading 000 deg at 6.0 kn")
     assert view.update(100.0, [_resonance(0, "parametric OK")])[0].split()[3:5] == ["OK", "resonance"]
@@ -62,10 +67,13 @@ def test_view_heartbeat_every_60_s_of_voyage_when_nothing_changes():
     assert "(no change)" in ticks[60][0]
 
 
-def test_events_in_splits_kind_segments_and_ignores_level_words():
+def test_events_in_reads_the_alert_keys_not_the_message_text():
+    values = {"natural_period_s": "8.01", **alert_values(AlertKind.ROLL_LIMIT, WARN, "roll amplitude 15.9 deg"),
+              **alert_values(AlertKind.INPUT, WARN, "gap of 1.6 s")}
     message = "synchronous OK, parametric ERROR: Te 11.2 s; roll_limit: roll amplitude 15.9 deg; input: gap of 1.6 s"
-    assert demo.events_in(message) == ["roll_limit: roll amplitude 15.9 deg", "input: gap of 1.6 s"]
-    assert demo.events_in("T0 8.01 s, D 0.030 at 2.9 deg") == []
+    assert demo.events_in(Status("roll", WARN, message, values)) == [
+        "roll_limit: roll amplitude 15.9 deg", "input: gap of 1.6 s"]
+    assert demo.events_in(Status("roll", OK, "low_gm: looks like an alert but is only text", {})) == []
 
 
 def test_advice_text():

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from rollsim import linear_decay
+from roll_monitor.core.alerts import AlertKind
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
 from roll_monitor.core.monitor import REANCHOR_AFTER, RollMonitor
@@ -38,14 +39,14 @@ def test_a_clock_reset_neither_freezes_the_risk_level_nor_makes_new_inputs_stale
     engine = RollMonitor(SHIP)
     calm_roll(engine, 1000.0, 5.0)
     waves(engine, 1005.0, 12.8)  # Te = T0/2: principal parametric zone
-    assert engine.snapshot().risk_levels["parametric_risk"] == ERROR
+    assert engine.snapshot().alert_levels[AlertKind.PARAMETRIC_RISK] == ERROR
     calm_roll(engine, 10.0, (REANCHOR_AFTER + 5) / 10.0)  # the clock restarts at 10 s
     for t in np.arange(20.0, 400.0, 1.0):  # 6 s waves: Te/T0 = 0.23, no risk; hold 3 T0 = 77 s
         calm_roll(engine, float(t), 1.0)
         waves(engine, float(t) + 0.95, 6.0)
     snap = engine.snapshot()
     assert snap.encounter_period_s == pytest.approx(6.0) and snap.encounter_source == "waves"
-    assert snap.risk_levels["parametric_risk"] == OK
+    assert snap.alert_levels[AlertKind.PARAMETRIC_RISK] == OK
 
 
 def decay(engine, start_s, natural_period_s, cycles=14, rate_hz=20.0):

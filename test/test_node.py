@@ -34,7 +34,8 @@ from roll_monitor.core import config as params
 from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
 from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.node import LATCHED, RollMonitorNode
-from roll_monitor.core.results import ERROR, OK, WARN, Event, InputHealth
+from roll_monitor.core.alerts import Alert, AlertKind, alerts_in
+from roll_monitor.core.results import ERROR, OK, WARN, InputHealth
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "roll_monitor.yaml"
@@ -491,26 +492,29 @@ def test_imu_without_orientation_falls_back_to_gyro_and_gravity(ros):
 
 
 def test_latched_levels_raise_their_status_with_the_reason():
-    """snap.risk_levels drives the statuses; the latest event of each key says why, and a
-    one-off input notice counts only for node.event_hold_s."""
+    """snap.alert_levels drives the statuses; the latest alert of each kind says why (in the
+    message and as alert_<kind> KeyValues), and a one-off input notice counts only for node.event_hold_s."""
     parts = {name: ros_convert.Part(name, OK, "fine", {}) for name in ("stability", "roll", "resonance", "inputs")}
-    events = [Event(1.0, "low_gm", WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
-              Event(1.0, "input", WARN, "encounter period from waves 9.0 s and from pitch 5.0 s disagree",
-                    {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0}),
-              Event(2.0, "input", WARN, "gap of 3.000 s in the IMU samples", {})]
-    assert [ros_convert.latch_key(e) for e in events] == ["low_gm", "encounter_check", None]
-    messages = {"low_gm": events[0].message, "encounter_check": events[1].message}
-    levels = {"low_gm": WARN, "gm_loss": OK, "roll_limit": ERROR, "synchronous_risk": ERROR,
-              "parametric_onset": OK, "encounter_check": WARN}
+    alerts = [Alert(1.0, AlertKind.LOW_GM, WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
+              Alert(1.0, AlertKind.ENCOUNTER_CHECK, WARN, "encounter period from waves 9.0 s and from pitch 5.0 s "
+                    "disagree", {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0}),
+              Alert(2.0, AlertKind.INPUT, WARN, "gap of 3.000 s in the IMU samples", {})]
+    assert [a.kind.latched for a in alerts] == [True, True, False]
+    messages = {AlertKind.LOW_GM: alerts[0].message, AlertKind.ENCOUNTER_CHECK: alerts[1].message}
+    levels = {AlertKind.LOW_GM: WARN, AlertKind.GM_LOSS: OK, AlertKind.ROLL_LIMIT: ERROR,
+              AlertKind.SYNCHRONOUS_RISK: ERROR, AlertKind.PARAMETRIC_ONSET: OK, AlertKind.ENCOUNTER_CHECK: WARN}
     ros_convert.apply_levels(parts, levels, messages)
-    assert (parts["stability"].level, parts["stability"].message) == (WARN, "low_gm: " + events[0].message)
+    assert (parts["stability"].level, parts["stability"].message) == (WARN, "low_gm: " + alerts[0].message)
+    assert alerts_in(parts["stability"].values) == {AlertKind.LOW_GM: ("WARN", alerts[0].message)}
     assert (parts["roll"].level, parts["roll"].message) == (ERROR, "roll_limit: ERROR")  # no message kept
     assert parts["resonance"].level == OK  # the risk kinds are resonance_part's own
     assert parts["inputs"].level == WARN and "disagree" in parts["inputs"].message
-    notices = {"input": (100.0, events[2])}
+    assert alerts_in(parts["inputs"].values) == {AlertKind.ENCOUNTER_CHECK: ("WARN", alerts[1].message)}
+    notices = {AlertKind.INPUT: (100.0, alerts[2])}
     held = ros_convert.Part("inputs", OK, "all inputs fresh", {})
     ros_convert.apply_notices(held, notices, now_s=160.0, hold_s=60.0)
     assert held.level == WARN and "gap of 3.000 s" in held.message
+    assert alerts_in(held.values) == {AlertKind.INPUT: ("WARN", alerts[2].message)}
     gone = ros_convert.Part("inputs", OK, "all inputs fresh", {})
     ros_convert.apply_notices(gone, notices, now_s=160.5, hold_s=60.0)
     assert gone.level == OK

@@ -8,7 +8,8 @@ from dataclasses import replace
 
 from roll_monitor.core.config import ResonanceConfig, ShipConfig
 from roll_monitor.core.estimation.stability import prior_natural_period
-from roll_monitor.core.risk.resonance import LevelLatch, RiskTracker, assess, magnification, mathieu_half_width
+from roll_monitor.core.alerts import LevelLatch
+from roll_monitor.core.risk.resonance import RiskTracker, assess, magnification, mathieu_half_width
 from roll_monitor.core.results import ERROR, OK, WARN
 
 V = ResonanceConfig()

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import bisect
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -25,6 +24,7 @@ from pathlib import Path
 from roll_monitor.io import bag
 from roll_monitor.core import config as params
 from roll_monitor.ros.node_config import NODE_SPECS
+from roll_monitor.core.alerts import alerts_in
 from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
 from roll_monitor.cli import positive_float, run_subcommand
 
@@ -40,8 +40,6 @@ HEARTBEAT_S = 60.0  # voyage seconds between two lines of the key numbers when n
 START_TIMEOUT_S = 20.0
 STOP_TIMEOUT_S = 10.0
 EXIT_OK, EXIT_FAILED, EXIT_BAD_ARGUMENTS, EXIT_INTERRUPTED = 0, 1, 2, 130
-# "kind: text" segments of a status message (ros_convert.apply_levels and apply_notices write events so).
-EVENT_SEGMENT = re.compile(r"(?:^|; )([a-z][a-z0-9_]*): ")
 
 
 # -- the console view (pure: plain statuses in, text lines out) -----------------------------
@@ -56,11 +54,9 @@ class Status:
     values: dict
 
 
-def events_in(message: str) -> list[str]:
-    """The "kind: text" event segments of a status message, each up to the next "; "."""
-    starts = [m.start(1) for m in EVENT_SEGMENT.finditer(message)]
-    ends = [message.find("; ", s) for s in starts]
-    return [message[s:e if e >= 0 else None] for s, e in zip(starts, ends)]
+def events_in(status: Status) -> list[str]:
+    """The alerts a status names in its KeyValues (core.alerts.alert_values), as "kind: message"."""
+    return [f"{kind.value}: {message}" for kind, (_, message) in alerts_in(status.values).items()]
 
 
 def _number(values: dict, key: str) -> float | None:
@@ -109,7 +105,7 @@ def format_line(t_s: float, status: Status, detail: str | None = None) -> str:
 @dataclass
 class ConsoleView:
     """Turns the 1 Hz stream of statuses into the lines worth a reader's attention: a status
-    whose level changed, a new event ("kind: text" in a message), T0 or the advice changing
+    whose level changed, a new alert (an `alert_<kind>` KeyValue), T0 or the advice changing
     its source or value; and, when nothing happened for HEARTBEAT_S of voyage, the key numbers."""
 
     heartbeat_s: float = HEARTBEAT_S
@@ -123,7 +119,7 @@ class ConsoleView:
         for status in statuses:
             before = self.latest.get(status.name)
             self.latest[status.name] = status
-            news = [e for e in events_in(status.message) if (status.name, e) not in self.seen_events]
+            news = [e for e in events_in(status) if (status.name, e) not in self.seen_events]
             self.seen_events.update((status.name, e) for e in news)
             changed = before is None or before.level != status.level or self._notable(before, status)
             if not (changed or news):

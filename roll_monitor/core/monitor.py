@@ -25,7 +25,8 @@ from roll_monitor.core.estimation.attitude import NORMALISED, REJECTED, GyroRoll
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.decay import DecayResult, analyse, decay_points, fit_half_period
 from roll_monitor.core.estimation.randomdec import RandomDecrement
-from roll_monitor.core.results import ERROR, OK, WARN, Damping, Event, InputHealth, Snapshot
+from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
+from roll_monitor.core.results import ERROR, OK, WARN, Damping, InputHealth, Snapshot
 from roll_monitor.core.estimation.stability import RollingCoefficient
 
 # A half cycle continues a free-decay run when its amplitude has not grown (beyond noise)
@@ -62,7 +63,8 @@ class RollMonitor:
         self.history: list[HistoryPoint] | None = [] if keep_history else None
         self.parameters = params_module.validate(parameters or {})
         self._health = asdict(InputHealth())  # mutable counters; snapshots get a frozen copy
-        self.events: list[Event] = []
+        self.events: list[Alert] = []
+        self._alerts = AlertLatches()  # every latched kind's level, shared by the risk checks
         self._last_t = None
         self._backwards = 0  # consecutive samples stamped before the last one
         self._roll = self._pitch = self._yaw = None
@@ -77,7 +79,6 @@ class RollMonitor:
         self._estimate_source = "none"
         self._t0_reference = None  # first measured T0: the baseline for gm_loss
         self._calibrated_from = None  # (T0, σT0) that C was calibrated from
-        self._levels: dict[str, int] = {}
         self._since_rd = 0
         self._apply_parameters()
 
@@ -100,15 +101,12 @@ class RollMonitor:
         self._coefficient = RollingCoefficient(c.ship)
         if self._calibrated_from is not None:  # C is calibrated once, from the first measured T0
             self._coefficient.calibrate(*self._calibrated_from)
-        levels = getattr(self, "_risk_tracker", None)
-        self._risk_tracker = resonance.RiskTracker(c.resonance)
-        if levels is not None:  # keep the latched levels across a parameter change
-            self._risk_tracker.latches = levels.latches
+        self._risk_tracker = resonance.RiskTracker(c.resonance, self._alerts)  # the latched levels stay
         if hasattr(self, "_onset"):  # new settings, same history
             self._onset.configure(c.onset)
             self._coupling.configure(c.onset)
         else:
-            self._onset, self._coupling = onset.OnsetDetector(c.onset), onset.CouplingWindow(c.onset)
+            self._onset, self._coupling = onset.OnsetDetector(c.onset, self._alerts), onset.CouplingWindow(c.onset)
         self._advisory_settings = advisory.Settings(c.advisory, c.resonance, c.ship)
 
     @property
@@ -148,7 +146,7 @@ class RollMonitor:
         estimates and the latched levels."""
         self._last_t = self._now = None
         self._inputs.clear()
-        self._risk_tracker.restart_clock()
+        self._alerts.restart_clock()
         self._coupling.clear()
         self._gyro_filter.reset()
 
@@ -377,7 +375,7 @@ class RollMonitor:
         self._estimate, self._estimate_source = result, source
         if self._coefficient.calibrate(result.natural_period_s, result.natural_period_std_s):
             self._calibrated_from = (result.natural_period_s, result.natural_period_std_s)
-            self._raise(t, "input", OK, f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
+            self._raise(t, AlertKind.INPUT, OK, f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
                         f"from GM_ref {self.config.ship.gm_reference_m:.2f} m", {})
         if self._t0_reference is None:
             self._t0_reference = result.natural_period_s
@@ -422,10 +420,10 @@ class RollMonitor:
             te = encounter.encounter(period, speed, mu).period_s
             if te_pitch is not None:
                 disagree = encounter.encounter_periods_disagree(te, te_pitch, self.config.resonance.encounter_tolerance)
-                self._latch(self._last_t or 0.0, "encounter_check", WARN if disagree else OK,
+                self._latch(self._last_t or 0.0, AlertKind.ENCOUNTER_CHECK, WARN if disagree else OK,
                             f"encounter period from waves {te:.1f} s and from pitch {te_pitch:.1f} s "
                             + ("disagree: check the wave input" if disagree else "agree again"),
-                            {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch}, kind="input")
+                            {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch})
             return te, "waves", mu
         if te_pitch is not None:
             return te_pitch, "pitch", mu
@@ -471,16 +469,17 @@ class RollMonitor:
             self._input_event(self._last_t, f"{count} {message}")
 
     def _input_event(self, t, message):
-        self.events.append(Event(float(t) if t is not None and math.isfinite(t) else 0.0, "input", WARN, message, {}))
+        self.events.append(Alert(float(t) if t is not None and math.isfinite(t) else 0.0, AlertKind.INPUT, WARN,
+                                 message, {}))
 
     def _raise(self, t, kind, level, message, inputs):
-        self.events.append(Event(float(t), kind, level, message, inputs))
+        self.events.append(Alert(float(t), kind, level, message, inputs))
 
-    def _latch(self, t, key, level, message, inputs, kind=None):
-        """Raise an event only when the level of `key` changes."""
-        if self._levels.get(key, OK) != level:
-            self._levels[key] = level
-            self._raise(t, kind or key, level, message, inputs)
+    def _latch(self, t, kind: AlertKind, level, message, inputs):
+        """Raise an alert when the latched level of `kind` changes (no hold: it follows `level`)."""
+        alert = self._alerts.update(kind, float(t), level, lambda _: (message, inputs))
+        if alert is not None:
+            self.events.append(alert)
 
     def _evaluate(self, t):
         """Checks that run on every roll and pitch half cycle and after input changes."""
@@ -491,20 +490,20 @@ class RollMonitor:
         stability = self._stability()
         if stability.gm_m is not None:
             low = stability.gm_m < ship.gm_minimum_m
-            self._latch(t, "low_gm", WARN if low else OK,
+            self._latch(t, AlertKind.LOW_GM, WARN if low else OK,
                         f"GM {stability.gm_m:.2f} m {'below' if low else 'back above'} the minimum "
                         f"{ship.gm_minimum_m:.2f} m", {"gm_m": stability.gm_m, "natural_period_s": snap_t0})
         if self._t0_reference and self._estimate_source != "prior":
             rise = snap_t0 / self._t0_reference - 1.0
             lost = rise > GM_LOSS_RISE
-            self._latch(t, "gm_loss", WARN if lost else OK,
+            self._latch(t, AlertKind.GM_LOSS, WARN if lost else OK,
                         f"natural period {snap_t0:.2f} s is {100 * rise:+.0f} % on {self._t0_reference:.2f} s: "
                         + ("GM lost (shifted cargo, water on deck, icing?)" if lost else "back to normal"),
                         {"natural_period_s": snap_t0, "reference_period_s": self._t0_reference})
         if self._roll_cycles:
             amplitude = math.degrees(self._roll_cycles[-1].amplitude)
             level = ERROR if amplitude >= limits.roll_alarm_deg else WARN if amplitude >= limits.roll_warn_deg else OK
-            self._latch(t, "roll_limit", level, f"roll amplitude {amplitude:.1f} deg", {"roll_amplitude_deg": amplitude})
+            self._latch(t, AlertKind.ROLL_LIMIT, level, f"roll amplitude {amplitude:.1f} deg", {"roll_amplitude_deg": amplitude})
 
     def _stability(self):
         """GM from the measured T0; none from the prior T0, which would only echo ship.gm_reference_m."""
@@ -520,7 +519,7 @@ class RollMonitor:
         return None, None, "none"
 
     # --- outputs ---------------------------------------------------------------
-    def pop_events(self) -> list[Event]:
+    def pop_events(self) -> list[Alert]:
         self._evaluate_inputs_changed()
         events, self.events = self.events, []
         return events
@@ -552,8 +551,7 @@ class RollMonitor:
             encounter_source=te_source,
             wave_periods_from_pitch_s=self._wave_periods_from_pitch(),
             risk=risk,
-            risk_levels={**self._levels, **self._risk_tracker.levels,
-                         "parametric_onset": ERROR if self._onset.active else OK},
+            alert_levels=self._alerts.levels,
             advisory=self._advice(risk),
             health=self.health,
         )

@@ -29,17 +29,6 @@ class Stability:
     coefficient_source: str  # "given", "calibrated", "formula" or "none"
 
 
-@dataclass(frozen=True)
-class Event:
-    """A warning as analyze and the node report it, with the inputs that triggered it."""
-
-    time_s: float
-    kind: str  # synchronous_risk, parametric_risk, parametric_onset, low_gm, gm_loss, roll_limit, input
-    level: int  # OK=0, WARN=1, ERROR=2 (the DiagnosticStatus byte values)
-    message: str
-    inputs: dict = field(default_factory=dict)
-
-
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 
@@ -85,6 +74,6 @@ class Snapshot:
     encounter_source: str = "none"  # "waves", "pitch" or "none"
     wave_periods_from_pitch_s: tuple = ()  # every Tw consistent with the pitch Te, speed and wave direction
     risk: object | None = None  # resonance.RiskAssessment (instantaneous)
-    risk_levels: dict = field(default_factory=dict)  # current latched level of every event kind
+    alert_levels: dict = field(default_factory=dict)  # AlertKind -> its latched level (alerts.AlertLatches)
     advisory: object | None = None  # advisory.Advice when speed, heading and waves are known
     health: InputHealth = field(default_factory=InputHealth)

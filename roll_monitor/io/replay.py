@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 from roll_monitor.io import bag
 from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
 from roll_monitor.core.monitor import RollMonitor
-from roll_monitor.core.results import LEVEL_NAMES, Event, Snapshot
+from roll_monitor.core.alerts import Alert
+from roll_monitor.core.results import LEVEL_NAMES, Snapshot
 
 
 @dataclass
@@ -18,7 +19,7 @@ class Replay:
     """What one replay produced: the final snapshot, every event, and what went wrong."""
 
     snapshot: Snapshot
-    events: list[Event]
+    events: list[Alert]
     start_s: float | None
     end_s: float | None
     imu_messages: int
@@ -76,7 +77,7 @@ def replay(paths, parameters: dict, topics: dict | None = None, progress=None, e
     """
     engine = engine or RollMonitor(parameters)
     problems: list[str] = []
-    events: list[Event] = []
+    events: list[Alert] = []
     voyage = _Voyage()
     for path in paths:
         counter = _Progress(path, topics, progress_records)
@@ -161,7 +162,7 @@ def to_json(result: Replay) -> dict:
         },
         "problems": result.problems,
         "events": [
-            {"time_s": round(e.time_s - start, 3), "kind": e.kind, "level": LEVEL_NAMES.get(e.level, str(e.level)),
+            {"time_s": round(e.time_s - start, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
              "message": e.message, "inputs": _json_inputs(e.inputs)}
             for e in result.events
         ],

@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from roll_monitor.core.alerts import AlertKind  # noqa: E402
 from roll_monitor.core.config import ResonanceConfig  # noqa: E402
 from roll_monitor.core.estimation.attitude import gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy  # noqa: E402
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN  # noqa: E402
@@ -34,8 +35,9 @@ LEVEL_COLOURS = {OK: "#2ca02c", WARN: "#ff9f1c", ERROR: "#d62728"}
 SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#7f7f7f", "none": "#bbbbbb"}
 SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement", "prior": "prior from C, GM_ref",
                  "none": "none"}
-KIND_MARKERS = {"synchronous_risk": "s", "parametric_risk": "D", "parametric_onset": "*", "roll_limit": "^",
-                "low_gm": "v", "gm_loss": "v", "input": "x"}
+KIND_MARKERS = {AlertKind.SYNCHRONOUS_RISK: "s", AlertKind.PARAMETRIC_RISK: "D", AlertKind.PARAMETRIC_ONSET: "*",
+                AlertKind.ROLL_LIMIT: "^", AlertKind.LOW_GM: "v", AlertKind.GM_LOSS: "v",
+                AlertKind.ENCOUNTER_CHECK: "x", AlertKind.INPUT: "x"}
 MAX_PLOT_POINTS = 40000  # longer roll traces are drawn as a min/max envelope per bucket
 MAX_LISTED_EVENTS = 14
 
@@ -43,7 +45,7 @@ MAX_LISTED_EVENTS = 14
 @dataclass(frozen=True)
 class ReportEvent:
     time_s: float  # from the bag start
-    kind: str
+    kind: AlertKind
     level: int
     message: str
     roll_amplitude_deg: float | None  # amplitude of the last half cycle completed by then
@@ -235,7 +237,7 @@ def _time_scale(duration_s: float):
 
 def _shown(events):
     """Events drawn and listed: all but the OK notes on inputs (e.g. "C calibrated")."""
-    return [e for e in events if not (e.kind == "input" and e.level == OK)]
+    return [e for e in events if not (e.kind is AlertKind.INPUT and e.level == OK)]
 
 
 def _event_lines(ax, events, scale):
@@ -328,7 +330,7 @@ def _tuning_panel(ax, data, scale):
     kinds = {}
     for event in _shown(data.events):
         ax.plot(event.time_s / scale, 0.92 * top, KIND_MARKERS.get(event.kind, "o"),
-                color=LEVEL_COLOURS.get(event.level, "k"), ms=10 if event.kind == "parametric_onset" else 7,
+                color=LEVEL_COLOURS.get(event.level, "k"), ms=10 if event.kind is AlertKind.PARAMETRIC_ONSET else 7,
                 mec="k", mew=0.5, zorder=6, clip_on=False)
         kinds.setdefault(event.kind, KIND_MARKERS.get(event.kind, "o"))
     handles += [Line2D([], [], ls="", marker=m, color="#999999", mec="k", label=f"event {k}")

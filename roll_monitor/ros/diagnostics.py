@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
+from roll_monitor.core.alerts import AlertKind, alert_values
 from roll_monitor.core.inputs import provided, speed_from_twist
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.core.risk.resonance import risk_inputs
@@ -26,11 +27,11 @@ PREFIX = "roll_monitor: "
 LEVEL_BYTES = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
                ERROR: DiagnosticStatus.ERROR, STALE: DiagnosticStatus.STALE}
 
-# Snapshot.risk_levels: the resonance status shows the risk kinds itself; the other latched
+# Snapshot.alert_levels: the resonance status shows the risk kinds itself; the other latched
 # levels raise the status named here.
-RISK_KINDS = ("synchronous_risk", "parametric_risk")
-LEVEL_PARTS = {"parametric_onset": "resonance", "low_gm": "stability", "gm_loss": "stability",
-               "roll_limit": "roll", "encounter_check": "inputs"}
+RISK_KINDS = (AlertKind.SYNCHRONOUS_RISK, AlertKind.PARAMETRIC_RISK)
+LEVEL_PARTS = {AlertKind.PARAMETRIC_ONSET: "resonance", AlertKind.LOW_GM: "stability", AlertKind.GM_LOSS: "stability",
+               AlertKind.ROLL_LIMIT: "roll", AlertKind.ENCOUNTER_CHECK: "inputs"}
 
 
 def stamp_s(stamp) -> float:
@@ -142,19 +143,19 @@ def roll_part(snap) -> Part:
 
 
 def resonance_part(snap) -> Part:
-    """Encounter period Te, tuning T0/Te (DESIGN's Lambda: ~1 synchronous, ~2 parametric) and the
-    engine's latched synchronous/parametric levels (snap.risk_levels; hysteresis applied there)."""
+    """Encounter period Te, tuning T0/Te (~1 synchronous, ~2 parametric) and the engine's
+    latched synchronous/parametric levels (snap.alert_levels; hysteresis applied there)."""
     risk = snap.risk
     tuning = None
     if snap.natural_period_s and snap.encounter_period_s:
         tuning = snap.natural_period_s / snap.encounter_period_s  # 0 when Te is infinite
-    latched = snap.risk_levels or {}
+    latched = snap.alert_levels or {}
     levels = {kind: int(latched.get(kind, OK)) for kind in RISK_KINDS}
     values = {"encounter_period_s": snap.encounter_period_s, "encounter_source": snap.encounter_source,
               "natural_period_s": snap.natural_period_s, "tuning_ratio": tuning,
               "wave_periods_from_pitch_s": " ".join(f"{tw:.2f}" for tw in snap.wave_periods_from_pitch_s) or None}
     values.update({f"{kind}_level": LEVEL_NAMES[int(latched.get(kind, OK))]
-                   for kind in (*RISK_KINDS, "parametric_onset")})
+                   for kind in (*RISK_KINDS, AlertKind.PARAMETRIC_ONSET)})
     if risk is None:
         return Part("resonance", STALE, "no risk assessment", values)
     values.update({"magnification": risk.magnification, **risk_inputs(risk)})
@@ -288,28 +289,22 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     return part
 
 
-def latch_key(event) -> str | None:
-    """The Snapshot.risk_levels key whose level `event` announces, None for a one-off notice.
-
-    The engine raises every latched kind on each level change; its encounter_check latch
-    (Te from waves vs Te from pitch) comes as kind "input" carrying both periods.
-    """
-    if event.kind != "input":
-        return event.kind
-    return "encounter_check" if "encounter_period_waves_s" in (event.inputs or {}) else None
+def _raise_alert(part: Part, kind: AlertKind, level: int, message: str) -> None:
+    part.raise_to(level, f"{kind.value}: {message}")
+    part.values.update(alert_values(kind, level, message))
 
 
 def apply_levels(parts: dict[str, Part], levels: dict, messages: dict) -> None:
-    """Raise each status to the engine's latched levels (snap.risk_levels) other than the risk
-    kinds; `messages` holds the latest event message per key, which says why."""
-    for key, level in (levels or {}).items():
-        part = parts.get(LEVEL_PARTS.get(key, "inputs")) if key not in RISK_KINDS else None
+    """Raise each status to the engine's latched levels (snap.alert_levels) other than the risk
+    kinds; `messages` holds the latest alert message per kind, which says why."""
+    for kind, level in (levels or {}).items():
+        part = parts.get(LEVEL_PARTS.get(kind, "inputs")) if kind not in RISK_KINDS else None
         if part is not None and level > OK:
-            part.raise_to(int(level), f"{key}: {messages.get(key, LEVEL_NAMES[int(level)])}")
+            _raise_alert(part, AlertKind(kind), int(level), messages.get(kind, LEVEL_NAMES[int(level)]))
 
 
 def apply_notices(part: Part, notices: dict, now_s: float, hold_s: float) -> None:
-    """One-off engine notices (kind -> (receipt time, latest Event)) count for `hold_s`."""
-    for kind, (received_s, event) in notices.items():
+    """One-off engine notices (kind -> (receipt time, latest Alert)) count for `hold_s`."""
+    for kind, (received_s, alert) in notices.items():
         if now_s - received_s <= hold_s:
-            part.raise_to(int(event.level), f"{kind}: {event.message}")
+            _raise_alert(part, AlertKind(kind), int(alert.level), alert.message)

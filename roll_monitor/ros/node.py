@@ -87,8 +87,8 @@ class RollMonitorNode(Node):
         self.callback_errors = 0
         self.imu_queue_full = 0
         self._reported = {}  # rejected_* counters, callback_errors and imu_queue_full at the last status
-        self._messages = {}  # risk_levels key -> message of its latest level change
-        self._notices = {}  # kind -> (receipt time, latest one-off Event)
+        self._messages = {}  # latched AlertKind -> message of its latest level change
+        self._notices = {}  # one-off AlertKind -> (receipt time, latest Alert)
         self._frame_id = ""
         self._imu_stamp_lag_s = None
         self._last_stamp_s = 0.0  # latest header stamp (IMU or speed)
@@ -259,7 +259,7 @@ class RollMonitorNode(Node):
                                     self._reported, node_counts, self._imu_stamp_lag_s,
                                     self._mismatched_publishers()))}
         self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
-        ros_convert.apply_levels(parts, snap.risk_levels, self._messages)
+        ros_convert.apply_levels(parts, snap.alert_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
         self._log_inputs_change(parts["inputs"])
 
@@ -276,13 +276,12 @@ class RollMonitorNode(Node):
                 self._estimates[name].publish(Float64(data=float(value)))
 
     def _log_events(self, events, now: float) -> None:
-        for event in events:
-            key = ros_convert.latch_key(event)
-            if key is None:
-                self._notices[event.kind] = (now, event)
+        for alert in events:
+            if alert.kind.latched:
+                self._messages[alert.kind] = alert.message
             else:
-                self._messages[key] = event.message
-            self._log(event.level, f"{event.kind}: {event.message}")
+                self._notices[alert.kind] = (now, alert)
+            self._log(alert.level, f"{alert.kind.value}: {alert.message}")
 
     def _log(self, level: int, line: str) -> None:
         # One call site per severity: rclpy refuses a severity change at the same call site.

@@ -27,7 +27,7 @@ The detector fires `parametric_onset` when, over the last N half-cycles
 
 Synchronous build-up (Tr ~ Te) fails 1; irregular roll fails 1 (its periods scatter), 2 (its
 envelope does not grow steadily) or, when pitch is given, 5. After firing it re-arms when the
-amplitude over the window has stopped growing (growth per cycle < 1), emitting an OK event.
+amplitude over the window has stopped growing (growth per cycle < 1), emitting an OK alert.
 """
 from __future__ import annotations
 
@@ -37,14 +37,20 @@ from collections import deque
 import numpy as np
 
 from roll_monitor.core.config import OnsetConfig
-from roll_monitor.core.results import ERROR, OK, Event
+from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
+from roll_monitor.core.results import ERROR, OK
 
 class OnsetDetector:
-    """Feed `update()` once per roll half-cycle; it returns an Event when onset starts or ends."""
+    """Feed `update()` once per roll half-cycle; it returns an Alert when onset starts or ends.
 
-    def __init__(self, config: OnsetConfig):
+    The level goes through the PARAMETRIC_ONSET latch of `latches` (the engine's, or its own):
+    ERROR when every condition above holds; it holds while the amplitude still grows
+    (growth per cycle >= 1) and clears at once when it stops growing.
+    """
+
+    def __init__(self, config: OnsetConfig, latches: AlertLatches | None = None):
         self.half_cycles = deque()
-        self.active = False
+        self.latches = latches if latches is not None else AlertLatches()
         self.rejected = 0
         self.configure(config)
 
@@ -57,9 +63,13 @@ class OnsetDetector:
         self.min_coupling = config.onset_min_coupling
         self.half_cycles = deque(self.half_cycles, maxlen=self.window)
 
+    @property
+    def active(self) -> bool:
+        return self.latches.level(AlertKind.PARAMETRIC_ONSET) > OK
+
     def update(self, time_s: float, amplitude_rad: float, half_period_s: float,
                encounter_period_s: float | None = None, encounter_source: str = "none",
-               pitch_amplitude_rad: float | None = None, coupling: float | None = None) -> Event | None:
+               pitch_amplitude_rad: float | None = None, coupling: float | None = None) -> Alert | None:
         """One half-cycle: its end time, amplitude about the mean, duration; Te and its source; optional
         pitch amplitude (reported) and roll^2-pitch coupling (`roll_pitch_coupling`, a gate when given)."""
         values = (time_s, amplitude_rad, half_period_s)
@@ -72,13 +82,6 @@ class OnsetDetector:
         amplitudes = [a for _, a, _ in self.half_cycles]
         halves = [p for _, _, p in self.half_cycles]
         growth = (amplitudes[-1] / amplitudes[0]) ** (2.0 / (self.window - 1))
-        if self.active:
-            if growth < 1.0:
-                self.active = False
-                return Event(time_s, "parametric_onset", OK, "roll amplitude no longer growing",
-                             self._inputs(amplitudes, halves, growth, encounter_period_s,
-                                          encounter_source, pitch_amplitude_rad, coupling))
-            return None
         te_known = encounter_period_s is not None and math.isfinite(encounter_period_s) and encounter_period_s > 0
         # full cycles (two successive half cycles) against 2 Te: in quartering seas the direct
         # excitation at Te makes the half cycles alternate long/short while the cycle stays 2 Te
@@ -86,17 +89,20 @@ class OnsetDetector:
         locked = te_known and all(abs(c / (2.0 * encounter_period_s) - 1.0) <= self.period_tolerance for c in cycles)
         steady = all(b > a for a, b in zip(amplitudes, amplitudes[2:]))
         coupled = coupling is None or coupling >= self.min_coupling
-        if locked and steady and coupled and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude:
-            self.active = True
+        onset = locked and steady and coupled and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude
+
+        def describe(level: int) -> tuple[str, dict]:
+            inputs = self._inputs(amplitudes, halves, growth, encounter_period_s, encounter_source,
+                                  pitch_amplitude_rad, coupling)
+            if level == OK:
+                return "roll amplitude no longer growing", inputs
             period = sum(halves) * 2.0 / len(halves)
-            return Event(
-                time_s, "parametric_onset", ERROR,
-                f"parametric roll starting: amplitude {math.degrees(amplitudes[-1]):.1f} deg growing "
-                f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / encounter_period_s:.2f} Te "
-                f"(Te {encounter_period_s:.1f} s from {encounter_source})",
-                self._inputs(amplitudes, halves, growth, encounter_period_s, encounter_source,
-                             pitch_amplitude_rad, coupling))
-        return None
+            return (f"parametric roll starting: amplitude {math.degrees(amplitudes[-1]):.1f} deg growing "
+                    f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / encounter_period_s:.2f} Te "
+                    f"(Te {encounter_period_s:.1f} s from {encounter_source})"), inputs
+
+        return self.latches.update(AlertKind.PARAMETRIC_ONSET, time_s, ERROR if onset else OK, describe,
+                                   hold_level=ERROR if growth >= 1.0 else OK)
 
     @staticmethod
     def _inputs(amplitudes, halves, growth, te, source, pitch_amplitude, coupling):

@@ -1,4 +1,4 @@
-"""Resonance risk bands (synchronous, parametric), and a generic level latch with hysteresis.
+"""Resonance risk bands (synchronous, parametric) and their latched levels.
 
 Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.md):
 
@@ -16,16 +16,18 @@ Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.m
 Circ.1228 gives no numerical band widths: the defaults below are this project's choices,
 each justified in its description. A level is raised when |ratio - 1| <= half-width, and
 lowered only once |ratio - 1| > half-width * (1 + `resonance.hysteresis`) has held for
-`resonance.hold_periods` natural periods (`LevelLatch`, fed with sample time stamps).
+`resonance.hold_periods` natural periods (roll_monitor.core.alerts.LevelLatch, on sample stamps).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 from roll_monitor.core.config import ResonanceConfig
 from roll_monitor.core.risk.encounter import circ1228_alpha_deg
-from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN, Event
+from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
+from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN
 
 
 def mathieu_half_width(damping: float | None, h: float) -> float | None:
@@ -150,86 +152,35 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
                           levels[1][1], tuple(notes))
 
 
-class LevelLatch:
-    """A level (OK/WARN/ERROR) with hysteresis and a minimum hold time, on sample time stamps.
-
-    `update(t, level, hold_level)`: `level` is the level with the entry thresholds, `hold_level`
-    (>= level) the level with the wider exit thresholds. The latch rises to `level` at once
-    (a warning is never delayed) and falls only when `hold_level` has stayed below the latched
-    level for `clear_hold_s`; it then falls to the highest `hold_level` seen meanwhile. Times that
-    are not finite or go backwards are ignored (counted in `rejected_times`). Never reads a clock.
-    """
-
-    def __init__(self, clear_hold_s: float = 0.0):
-        self.clear_hold_s = clear_hold_s
-        self.level = OK
-        self.rejected_times = 0
-        self._last_time = None
-        self._down_since = None
-        self._down_max = OK
-
-    def update(self, time_s: float, level: int, hold_level: int | None = None,
-               clear_hold_s: float | None = None) -> int | None:
-        """Feed one evaluation; return the new latched level when it changed, else None."""
-        if not math.isfinite(time_s) or (self._last_time is not None and time_s < self._last_time):
-            self.rejected_times += 1
-            return None
-        self._last_time = time_s
-        hold_level = level if hold_level is None else max(level, hold_level)
-        if level > self.level:
-            return self._set(level)
-        if hold_level >= self.level:
-            self._down_since = None
-            return None
-        if self._down_since is None:
-            self._down_since, self._down_max = time_s, hold_level
-        self._down_max = max(self._down_max, hold_level)
-        clear_hold = self.clear_hold_s if clear_hold_s is None else clear_hold_s
-        if time_s - self._down_since >= clear_hold:
-            return self._set(self._down_max)
-        return None
-
-    def _set(self, level: int) -> int:
-        self.level = level
-        self._down_since = None
-        return level
-
-    def restart_clock(self) -> None:
-        """The stamps restarted (clock reset): keep the level, forget the old times."""
-        self._last_time = self._down_since = None
-
-
 class RiskTracker:
-    """Latched synchronous_risk and parametric_risk levels; emits an Event on every change.
+    """Latched synchronous_risk and parametric_risk levels (`AlertLatches`); an Alert on every change.
 
     Clear hold = resonance.hold_periods * T0 (the assessment's T0), so the same setting
-    serves a towing-tank model and a full-scale ship.
+    serves a towing-tank model and a full-scale ship. `latches` are the engine's, shared with
+    its other alert kinds (a tracker of its own when not given).
     """
 
-    def __init__(self, config: ResonanceConfig):
+    def __init__(self, config: ResonanceConfig, latches: AlertLatches | None = None):
         self.hold_periods = config.hold_periods
-        self.latches = {"synchronous_risk": LevelLatch(), "parametric_risk": LevelLatch()}
+        self.latches = latches if latches is not None else AlertLatches()
         self._hold_s = 0.0
 
-    def update(self, time_s: float, risk: RiskAssessment) -> list[Event]:
+    def update(self, time_s: float, risk: RiskAssessment) -> list[Alert]:
         if risk.natural_period_s is not None and math.isfinite(risk.natural_period_s):
             self._hold_s = self.hold_periods * risk.natural_period_s
-        events = []
+        alerts = []
         for kind, level, hold in (
-                ("synchronous_risk", risk.synchronous_level, risk.synchronous_hold_level),
-                ("parametric_risk", risk.parametric_level, risk.parametric_hold_level)):
-            new = self.latches[kind].update(time_s, level, hold, clear_hold_s=self._hold_s)
-            if new is not None:
-                events.append(Event(time_s, kind, new, _message(kind, new, risk), risk_inputs(risk)))
-        return events
+                (AlertKind.SYNCHRONOUS_RISK, risk.synchronous_level, risk.synchronous_hold_level),
+                (AlertKind.PARAMETRIC_RISK, risk.parametric_level, risk.parametric_hold_level)):
+            alert = self.latches.update(kind, time_s, level, functools.partial(_describe, kind, risk),
+                                        hold, self._hold_s)
+            if alert is not None:
+                alerts.append(alert)
+        return alerts
 
     @property
-    def levels(self) -> dict[str, int]:
-        return {kind: latch.level for kind, latch in self.latches.items()}
-
-    def restart_clock(self) -> None:
-        for latch in self.latches.values():
-            latch.restart_clock()
+    def levels(self) -> dict[AlertKind, int]:
+        return {kind: self.latches.level(kind) for kind in (AlertKind.SYNCHRONOUS_RISK, AlertKind.PARAMETRIC_RISK)}
 
 
 def risk_inputs(risk: RiskAssessment) -> dict:
@@ -251,13 +202,17 @@ def risk_inputs(risk: RiskAssessment) -> dict:
     }
 
 
-def _message(kind: str, level: int, risk: RiskAssessment) -> str:
-    name = "synchronous" if kind == "synchronous_risk" else "parametric"
+def _describe(kind: AlertKind, risk: RiskAssessment, level: int) -> tuple[str, dict]:
+    return _message(kind, level, risk), risk_inputs(risk)
+
+
+def _message(kind: AlertKind, level: int, risk: RiskAssessment) -> str:
+    name = "synchronous" if kind is AlertKind.SYNCHRONOUS_RISK else "parametric"
     if level == OK:
         return f"{name} roll risk cleared"
     t0 = f"T0 {risk.natural_period_s:.1f} s" + (" (prior)" if risk.natural_period_source == "prior" else "")
     te = f"Te {risk.encounter_period_s:.1f} s ({risk.encounter_source})"
-    if kind == "synchronous_risk":
+    if kind is AlertKind.SYNCHRONOUS_RISK:
         detail = f"Te/T0 = {risk.tuning:.2f}"
     else:
         detail = f"Te/T0 = {risk.tuning:.2f} (principal zone at 0.5, second zone at 1.0)"
