@@ -15,7 +15,8 @@ from rollsim import linear_decay
 from roll_monitor.core.alerts import AlertKind
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
-from roll_monitor.core.monitor import REANCHOR_AFTER, RollMonitor
+from roll_monitor.core.inputs import REANCHOR_AFTER
+from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.results import ERROR, OK
 
 G = 9.80665
@@ -39,6 +40,7 @@ def test_a_clock_reset_neither_freezes_the_risk_level_nor_makes_new_inputs_stale
     engine = RollMonitor(SHIP)
     calm_roll(engine, 1000.0, 5.0)
     waves(engine, 1005.0, 12.8)  # Te = T0/2: principal parametric zone
+    engine.advance()  # the input change is checked (snapshot itself changes nothing)
     assert engine.snapshot().alert_levels[AlertKind.PARAMETRIC_RISK] == ERROR
     calm_roll(engine, 10.0, (REANCHOR_AFTER + 5) / 10.0)  # the clock restarts at 10 s
     for t in np.arange(20.0, 400.0, 1.0):  # 6 s waves: Te/T0 = 0.23, no risk; hold 3 T0 = 77 s
@@ -171,3 +173,21 @@ def test_a_new_speed_and_heading_are_judged_together_not_one_at_a_time():
     calm_roll(engine, 1006.1, 1.0)
     assert engine.snapshot().encounter_period_s == pytest.approx(2 * math.pi / (omega + omega**2 * speed / G))
     assert [e for e in engine.pop_events() if e.kind == "parametric_risk"] == []
+
+
+def test_snapshot_changes_nothing_and_the_advice_is_computed_once_per_state():
+    """Taking a snapshot raises no alert and changes no level (the clock input is `advance`);
+    the advisory grid runs again only when its state (T0, speed, heading, waves) changes."""
+    engine = RollMonitor(SHIP)
+    calm_roll(engine, 1000.0, 5.0)
+    waves(engine, 1005.0, 12.8)  # Te = T0/2: principal parametric zone, not yet checked
+    first, second = engine.snapshot(), engine.snapshot()
+    assert first.alert_levels[AlertKind.PARAMETRIC_RISK] == OK  # latched levels wait for the check
+    assert first.risk.parametric_level == ERROR  # the instantaneous assessment already sees it
+    assert first.advisory is second.advisory and first.advisory.current.parametric_level == ERROR
+    engine.advance()
+    raised = engine.pop_events()
+    assert [(a.kind, a.level) for a in raised] == [(AlertKind.PARAMETRIC_RISK, ERROR)]
+    assert engine.snapshot().alert_levels[AlertKind.PARAMETRIC_RISK] == ERROR and engine.pop_events() == []
+    waves(engine, 1006.0, 6.0)
+    assert engine.snapshot().advisory is not first.advisory  # a new wave period: advised afresh

@@ -282,7 +282,7 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
     """Beam seas (heading 010, waves from 100): mu = 270 deg, cos(mu) = 0, so Te = Tw = 3.0 s at
     any speed (docs/method.md). Once older than inputs.timeout_s (set to 0.5 s at run time), the engine
     no longer uses them; the IMU has no pitch, so Te has no source left. No IMU sample follows the
-    inputs: only the node clock moves, so they age through engine.snapshot(now_s=node clock)."""
+    inputs: only the node clock moves, so they age through engine.advance(node clock)."""
     publish_seaway(ros, 5.0, 10.0, 3.0, 100.0)
     level, message, values = ros.status(imu=False)["roll_monitor: resonance"]
     assert values["encounter_source"] == "waves", message

@@ -1,6 +1,6 @@
 """Offline replay: bag records into the engine, exactly as the node feeds it live.
 
-Units convert here (degrees in the messages → rad in the engine), nowhere else.
+Degrees in the messages become radians in `core.inputs.feed_input`, which the node uses too.
 """
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from roll_monitor.io import bag
 from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.alerts import Alert
+from roll_monitor.core.inputs import feed_input
 from roll_monitor.core.results import LEVEL_NAMES, Snapshot
 
 
@@ -27,20 +28,21 @@ class Replay:
 
 
 def feed(engine: RollMonitor, record) -> None:
-    """Hand one bag record (or ImuBatch) to the engine: the one mapping from messages to engine calls."""
+    """Hand one bag record (or ImuBatch) to the engine: IMU fields as the node gives them, the slow
+    inputs through `core.inputs.feed_input`, the mapping the node uses too."""
     if isinstance(record, ImuBatch):
         engine.add_imu_batch(record.t_s, record.orientation, record.has_orientation, record.angular_velocity,
                              record.linear_acceleration, record.has_angular_velocity, record.has_linear_acceleration)
     elif isinstance(record, ImuRecord):
         engine.add_imu(record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
     elif isinstance(record, SpeedRecord):
-        engine.set_speed(record.t_s, record.speed_mps)
+        feed_input(engine, "speed", record.t_s, record.speed_mps)
     elif isinstance(record, HeadingRecord):
-        engine.set_heading(record.t_s, math.radians(record.heading_deg))
+        feed_input(engine, "heading", record.t_s, record.heading_deg)
     elif isinstance(record, WavePeriodRecord):
-        engine.set_wave_period(record.t_s, record.period_s)
+        feed_input(engine, "wave_period", record.t_s, record.period_s)
     elif isinstance(record, WaveDirectionRecord):
-        engine.set_wave_direction(record.t_s, math.radians(record.from_deg))
+        feed_input(engine, "wave_direction", record.t_s, record.from_deg)
 
 
 class _Voyage:

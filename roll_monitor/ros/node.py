@@ -33,6 +33,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
 from roll_monitor.core import config as params
+from roll_monitor.core.inputs import feed_input
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.ros import parameters as node_params
 from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
@@ -208,16 +209,11 @@ class RollMonitorNode(Node):
         speed = ros_convert.speed_mps(msg)
         self._last_stamp_s = ros_convert.stamp_s(msg.header.stamp)
         self._received("speed", speed)
-        self.engine.set_speed(self._last_stamp_s, speed)
+        feed_input(self.engine, "speed", self._last_stamp_s, speed)
 
     def _on_float(self, name: str, msg: Float64) -> None:
         now = self._received(name, msg.data)
-        if name == "heading":
-            self.engine.set_heading(now, math.radians(msg.data))
-        elif name == "wave_period":
-            self.engine.set_wave_period(now, msg.data)
-        else:
-            self.engine.set_wave_direction(now, math.radians(msg.data))
+        feed_input(self.engine, name, now, msg.data)
 
     # -- parameters -----------------------------------------------------------------------
     @property
@@ -245,7 +241,8 @@ class RollMonitorNode(Node):
         now = self._now_s()
         if self._started_s is None:
             self._started_s = self._last_tick_s = now
-        snap = self.engine.snapshot(now_s=now)  # inputs older than inputs.timeout_s drop out
+        self.engine.advance(now)  # the node clock: inputs older than inputs.timeout_s drop out
+        snap = self.engine.snapshot()
         self._log_events(self.engine.pop_events(), now)
         self._update_rates(now)
         settings = self.settings

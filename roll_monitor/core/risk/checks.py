@@ -1,0 +1,55 @@
+"""The stability and roll-limit checks, evaluated with the risk bands; each gives a `Check`
+(kind, level, message, inputs) that the engine's alert latch turns into an Alert on a change.
+
+- low_gm: GM from the rolling period below ship.gm_minimum_m (2008 IS Code Part A 2.2.4: 0.15 m).
+- gm_loss: the natural period risen more than GM_LOSS_RISE over the first measured one; with
+  T0 ∝ 1/√GM (IMO A.749 rolling-period formula) a 10 % rise is a GM about 20 % down.
+- roll_limit: the latest roll amplitude at or above limits.roll_warn_deg / roll_alarm_deg.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from roll_monitor.core.alerts import AlertKind
+from roll_monitor.core.config import LimitsConfig
+from roll_monitor.core.results import ERROR, OK, WARN
+
+GM_LOSS_RISE = 0.10  # T0 rising by 10 % over its reference: GM down by about 20 %
+
+
+@dataclass(frozen=True)
+class Check:
+    kind: AlertKind
+    level: int
+    message: str
+    inputs: dict = field(default_factory=dict)
+
+
+def low_gm(gm_m: float | None, gm_minimum_m: float, natural_period_s: float | None) -> Check | None:
+    if gm_m is None:
+        return None
+    low = gm_m < gm_minimum_m
+    return Check(AlertKind.LOW_GM, WARN if low else OK,
+                 f"GM {gm_m:.2f} m {'below' if low else 'back above'} the minimum {gm_minimum_m:.2f} m",
+                 {"gm_m": gm_m, "natural_period_s": natural_period_s})
+
+
+def gm_loss(natural_period_s: float | None, reference_period_s: float | None, source: str) -> Check | None:
+    """Against the first measured T0 (none while T0 is only the prior)."""
+    if not reference_period_s or source == "prior":
+        return None
+    rise = natural_period_s / reference_period_s - 1.0
+    lost = rise > GM_LOSS_RISE
+    return Check(AlertKind.GM_LOSS, WARN if lost else OK,
+                 f"natural period {natural_period_s:.2f} s is {100 * rise:+.0f} % on {reference_period_s:.2f} s: "
+                 + ("GM lost (shifted cargo, water on deck, icing?)" if lost else "back to normal"),
+                 {"natural_period_s": natural_period_s, "reference_period_s": reference_period_s})
+
+
+def roll_limit(amplitude_rad: float | None, limits: LimitsConfig) -> Check | None:
+    if amplitude_rad is None:
+        return None
+    amplitude = math.degrees(amplitude_rad)
+    level = ERROR if amplitude >= limits.roll_alarm_deg else WARN if amplitude >= limits.roll_warn_deg else OK
+    return Check(AlertKind.ROLL_LIMIT, level, f"roll amplitude {amplitude:.1f} deg", {"roll_amplitude_deg": amplitude})
