@@ -60,7 +60,7 @@ def test_analyse_a_damped_cosine_gives_td_exactly_and_t0_d_to_the_level_residual
     assert result.damped_period_s == pytest.approx(2 * math.pi / WD, rel=1e-9)  # crossings are exact
     assert result.damped_period_std_s == pytest.approx(0.0, abs=1e-9)
     assert result.damping.D == pytest.approx(ZETA, rel=0.01)
-    assert result.damping.D2 == pytest.approx(0.0, abs=1e-3)  # linear damping: D does not grow with φm
+    assert result.damping.D2_per_rad == pytest.approx(0.0, abs=1e-3)  # linear damping: D does not grow with φm
     assert result.natural_period_s == pytest.approx(T0, rel=1e-4)  # T0 = Td √(1 − D²)
     assert result.natural_period_s == pytest.approx(result.damped_period_s * math.sqrt(1 - result.damping.D ** 2),
                                                     rel=1e-12)

@@ -56,8 +56,8 @@ def test_quadratic_damping_matches_equivalent_linearisation():
     d = snap.damping
     for amplitude_deg in (4.0, 8.0, 12.0):
         phi = math.radians(amplitude_deg)
-        assert d.D1 + d.D2 * phi == pytest.approx(zeta + 4 / (3 * math.pi) * b2 * phi, rel=0.10)
-    assert d.D2 == pytest.approx(4 / (3 * math.pi) * b2, rel=0.10)
+        assert d.D1 + d.D2_per_rad * phi == pytest.approx(zeta + 4 / (3 * math.pi) * b2 * phi, rel=0.10)
+    assert d.D2_per_rad == pytest.approx(4 / (3 * math.pi) * b2, rel=0.10)
     assert snap.natural_period_s == pytest.approx(natural_period_s, rel=0.005)
 
 

@@ -62,7 +62,7 @@ def test_a_threshold_change_does_not_recalibrate_c_and_hide_a_gm_loss():
     engine = RollMonitor({"ship.beam_m": 20.0, "ship.gm_reference_m": 1.0})  # C calibrated from the first T0
     end = decay(engine, 1000.0, 10.0)
     first = engine.snapshot().stability
-    assert first.coefficient_source == "calibrated" and first.gm_m == pytest.approx(1.0, rel=0.01)
+    assert first.rolling_coefficient_source == "calibrated" and first.gm_m == pytest.approx(1.0, rel=0.01)
     decay(engine, end + 60.0, 12.0)  # T0 up 20 %: GM (10/12)^2 = 0.69 m
     lost = engine.snapshot().stability
     assert lost.gm_m == pytest.approx((10.0 / 12.0) ** 2, rel=0.02)

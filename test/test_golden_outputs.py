@@ -3,7 +3,8 @@
 The golden files were written by `roll-monitor analyze BAG --params BAG.params.yaml --json` before
 the package was split into its layers; a refactor must not change a result. A deliberate change
 of a result or a field name updates the golden file in the same commit and says why; `RENAMED`
-maps a golden key to its new spelling.
+maps a key of the golden files as first written to its new spelling, `REMOVED` lists keys
+dropped since, so a golden file from before the layers still compares.
 """
 import json
 from pathlib import Path
@@ -14,13 +15,15 @@ from roll_monitor.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "test" / "golden"
-RENAMED: dict[str, str] = {}
+# damping.D2 carries its unit in its name, as /diagnostics damping_D2_per_rad does; D2_unit is then redundant.
+RENAMED: dict[str, str] = {"D2": "D2_per_rad"}
+REMOVED = {"D2_unit"}
 BAGS = sorted(path.stem for path in GOLDEN.glob("*.json"))
 
 
 def renamed(value):
     if isinstance(value, dict):
-        return {RENAMED.get(key, key): renamed(item) for key, item in value.items()}
+        return {RENAMED.get(key, key): renamed(item) for key, item in value.items() if key not in REMOVED}
     if isinstance(value, list):
         return [renamed(item) for item in value]
     return value

@@ -39,10 +39,10 @@ def test_gm_uncertainty_propagation():
     given = RollingCoefficient(ShipConfig(beam_m=30.0, rolling_coefficient=0.4))
     s = given.stability(12.0, 0.12)
     assert s.gm_std_m / s.gm_m == pytest.approx(0.02)
-    assert s.coefficient_source == "given"
+    assert s.rolling_coefficient_source == "given"
     formula = RollingCoefficient(ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0))
     s = formula.stability(12.0, 0.12)
-    assert s.coefficient_source == "formula"
+    assert s.rolling_coefficient_source == "formula"
     assert s.gm_std_m / s.gm_m == pytest.approx(math.hypot(0.02, 0.20))
 
 

@@ -77,7 +77,7 @@ def summary(name: str, result: dict) -> str:
         f"  ({result['period_source']}, {result['cycles_used']} cycles)",
         "  damping D               " + ("n/a" if damping is None else
                                         f"{damping['D']:.4f} ± {damping['D_std']:.4f} at {damping['at_amplitude_deg']:.1f} deg"
-                                        f"  (D(phi) = {damping['D1']:.4f} + {damping['D2']:.4f}·phi[rad])"),
+                                        f"  (D(phi) = {damping['D1']:.4f} + {damping['D2_per_rad']:.4f}·phi[rad])"),
         ("  GM                      n/a  (T0 is the prior from ship.gm_reference_m: no measured GM)"
          if result["gm_m"] is None and result["period_source"] == "prior" else
          f"  GM                      {_fmt(result['gm_m'], 'm')} ± {_fmt(result['gm_std_m'], 'm')}"

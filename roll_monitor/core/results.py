@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class Damping:
-    """Non-dimensional damping D(phi_m) = D1 + D2 * phi_m (phi_m in rad), reported at one amplitude."""
+    """Non-dimensional damping D(phi_m) = D1 + D2_per_rad * phi_m (phi_m in rad), reported at one amplitude."""
 
     D: float
     D_std: float
     D1: float
-    D2: float
+    D2_per_rad: float
     at_amplitude_rad: float
     points: int
 
@@ -26,7 +26,7 @@ class Stability:
     gm_m: float | None
     gm_std_m: float | None
     rolling_coefficient: float | None
-    coefficient_source: str  # "given", "calibrated", "formula" or "none"
+    rolling_coefficient_source: str  # "given", "calibrated", "formula" or "none"
 
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3

@@ -202,7 +202,7 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
         bands=risk_bands(ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None),
-        coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.coefficient_source})",
+        coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.rolling_coefficient_source})",
         events=report_events(outcome, history),
     )
 
@@ -285,8 +285,8 @@ def _decrement_panel(ax, data):
         span = np.concatenate([data.damping_phi_deg, [math.degrees(damping.at_amplitude_rad)]])
         lo, hi = max(0.0, span.min() * 0.8), span.max() * 1.1
         phi = np.linspace(lo, hi, 50)
-        ax.plot(phi, damping.D1 + damping.D2 * np.radians(phi), color="#d62728", lw=2,
-                label=f"fit D = {damping.D1:.4f} + {damping.D2:.4f}·φ[rad]")
+        ax.plot(phi, damping.D1 + damping.D2_per_rad * np.radians(phi), color="#d62728", lw=2,
+                label=f"fit D = {damping.D1:.4f} + {damping.D2_per_rad:.4f}·φ[rad]")
         at = math.degrees(damping.at_amplitude_rad)
         ax.errorbar([at], [damping.D], yerr=[damping.D_std], fmt="*", color="k", ms=14, capsize=4,
                     label=f"D = {damping.D:.4f} ± {damping.D_std:.4f} at {at:.1f}°", zorder=5)

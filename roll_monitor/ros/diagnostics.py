@@ -109,12 +109,12 @@ def stability_part(snap) -> Part:
         "damping_D": d.D if d else None,
         "damping_D_std": d.D_std if d else None,
         "damping_D1": d.D1 if d else None,
-        "damping_D2_per_rad": d.D2 if d else None,
+        "damping_D2_per_rad": d.D2_per_rad if d else None,
         "damping_at_amplitude_deg": deg(d.at_amplitude_rad) if d else None,
         "gm_m": s.gm_m,
         "gm_std_m": s.gm_std_m,
         "rolling_coefficient": s.rolling_coefficient,
-        "coefficient_source": s.coefficient_source,
+        "rolling_coefficient_source": s.rolling_coefficient_source,
     }
     if snap.natural_period_s is None:
         message = f"collecting roll cycles ({snap.cycles_used} used so far)"

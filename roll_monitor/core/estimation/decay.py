@@ -144,7 +144,7 @@ def fit_damping(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
     D_at = float(x @ coef)
     D_std = float(math.sqrt(max(x @ cov @ x, 0.0)))
     d1, d2 = (float(coef[0]), float(coef[1])) if slope else (float(coef[0]), 0.0)
-    return Damping(D=D_at, D_std=D_std, D1=d1, D2=d2, at_amplitude_rad=at, points=int(keep.sum()))
+    return Damping(D=D_at, D_std=D_std, D1=d1, D2_per_rad=d2, at_amplitude_rad=at, points=int(keep.sum()))
 
 
 def analyse(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
