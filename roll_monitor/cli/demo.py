@@ -25,7 +25,7 @@ from roll_monitor.io import bag
 from roll_monitor.core import config as params
 from roll_monitor.ros.node_config import NODE_SPECS
 from roll_monitor.core.alerts import alerts_in
-from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
+from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, WARN
 from roll_monitor.cli import positive_float, run_subcommand
 
 
