@@ -4,8 +4,8 @@ One code path from a sample to a warning, used identically by the ROS node and b
 offline replay. Time comes only from the samples' stamps. No rclpy here. The orchestrator
 only wires the parts: inputs (`inputs.InputGate`: time base, validation, freshness) ->
 estimators (attitude, half-cycle detectors, `period.NaturalPeriodEstimator`,
-`pitch.PitchEncounter`, the rolling coefficient) -> risk (encounter, resonance, onset, the
-stability and roll limits, advisory) -> alerts (`alerts.AlertLatches`).
+`pitch.PitchEncounter`, the rolling coefficient) -> risk (`encounter_source.EncounterSource`,
+resonance, onset, the stability and roll limits, advisory) -> alerts (`alerts.AlertLatches`).
 
 Per sample (O(1)): validate, attitude, the roll and pitch half-cycle detectors, the random
 decrement grid. Per completed half cycle (every T/2): the period estimate, GM and the risk
@@ -31,6 +31,7 @@ from roll_monitor.core.estimation.stability import RollingCoefficient
 from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.results import OK, WARN, Damping, InputHealth, Snapshot
 from roll_monitor.core.risk import advisory, checks, encounter, onset, resonance
+from roll_monitor.core.risk.encounter_source import EncounterSource
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class RollMonitor:
         self._advice_cache: tuple | None = None  # (advisory.State, Advice): the grid runs on a change only
         c = self.config = EngineConfig.from_flat(self.parameters)
         self._period = NaturalPeriodEstimator(c.estimation)
+        self._encounter_source = EncounterSource(self._inputs, self._pitch_te, c.waves, c.inputs)
         self._roll_detector = CycleDetector(c.estimation.max_gap_s)
         self._pitch_detector = CycleDetector(c.estimation.max_gap_s)
         self._onset = onset.OnsetDetector(c.onset, self._alerts)
@@ -81,6 +83,7 @@ class RollMonitor:
         """Hand each component its config; estimates, history and latched levels stay."""
         c = self.config
         self._period.configure(c.estimation)
+        self._encounter_source.configure(c.waves, c.inputs)
         self._roll_detector.max_gap_s = self._pitch_detector.max_gap_s = c.estimation.max_gap_s
         self._coefficient = RollingCoefficient(c.ship)
         if self._calibrated_from is not None:  # C is calibrated once, from the first measured T0
@@ -173,6 +176,7 @@ class RollMonitor:
                 self._notice(t, f"gap of {t - gate.last_t:.3f} s in the IMU samples: cycle sequence restarted")
         gate.sample(t)
         self._roll, self._pitch, self._yaw = roll, pitch, yaw
+        self._encounter_source.yaw_rad = yaw
         level = self._roll_detector.level
         if level is not None:
             self._period.add(t, roll - level)
@@ -209,16 +213,13 @@ class RollMonitor:
         if self._inputs.changed:
             self._evaluate(self._inputs.evaluation_time)
 
-    def _input(self, name):
-        return self._inputs.value(name, self.config.inputs.timeout_s)
-
     # --- estimation ------------------------------------------------------------
     def _on_roll_half_cycle(self, hc: HalfCycle):
         self._check_encounter()
         result = self._period.decay_half_cycle(hc, self._wave_locking_te)
         if result is not None:
             self._set_estimate(result, hc.t_end)
-        te, te_source, _ = self._encounter()
+        te, te_source, _ = self._encounter_source.encounter()
         coupling = self._coupling.value(te) if self._pitch_te.cycles else None  # needs a pitch signal
         alert = self._onset.update(hc.t_end, hc.amplitude, hc.duration, te, te_source,
                                    pitch_amplitude_rad=self._pitch_te.last_amplitude_rad, coupling=coupling)
@@ -242,7 +243,7 @@ class RollMonitor:
     def _wave_locking_te(self) -> float | None:
         """Te that roll locked to regular waves would repeat (None: irregular or unknown waves,
         which lock nothing; there the spectral mode already skips the encounter peak)."""
-        te, source, _ = self._encounter()
+        te, source, _ = self._encounter_source.encounter()
         if te is None or not math.isfinite(te) or (source == "pitch" and not self._pitch_te.is_regular()):
             return None
         return te
@@ -256,45 +257,9 @@ class RollMonitor:
         if self._t0_reference is None:
             self._t0_reference = result.natural_period_s
 
-    def _waves(self):
-        """(wave period s, waves-from deg true): topics first, else the waves.* parameters."""
-        waves = self.config.waves
-        period = self._input("wave_period")
-        period = period if period is not None else (waves.period_s or None)
-        wave_from = self._input("wave_from")
-        if wave_from is not None:
-            return period, math.degrees(wave_from)
-        return period, waves.from_deg if period is not None and waves.period_s > 0 else None
-
-    def _heading_deg(self):
-        """Compass heading (deg true): the heading topic, else the IMU yaw (compass = 90° − ENU yaw)."""
-        heading = self._input("heading")
-        if heading is not None:
-            return math.degrees(heading)
-        return None if self._yaw is None else (90.0 - math.degrees(self._yaw)) % 360.0
-
-    def _encounter_from_waves(self):
-        """(Te from speed, heading and waves or None, μ or None)."""
-        period, waves_from = self._waves()
-        heading = self._heading_deg()
-        mu = None if heading is None or waves_from is None else encounter.mu_from_compass(heading, waves_from)
-        speed = self._input("speed")
-        if period is not None and mu is not None and speed is not None:
-            return encounter.encounter(period, speed, mu).period_s, mu
-        return None, mu
-
-    def _encounter(self):
-        """(Te, source, μ): from speed, heading and waves when all are known, else from pitch."""
-        te, mu = self._encounter_from_waves()
-        if te is not None:
-            return te, "waves", mu
-        if self._pitch_te.period_s is not None:
-            return self._pitch_te.period_s, "pitch", mu
-        return None, "none", mu
-
     def _check_encounter(self):
         """Latch encounter_check: Te from the wave input against Te from pitch."""
-        te, _ = self._encounter_from_waves()
+        te, _ = self._encounter_source.from_waves()
         te_pitch = self._pitch_te.period_s
         if te is None or te_pitch is None:
             return
@@ -305,21 +270,10 @@ class RollMonitor:
             + ("disagree: check the wave input" if disagree else "agree again"),
             {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch}))
 
-    def _wave_periods_from_pitch(self) -> tuple[float, ...]:
-        """The wave period without a wave sensor: every Tw consistent with the Te measured from
-        pitch at the current speed and encounter angle (`encounter.wave_periods_from_encounter`;
-        up to three in following seas). Needs the direction the waves come from on its topic."""
-        te_pitch = self._pitch_te.period_s
-        speed, heading, wave_from = self._input("speed"), self._heading_deg(), self._input("wave_from")
-        if None in (te_pitch, speed, heading, wave_from):
-            return ()
-        mu = encounter.mu_from_compass(heading, math.degrees(wave_from))
-        return tuple(encounter.wave_periods_from_encounter(te_pitch, speed, mu))
-
     def _assess(self):
         t0, _, source = self._natural_period()
-        te, te_source, mu = self._encounter()
-        period, _ = self._waves()
+        te, te_source, mu = self._encounter_source.encounter()
+        period, _ = self._encounter_source.waves()
         estimate = self._period.estimate
         damping = estimate.damping.D if estimate is not None and estimate.damping else None
         wavelength = encounter.wavelength(period) if period is not None else None
@@ -328,9 +282,9 @@ class RollMonitor:
                                 natural_period_source=source, encounter_source=te_source)
 
     def _advice(self, risk):
-        period, waves_from = self._waves()
-        heading = self._heading_deg()
-        speed = self._input("speed")
+        period, waves_from = self._encounter_source.waves()
+        heading = self._encounter_source.heading_deg()
+        speed = self._encounter_source.value("speed")
         if None in (risk.natural_period_s, period, waves_from, heading, speed):
             return None
         state = advisory.State(risk.natural_period_s, speed, heading, period, waves_from,
@@ -389,7 +343,7 @@ class RollMonitor:
         input change is already in the instantaneous risk, and in the latched levels once checked)."""
         t0, t0_std, source = self._natural_period()
         estimate = self._period.estimate
-        te, te_source, _ = self._encounter()
+        te, te_source, _ = self._encounter_source.encounter()
         risk = self._assess()
         return Snapshot(
             time_s=self._inputs.last_t,
@@ -406,7 +360,7 @@ class RollMonitor:
             stability=self._stability(),
             encounter_period_s=te,
             encounter_source=te_source,
-            wave_periods_from_pitch_s=self._wave_periods_from_pitch(),
+            wave_periods_from_pitch_s=self._encounter_source.wave_periods_from_pitch(),
             risk=risk,
             alert_levels=self._alerts.levels,
             advisory=self._advice(risk),
