@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -30,9 +31,11 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float32, Float64
 
 from roll_monitor.core import config as params
+from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
 from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.node import LATCHED, RollMonitorNode
-from roll_monitor.core.results import ERROR, OK, WARN, Event, InputHealth
+from roll_monitor.core.alerts import Alert, AlertKind, alerts_in
+from roll_monitor.core.results import ERROR, OK, WARN, InputHealth
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "roll_monitor.yaml"
@@ -279,7 +282,7 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
     """Beam seas (heading 010, waves from 100): mu = 270 deg, cos(mu) = 0, so Te = Tw = 3.0 s at
     any speed (docs/method.md). Once older than inputs.timeout_s (set to 0.5 s at run time), the engine
     no longer uses them; the IMU has no pitch, so Te has no source left. No IMU sample follows the
-    inputs: only the node clock moves, so they age through engine.snapshot(now_s=node clock)."""
+    inputs: only the node clock moves, so they age through engine.advance(node clock)."""
     publish_seaway(ros, 5.0, 10.0, 3.0, 100.0)
     level, message, values = ros.status(imu=False)["roll_monitor: resonance"]
     assert values["encounter_source"] == "waves", message
@@ -308,10 +311,6 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
 
 
 def test_resonance_inputs_raise_the_latched_risk(ros):
-    try:
-        import roll_monitor.core.risk.resonance  # noqa: F401
-    except ImportError:
-        pytest.skip("roll_monitor.core.risk.resonance is not available yet")
     # Beam seas (heading 010, waves from 100): mu = 270 deg, Te = Tw whatever the speed. Tw = T0.
     publish_seaway(ros, 5.0, 10.0, T0, 100.0)
     ros.decay(2 * T0)  # the decay's tail keeps the IMU fresh
@@ -493,26 +492,29 @@ def test_imu_without_orientation_falls_back_to_gyro_and_gravity(ros):
 
 
 def test_latched_levels_raise_their_status_with_the_reason():
-    """snap.risk_levels drives the statuses; the latest event of each key says why, and a
-    one-off input notice counts only for node.event_hold_s."""
+    """snap.alert_levels drives the statuses; the latest alert of each kind says why (in the
+    message and as alert_<kind> KeyValues), and a one-off input notice counts only for node.event_hold_s."""
     parts = {name: ros_convert.Part(name, OK, "fine", {}) for name in ("stability", "roll", "resonance", "inputs")}
-    events = [Event(1.0, "low_gm", WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
-              Event(1.0, "input", WARN, "encounter period from waves 9.0 s and from pitch 5.0 s disagree",
-                    {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0}),
-              Event(2.0, "input", WARN, "gap of 3.000 s in the IMU samples", {})]
-    assert [ros_convert.latch_key(e) for e in events] == ["low_gm", "encounter_check", None]
-    messages = {"low_gm": events[0].message, "encounter_check": events[1].message}
-    levels = {"low_gm": WARN, "gm_loss": OK, "roll_limit": ERROR, "synchronous_risk": ERROR,
-              "parametric_onset": OK, "encounter_check": WARN}
+    alerts = [Alert(1.0, AlertKind.LOW_GM, WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
+              Alert(1.0, AlertKind.ENCOUNTER_CHECK, WARN, "encounter period from waves 9.0 s and from pitch 5.0 s "
+                    "disagree", {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0}),
+              Alert(2.0, AlertKind.INPUT, WARN, "gap of 3.000 s in the IMU samples", {})]
+    assert [a.kind.latched for a in alerts] == [True, True, False]
+    messages = {AlertKind.LOW_GM: alerts[0].message, AlertKind.ENCOUNTER_CHECK: alerts[1].message}
+    levels = {AlertKind.LOW_GM: WARN, AlertKind.GM_LOSS: OK, AlertKind.ROLL_LIMIT: ERROR,
+              AlertKind.SYNCHRONOUS_RISK: ERROR, AlertKind.PARAMETRIC_ONSET: OK, AlertKind.ENCOUNTER_CHECK: WARN}
     ros_convert.apply_levels(parts, levels, messages)
-    assert (parts["stability"].level, parts["stability"].message) == (WARN, "low_gm: " + events[0].message)
+    assert (parts["stability"].level, parts["stability"].message) == (WARN, "low_gm: " + alerts[0].message)
+    assert alerts_in(parts["stability"].values) == {AlertKind.LOW_GM: ("WARN", alerts[0].message)}
     assert (parts["roll"].level, parts["roll"].message) == (ERROR, "roll_limit: ERROR")  # no message kept
     assert parts["resonance"].level == OK  # the risk kinds are resonance_part's own
     assert parts["inputs"].level == WARN and "disagree" in parts["inputs"].message
-    notices = {"input": (100.0, events[2])}
+    assert alerts_in(parts["inputs"].values) == {AlertKind.ENCOUNTER_CHECK: ("WARN", alerts[1].message)}
+    notices = {AlertKind.INPUT: (100.0, alerts[2])}
     held = ros_convert.Part("inputs", OK, "all inputs fresh", {})
     ros_convert.apply_notices(held, notices, now_s=160.0, hold_s=60.0)
     assert held.level == WARN and "gap of 3.000 s" in held.message
+    assert alerts_in(held.values) == {AlertKind.INPUT: ("WARN", alerts[2].message)}
     gone = ros_convert.Part("inputs", OK, "all inputs fresh", {})
     ros_convert.apply_notices(gone, notices, now_s=160.5, hold_s=60.0)
     assert gone.level == OK
@@ -533,15 +535,13 @@ def test_an_imu_clock_far_ahead_of_the_node_clock_is_flagged():
 
 
 def test_params_file_holds_every_parameter_with_its_default():
-    # A fresh interpreter: exactly the parameters the engine registers (other tests import more).
-    check = (f"import yaml, roll_monitor.core.monitor\nfrom roll_monitor.core import config as params\n"
-             f"tree = yaml.safe_load(open({str(CONFIG)!r}))[params.ANY_NODE]['ros__parameters']\n"
-             f"assert sorted(params.flatten(tree)) == sorted(params.SPECS), "
-             f"set(params.flatten(tree)) ^ set(params.SPECS)\n"
-             f"loaded, defaults = params.load_yaml({str(CONFIG)!r}), params.defaults()\n"
-             f"assert loaded == defaults, {{k: (loaded[k], v) for k, v in defaults.items() if loaded[k] != v}}\n")
-    result = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr
+    """config/roll_monitor.yaml names every parameter the node declares (the engine components'
+    and the node's own), each at its default: the table is derived, nothing registers on import."""
+    tree = yaml.safe_load(CONFIG.read_text())[params.ANY_NODE]["ros__parameters"]
+    assert sorted(params.flatten(tree)) == sorted(ALL_SPECS), set(params.flatten(tree)) ^ set(ALL_SPECS)
+    engine, node = params.load_file(CONFIG, NODE_SPECS)
+    assert engine == params.defaults()
+    assert node == {name: spec.default for name, spec in NODE_SPECS.items()}
 
 
 def test_launch_file_byte_compiles(tmp_path):

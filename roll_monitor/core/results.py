@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class Damping:
-    """Non-dimensional damping D(phi_m) = D1 + D2 * phi_m (phi_m in rad), reported at one amplitude."""
+    """Non-dimensional damping D(phi_m) = D1 + D2_per_rad * phi_m (phi_m in rad), reported at one amplitude."""
 
     D: float
     D_std: float
     D1: float
-    D2: float
+    D2_per_rad: float
     at_amplitude_rad: float
     points: int
 
@@ -26,18 +26,7 @@ class Stability:
     gm_m: float | None
     gm_std_m: float | None
     rolling_coefficient: float | None
-    coefficient_source: str  # "given", "calibrated", "formula" or "none"
-
-
-@dataclass(frozen=True)
-class Event:
-    """A warning as analyze and the node report it, with the inputs that triggered it."""
-
-    time_s: float
-    kind: str  # synchronous_risk, parametric_risk, parametric_onset, low_gm, gm_loss, roll_limit, input
-    level: int  # OK=0, WARN=1, ERROR=2 (the DiagnosticStatus byte values)
-    message: str
-    inputs: dict = field(default_factory=dict)
+    rolling_coefficient_source: str  # "given", "calibrated", "formula" or "none"
 
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
@@ -85,6 +74,6 @@ class Snapshot:
     encounter_source: str = "none"  # "waves", "pitch" or "none"
     wave_periods_from_pitch_s: tuple = ()  # every Tw consistent with the pitch Te, speed and wave direction
     risk: object | None = None  # resonance.RiskAssessment (instantaneous)
-    risk_levels: dict = field(default_factory=dict)  # current latched level of every event kind
+    alert_levels: dict = field(default_factory=dict)  # AlertKind -> its latched level (alerts.AlertLatches)
     advisory: object | None = None  # advisory.Advice when speed, heading and waves are known
     health: InputHealth = field(default_factory=InputHealth)

@@ -1,6 +1,6 @@
 """Offline replay: bag records into the engine, exactly as the node feeds it live.
 
-Units convert here (degrees in the messages → rad in the engine), nowhere else.
+Degrees in the messages become radians in `core.inputs.feed_input`, which the node uses too.
 """
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from dataclasses import dataclass, field
 from roll_monitor.io import bag
 from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
 from roll_monitor.core.monitor import RollMonitor
-from roll_monitor.core.results import LEVEL_NAMES, Event, Snapshot
+from roll_monitor.core.alerts import Alert
+from roll_monitor.core.inputs import feed_input
+from roll_monitor.core.results import LEVEL_NAMES, Snapshot
 
 
 @dataclass
@@ -18,7 +20,7 @@ class Replay:
     """What one replay produced: the final snapshot, every event, and what went wrong."""
 
     snapshot: Snapshot
-    events: list[Event]
+    events: list[Alert]
     start_s: float | None
     end_s: float | None
     imu_messages: int
@@ -26,20 +28,21 @@ class Replay:
 
 
 def feed(engine: RollMonitor, record) -> None:
-    """Hand one bag record (or ImuBatch) to the engine: the one mapping from messages to engine calls."""
+    """Hand one bag record (or ImuBatch) to the engine: IMU fields as the node gives them, the slow
+    inputs through `core.inputs.feed_input`, the mapping the node uses too."""
     if isinstance(record, ImuBatch):
         engine.add_imu_batch(record.t_s, record.orientation, record.has_orientation, record.angular_velocity,
                              record.linear_acceleration, record.has_angular_velocity, record.has_linear_acceleration)
     elif isinstance(record, ImuRecord):
         engine.add_imu(record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
     elif isinstance(record, SpeedRecord):
-        engine.set_speed(record.t_s, record.speed_mps)
+        feed_input(engine, "speed", record.t_s, record.speed_mps)
     elif isinstance(record, HeadingRecord):
-        engine.set_heading(record.t_s, math.radians(record.heading_deg))
+        feed_input(engine, "heading", record.t_s, record.heading_deg)
     elif isinstance(record, WavePeriodRecord):
-        engine.set_wave_period(record.t_s, record.period_s)
+        feed_input(engine, "wave_period", record.t_s, record.period_s)
     elif isinstance(record, WaveDirectionRecord):
-        engine.set_wave_direction(record.t_s, math.radians(record.from_deg))
+        feed_input(engine, "wave_direction", record.t_s, record.from_deg)
 
 
 class _Voyage:
@@ -76,7 +79,7 @@ def replay(paths, parameters: dict, topics: dict | None = None, progress=None, e
     """
     engine = engine or RollMonitor(parameters)
     problems: list[str] = []
-    events: list[Event] = []
+    events: list[Alert] = []
     voyage = _Voyage()
     for path in paths:
         counter = _Progress(path, topics, progress_records)
@@ -138,12 +141,12 @@ def to_json(result: Replay) -> dict:
         "period_source": snap.period_source,
         "damping": None if damping is None else {
             "D": _rounded(damping.D), "D_std": _rounded(damping.D_std), "D1": _rounded(damping.D1),
-            "D2": _rounded(damping.D2), "D2_unit": "1/rad", "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),
+            "D2_per_rad": _rounded(damping.D2_per_rad), "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),
         },
         "gm_m": _rounded(stability.gm_m),
         "gm_std_m": _rounded(stability.gm_std_m),
         "rolling_coefficient": _rounded(stability.rolling_coefficient),
-        "rolling_coefficient_source": stability.coefficient_source,
+        "rolling_coefficient_source": stability.rolling_coefficient_source,
         "cycles_used": snap.cycles_used,
         "encounter_period_s": _rounded(snap.encounter_period_s),
         "encounter_source": snap.encounter_source,
@@ -161,7 +164,7 @@ def to_json(result: Replay) -> dict:
         },
         "problems": result.problems,
         "events": [
-            {"time_s": round(e.time_s - start, 3), "kind": e.kind, "level": LEVEL_NAMES.get(e.level, str(e.level)),
+            {"time_s": round(e.time_s - start, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
              "message": e.message, "inputs": _json_inputs(e.inputs)}
             for e in result.events
         ],

@@ -26,6 +26,8 @@ import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from roll_monitor.core.alerts import AlertKind  # noqa: E402
+from roll_monitor.core.config import ResonanceConfig  # noqa: E402
 from roll_monitor.core.estimation.attitude import gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy  # noqa: E402
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN  # noqa: E402
 
@@ -33,8 +35,9 @@ LEVEL_COLOURS = {OK: "#2ca02c", WARN: "#ff9f1c", ERROR: "#d62728"}
 SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#7f7f7f", "none": "#bbbbbb"}
 SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement", "prior": "prior from C, GM_ref",
                  "none": "none"}
-KIND_MARKERS = {"synchronous_risk": "s", "parametric_risk": "D", "parametric_onset": "*", "roll_limit": "^",
-                "low_gm": "v", "gm_loss": "v", "input": "x"}
+KIND_MARKERS = {AlertKind.SYNCHRONOUS_RISK: "s", AlertKind.PARAMETRIC_RISK: "D", AlertKind.PARAMETRIC_ONSET: "*",
+                AlertKind.ROLL_LIMIT: "^", AlertKind.LOW_GM: "v", AlertKind.GM_LOSS: "v",
+                AlertKind.ENCOUNTER_CHECK: "x", AlertKind.INPUT: "x"}
 MAX_PLOT_POINTS = 40000  # longer roll traces are drawn as a min/max envelope per bucket
 MAX_LISTED_EVENTS = 14
 
@@ -42,7 +45,7 @@ MAX_LISTED_EVENTS = 14
 @dataclass(frozen=True)
 class ReportEvent:
     time_s: float  # from the bag start
-    kind: str
+    kind: AlertKind
     level: int
     message: str
     roll_amplitude_deg: float | None  # amplitude of the last half cycle completed by then
@@ -123,16 +126,15 @@ def report_events(outcome, history) -> list[ReportEvent]:
             for e in outcome.events]
 
 
-def risk_bands(parameters: dict, principal_alarm: float | None = None) -> dict:
-    """Band centres and half-widths on Te/T0 from the `resonance.*` parameters. The principal zone
+def risk_bands(config: ResonanceConfig, principal_alarm: float | None = None) -> dict:
+    """Band centres and half-widths on Te/T0 from the resonance config. The principal zone
     |2 Te/T0 − 1| ≤ w is Te/T0 ∈ 0.5 (1 ± w): half-width w/2 on Te/T0. `principal_alarm` is the
     engine's (possibly Mathieu-widened) alarm half-width on |2 Te/T0 − 1|."""
-    p = parameters
-    alarm = max(p["resonance.parametric_alarm_band"], principal_alarm or 0.0)
+    alarm = max(config.parametric_alarm_band, principal_alarm or 0.0)
     return {
-        "synchronous": (1.0, p["resonance.synchronous_warn_band"], p["resonance.synchronous_alarm_band"]),
-        "parametric principal": (0.5, 0.5 * p["resonance.parametric_warn_band"], 0.5 * alarm),
-        "parametric 2nd zone": (1.0, p["resonance.second_zone_warn_band"], p["resonance.second_zone_alarm_band"]),
+        "synchronous": (1.0, config.synchronous_warn_band, config.synchronous_alarm_band),
+        "parametric principal": (0.5, 0.5 * config.parametric_warn_band, 0.5 * alarm),
+        "parametric 2nd zone": (1.0, config.second_zone_warn_band, config.second_zone_alarm_band),
     }
 
 
@@ -199,8 +201,8 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_m=_opt(point.gm_m for point in history),
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
-        bands=risk_bands(parameters, risk.principal_alarm_half_width if risk is not None else None),
-        coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.coefficient_source})",
+        bands=risk_bands(ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None),
+        coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.rolling_coefficient_source})",
         events=report_events(outcome, history),
     )
 
@@ -235,7 +237,7 @@ def _time_scale(duration_s: float):
 
 def _shown(events):
     """Events drawn and listed: all but the OK notes on inputs (e.g. "C calibrated")."""
-    return [e for e in events if not (e.kind == "input" and e.level == OK)]
+    return [e for e in events if not (e.kind is AlertKind.INPUT and e.level == OK)]
 
 
 def _event_lines(ax, events, scale):
@@ -283,8 +285,8 @@ def _decrement_panel(ax, data):
         span = np.concatenate([data.damping_phi_deg, [math.degrees(damping.at_amplitude_rad)]])
         lo, hi = max(0.0, span.min() * 0.8), span.max() * 1.1
         phi = np.linspace(lo, hi, 50)
-        ax.plot(phi, damping.D1 + damping.D2 * np.radians(phi), color="#d62728", lw=2,
-                label=f"fit D = {damping.D1:.4f} + {damping.D2:.4f}·φ[rad]")
+        ax.plot(phi, damping.D1 + damping.D2_per_rad * np.radians(phi), color="#d62728", lw=2,
+                label=f"fit D = {damping.D1:.4f} + {damping.D2_per_rad:.4f}·φ[rad]")
         at = math.degrees(damping.at_amplitude_rad)
         ax.errorbar([at], [damping.D], yerr=[damping.D_std], fmt="*", color="k", ms=14, capsize=4,
                     label=f"D = {damping.D:.4f} ± {damping.D_std:.4f} at {at:.1f}°", zorder=5)
@@ -328,7 +330,7 @@ def _tuning_panel(ax, data, scale):
     kinds = {}
     for event in _shown(data.events):
         ax.plot(event.time_s / scale, 0.92 * top, KIND_MARKERS.get(event.kind, "o"),
-                color=LEVEL_COLOURS.get(event.level, "k"), ms=10 if event.kind == "parametric_onset" else 7,
+                color=LEVEL_COLOURS.get(event.level, "k"), ms=10 if event.kind is AlertKind.PARAMETRIC_ONSET else 7,
                 mec="k", mew=0.5, zorder=6, clip_on=False)
         kinds.setdefault(event.kind, KIND_MARKERS.get(event.kind, "o"))
     handles += [Line2D([], [], ls="", marker=m, color="#999999", mec="k", label=f"event {k}")

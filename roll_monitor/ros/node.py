@@ -5,8 +5,9 @@ has none, so the node clock's now): IMU messages in batches, taken from their qu
 node.imu_poll_period_s (steady clock), the other inputs as they come. A timer
 (node.publish_period_s, default 1 Hz) takes a snapshot and publishes /diagnostics, the
 typed estimate topics (SI, only when estimated) and the latched ~/risk and ~/advisory
-statuses. Every parameter, node.* included, comes from the one table
-(roll_monitor.core.config.SPECS) and is validated by the engine when changed at run time.
+statuses. Every parameter comes from the one table (roll_monitor.ros.node_config.ALL_SPECS:
+the engine components' typed configs, then the node's own node.* and topics.*); a change at
+run time is validated, all or none, before any is applied.
 """
 from __future__ import annotations
 
@@ -31,9 +32,11 @@ from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, Reliabili
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
-from roll_monitor.core.monitor import RollMonitor  # importing the engine registers all its parameters
-from roll_monitor.ros import node_config as node_params
 from roll_monitor.core import config as params
+from roll_monitor.core.inputs import feed_input
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.ros import parameters as node_params
+from roll_monitor.ros.node_config import ALL_SPECS, NODE_SPECS
 from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.diagnostics import InputState
 from roll_monitor.core.results import ERROR, WARN
@@ -72,10 +75,12 @@ class RollMonitorNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(params.NODE_NAME, **node_kwargs)
-        values = node_params.declare(self, params.SPECS)
+        values = node_params.declare(self, ALL_SPECS)
         node_params.check_no_unknown(self)
-        self.engine = RollMonitor(params.validate(values))
-        self.add_pre_set_parameters_callback(node_params.floats_from_ints(params.SPECS))
+        engine_values, node_values = params.split_node_settings(values)
+        self.engine = RollMonitor(params.validate(engine_values))
+        self._node_settings = params.validate(node_values, specs=NODE_SPECS)
+        self.add_pre_set_parameters_callback(node_params.floats_from_ints(ALL_SPECS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.inputs = {name: InputState() for name in
@@ -83,8 +88,8 @@ class RollMonitorNode(Node):
         self.callback_errors = 0
         self.imu_queue_full = 0
         self._reported = {}  # rejected_* counters, callback_errors and imu_queue_full at the last status
-        self._messages = {}  # risk_levels key -> message of its latest level change
-        self._notices = {}  # kind -> (receipt time, latest one-off Event)
+        self._messages = {}  # latched AlertKind -> message of its latest level change
+        self._notices = {}  # one-off AlertKind -> (receipt time, latest Alert)
         self._frame_id = ""
         self._imu_stamp_lag_s = None
         self._last_stamp_s = 0.0  # latest header stamp (IMU or speed)
@@ -204,30 +209,28 @@ class RollMonitorNode(Node):
         speed = ros_convert.speed_mps(msg)
         self._last_stamp_s = ros_convert.stamp_s(msg.header.stamp)
         self._received("speed", speed)
-        self.engine.set_speed(self._last_stamp_s, speed)
+        feed_input(self.engine, "speed", self._last_stamp_s, speed)
 
     def _on_float(self, name: str, msg: Float64) -> None:
         now = self._received(name, msg.data)
-        if name == "heading":
-            self.engine.set_heading(now, math.radians(msg.data))
-        elif name == "wave_period":
-            self.engine.set_wave_period(now, msg.data)
-        else:
-            self.engine.set_wave_direction(now, math.radians(msg.data))
+        feed_input(self.engine, name, now, msg.data)
 
     # -- parameters -----------------------------------------------------------------------
     @property
     def settings(self) -> dict:
-        """The current flat parameters (node.* included), as the engine validated them."""
-        return self.engine.parameters
+        """The current flat parameters: the engine's, then the node's own (node.*, topics.*)."""
+        return {**self.engine.parameters, **self._node_settings}
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         """The engine validates all changes before applying any (ROS built-ins such as
         use_sim_time are not in the table and pass untouched)."""
-        changes = {p.name: p.value for p in parameters if p.name in params.SPECS}
+        engine_changes, node_changes = params.split_node_settings(
+            {p.name: p.value for p in parameters if p.name in ALL_SPECS})
         try:
-            if changes:
-                self.engine.set_parameters(changes)
+            node_settings = params.validate(node_changes, base=self._node_settings, specs=NODE_SPECS)
+            if engine_changes:
+                self.engine.set_parameters(engine_changes)
+            self._node_settings = node_settings
         except params.ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
@@ -238,7 +241,8 @@ class RollMonitorNode(Node):
         now = self._now_s()
         if self._started_s is None:
             self._started_s = self._last_tick_s = now
-        snap = self.engine.snapshot(now_s=now)  # inputs older than inputs.timeout_s drop out
+        self.engine.advance(now)  # the node clock: inputs older than inputs.timeout_s drop out
+        snap = self.engine.snapshot()
         self._log_events(self.engine.pop_events(), now)
         self._update_rates(now)
         settings = self.settings
@@ -252,7 +256,7 @@ class RollMonitorNode(Node):
                                     self._reported, node_counts, self._imu_stamp_lag_s,
                                     self._mismatched_publishers()))}
         self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
-        ros_convert.apply_levels(parts, snap.risk_levels, self._messages)
+        ros_convert.apply_levels(parts, snap.alert_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
         self._log_inputs_change(parts["inputs"])
 
@@ -269,13 +273,12 @@ class RollMonitorNode(Node):
                 self._estimates[name].publish(Float64(data=float(value)))
 
     def _log_events(self, events, now: float) -> None:
-        for event in events:
-            key = ros_convert.latch_key(event)
-            if key is None:
-                self._notices[event.kind] = (now, event)
+        for alert in events:
+            if alert.kind.latched:
+                self._messages[alert.kind] = alert.message
             else:
-                self._messages[key] = event.message
-            self._log(event.level, f"{event.kind}: {event.message}")
+                self._notices[alert.kind] = (now, alert)
+            self._log(alert.level, f"{alert.kind.value}: {alert.message}")
 
     def _log(self, level: int, line: str) -> None:
         # One call site per severity: rclpy refuses a severity change at the same call site.

@@ -1,4 +1,4 @@
-"""Resonance risk bands (synchronous, parametric), and a generic level latch with hysteresis.
+"""Resonance risk bands (synchronous, parametric) and their latched levels.
 
 Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.md):
 
@@ -16,86 +16,18 @@ Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.m
 Circ.1228 gives no numerical band widths: the defaults below are this project's choices,
 each justified in its description. A level is raised when |ratio - 1| <= half-width, and
 lowered only once |ratio - 1| > half-width * (1 + `resonance.hysteresis`) has held for
-`resonance.hold_periods` natural periods (`LevelLatch`, fed with sample time stamps).
+`resonance.hold_periods` natural periods (roll_monitor.core.alerts.LevelLatch, on sample stamps).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
-from roll_monitor.core import config as params
+from roll_monitor.core.config import ResonanceConfig
 from roll_monitor.core.risk.encounter import circ1228_alpha_deg
-from roll_monitor.core.config import ParamSpec
-from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN, Event
-
-
-PARAMS = {spec.name: spec for spec in (
-    ParamSpec("resonance.synchronous_warn_band", 0.25,
-              "Synchronous WARN half-width on |Te/T0 - 1|. At Te/T0 = 1.25 the undamped "
-              "magnification 1/|1 - (T0/Te)^2| is 2.8, at 0.75 it is 1.3 (the magnification factor, Taylan 2010, Roll Motion of Ships).",
-              0.0, 2.0),
-    ParamSpec("resonance.synchronous_alarm_band", 0.10,
-              "Synchronous ERROR half-width on |Te/T0 - 1|: undamped magnification >= 4.3 (4.3 at "
-              "Te/T0 = 0.9, 5.8 at 1.1), the near-resonant peak of the magnification curve.", 0.0, 2.0),
-    ParamSpec("resonance.parametric_warn_band", 0.20,
-              "Parametric principal zone WARN half-width on |2 Te/T0 - 1| (Te in 0.4..0.6 T0): "
-              "twice the common 0.9..1.1 screening band, to warn before the zone is entered.",
-              0.0, 2.0),
-    ParamSpec("resonance.parametric_alarm_band", 0.10,
-              "Parametric principal zone ERROR half-width on |2 Te/T0 - 1|: the 0.9..1.1 screening "
-              "band used with Circ.1228 §4.2.3.2 (widened to the Mathieu band when that is wider).",
-              0.0, 2.0),
-    ParamSpec("resonance.second_zone_warn_band", 0.10,
-              "Parametric second zone (Te ~ T0) WARN half-width on |Te/T0 - 1|; the second Mathieu "
-              "zone is narrower than the first (width ~ h^2 instead of h).", 0.0, 2.0),
-    ParamSpec("resonance.second_zone_alarm_band", 0.05,
-              "Parametric second zone ERROR half-width on |Te/T0 - 1|.", 0.0, 2.0),
-    ParamSpec("resonance.gm_variation_fraction", 0.3,
-              "h: amplitude of the GM variation in waves as a fraction of GM, for the damped-Mathieu "
-              "danger band (order 0.2..0.6 for container ships in steep waves of length ~L; set it "
-              "per ship from GM on crest and trough).", 0.0, 2.0),
-    ParamSpec("resonance.parametric_sector_deg", 60.0,
-              "Parametric roll is assessed when the waves come within this angle of the bow or of the "
-              "stern (Circ.1228 names head, bow, quartering and following seas; 60 deg includes "
-              "bow and quartering seas at 45 deg).", 0.0, 90.0),
-    ParamSpec("resonance.wavelength_ratio_min", 0.8,
-              "Below this wave length / ship length the parametric level is capped at WARN "
-              "(Circ.1228 §4.2.2.1 uses lambda > 0.8 L; λ ~ L is the worst case).", 0.0, 10.0),
-    ParamSpec("resonance.wavelength_ratio_max", 2.0,
-              "Above this wave length / ship length the parametric level is capped at WARN "
-              "(very long waves vary GM little over the hull).", 0.0, 10.0),
-    ParamSpec("resonance.hysteresis", 0.2,
-              "A level clears only outside half-width * (1 + this): no flapping on a band edge.",
-              0.0, 5.0),
-    ParamSpec("resonance.hold_periods", 3.0,
-              "A lower level must hold this many natural periods T0 before it is reported "
-              "(minimum hold time; scale-free).", 0.0, 100.0),
-    ParamSpec("resonance.encounter_tolerance", 0.3,
-              "Te from the wave input and Te from pitch disagree when they differ by more than this "
-              "fraction. In irregular seas pitch gives a zero-crossing period, which for a JONSWAP "
-              "sea is about 0.75-0.8 of the peak period a forecast gives, hence 0.3.", 0.0, 5.0),
-)}
-params.register(PARAMS)
-
-
-def prior_natural_period(values: dict) -> float | None:
-    """Prior T0 = 2 C B / sqrt(GM_ref) (IMO A.749(18), 2008 IS Code Part B §2.5, the rolling-period
-    formula), with C = ship.rolling_coefficient, or when that is 0 the IMO formula
-    C = 0.373 + 0.023 (B/d) - 0.043 (L/100). None when GM_ref, B or (for the formula) d, L are unknown.
-    """
-    gm = values["ship.gm_reference_m"]
-    beam = values["ship.beam_m"]
-    c = values["ship.rolling_coefficient"]
-    if gm <= 0.0 or beam <= 0.0:
-        return None
-    if c <= 0.0:
-        draught, length = values["ship.draught_m"], values["ship.length_m"]
-        if draught <= 0.0 or length <= 0.0:
-            return None
-        c = 0.373 + 0.023 * beam / draught - 0.043 * length / 100.0
-        if c <= 0.0:
-            return None
-    return 2.0 * c * beam / math.sqrt(gm)
+from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
+from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN
 
 
 def mathieu_half_width(damping: float | None, h: float) -> float | None:
@@ -155,15 +87,15 @@ def _band_level(distance: float | None, warn: float, alarm: float, widen: float,
     return OK
 
 
-def assess(natural_period_s: float | None, encounter_period_s: float | None, values: dict, *,
-           damping: float | None = None, mu_rad: float | None = None,
+def assess(natural_period_s: float | None, encounter_period_s: float | None, config: ResonanceConfig, *,
+           ship_length_m: float = 0.0, damping: float | None = None, mu_rad: float | None = None,
            wavelength_m: float | None = None, natural_period_source: str = "decay",
            encounter_source: str = "waves", margin: float = 0.0) -> RiskAssessment:
-    """Synchronous and parametric levels for T0 and Te (s); `values` are flat parameters.
+    """Synchronous and parametric levels for T0 and Te (s) with the bands of `config`.
 
     mu_rad (ITTC convention) decides whether parametric roll applies (None: unknown, assumed to
-    apply). wavelength_m with ship.length_m caps the parametric level at WARN outside the λ/L
-    range. `margin` is added to every half-width (the advisory's safety margin).
+    apply). wavelength_m with ship_length_m (0 = unknown) caps the parametric level at WARN outside
+    the λ/L range. `margin` is added to every half-width (the advisory's safety margin).
     """
     notes = []
     usable = (natural_period_s is not None and encounter_period_s is not None
@@ -171,19 +103,19 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
               and encounter_period_s > 0.0 and not math.isnan(encounter_period_s))
     if damping is not None and not math.isfinite(damping):
         damping = None
-    h = values["resonance.gm_variation_fraction"]
+    h = config.gm_variation_fraction
     mathieu = mathieu_half_width(damping, h)
-    principal_alarm = max(values["resonance.parametric_alarm_band"], mathieu or 0.0)
+    principal_alarm = max(config.parametric_alarm_band, mathieu or 0.0)
     if mathieu == 0.0:
         notes.append(f"h = {h:g} <= 4 D = {4 * damping:.3f}: no parametric growth in regular waves")
-    sector = math.radians(values["resonance.parametric_sector_deg"])
+    sector = config.parametric_sector_rad
     applies = mu_rad is None or abs(math.cos(mu_rad)) >= math.cos(sector) - 1e-12
     if mu_rad is None:
         notes.append("wave direction unknown: parametric roll assumed possible")
-    length = values["ship.length_m"]
+    length = ship_length_m
     ratio_l = wavelength_m / length if wavelength_m is not None and length > 0.0 else None
     off_length = ratio_l is not None and not (
-        values["resonance.wavelength_ratio_min"] <= ratio_l <= values["resonance.wavelength_ratio_max"])
+        config.wavelength_ratio_min <= ratio_l <= config.wavelength_ratio_max)
     if not usable:
         if natural_period_s is None:
             notes.append("no natural period")
@@ -195,17 +127,17 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
     tuning = encounter_period_s / natural_period_s  # inf when Te is infinite
     sync_distance = abs(tuning - 1.0)
     principal_distance = abs(2.0 * tuning - 1.0)
-    widened = 1.0 + values["resonance.hysteresis"]
+    widened = 1.0 + config.hysteresis
     levels = []
     for widen in (1.0, widened):
-        sync = _band_level(sync_distance, values["resonance.synchronous_warn_band"],
-                           values["resonance.synchronous_alarm_band"], widen, margin)
+        sync = _band_level(sync_distance, config.synchronous_warn_band,
+                           config.synchronous_alarm_band, widen, margin)
         para = OK
         if applies:
-            para = max(_band_level(principal_distance, values["resonance.parametric_warn_band"],
+            para = max(_band_level(principal_distance, config.parametric_warn_band,
                                    principal_alarm, widen, margin),
-                       _band_level(sync_distance, values["resonance.second_zone_warn_band"],
-                                   values["resonance.second_zone_alarm_band"], widen, margin))
+                       _band_level(sync_distance, config.second_zone_warn_band,
+                                   config.second_zone_alarm_band, widen, margin))
             if off_length:
                 para = min(para, WARN)
         levels.append((sync, para))
@@ -220,86 +152,35 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, val
                           levels[1][1], tuple(notes))
 
 
-class LevelLatch:
-    """A level (OK/WARN/ERROR) with hysteresis and a minimum hold time, on sample time stamps.
-
-    `update(t, level, hold_level)`: `level` is the level with the entry thresholds, `hold_level`
-    (>= level) the level with the wider exit thresholds. The latch rises to `level` at once
-    (a warning is never delayed) and falls only when `hold_level` has stayed below the latched
-    level for `clear_hold_s`; it then falls to the highest `hold_level` seen meanwhile. Times that
-    are not finite or go backwards are ignored (counted in `rejected_times`). Never reads a clock.
-    """
-
-    def __init__(self, clear_hold_s: float = 0.0):
-        self.clear_hold_s = clear_hold_s
-        self.level = OK
-        self.rejected_times = 0
-        self._last_time = None
-        self._down_since = None
-        self._down_max = OK
-
-    def update(self, time_s: float, level: int, hold_level: int | None = None,
-               clear_hold_s: float | None = None) -> int | None:
-        """Feed one evaluation; return the new latched level when it changed, else None."""
-        if not math.isfinite(time_s) or (self._last_time is not None and time_s < self._last_time):
-            self.rejected_times += 1
-            return None
-        self._last_time = time_s
-        hold_level = level if hold_level is None else max(level, hold_level)
-        if level > self.level:
-            return self._set(level)
-        if hold_level >= self.level:
-            self._down_since = None
-            return None
-        if self._down_since is None:
-            self._down_since, self._down_max = time_s, hold_level
-        self._down_max = max(self._down_max, hold_level)
-        clear_hold = self.clear_hold_s if clear_hold_s is None else clear_hold_s
-        if time_s - self._down_since >= clear_hold:
-            return self._set(self._down_max)
-        return None
-
-    def _set(self, level: int) -> int:
-        self.level = level
-        self._down_since = None
-        return level
-
-    def restart_clock(self) -> None:
-        """The stamps restarted (clock reset): keep the level, forget the old times."""
-        self._last_time = self._down_since = None
-
-
 class RiskTracker:
-    """Latched synchronous_risk and parametric_risk levels; emits an Event on every change.
+    """Latched synchronous_risk and parametric_risk levels (`AlertLatches`); an Alert on every change.
 
     Clear hold = resonance.hold_periods * T0 (the assessment's T0), so the same setting
-    serves a towing-tank model and a full-scale ship.
+    serves a towing-tank model and a full-scale ship. `latches` are the engine's, shared with
+    its other alert kinds (a tracker of its own when not given).
     """
 
-    def __init__(self, values: dict):
-        self.hold_periods = values["resonance.hold_periods"]
-        self.latches = {"synchronous_risk": LevelLatch(), "parametric_risk": LevelLatch()}
+    def __init__(self, config: ResonanceConfig, latches: AlertLatches | None = None):
+        self.hold_periods = config.hold_periods
+        self.latches = latches if latches is not None else AlertLatches()
         self._hold_s = 0.0
 
-    def update(self, time_s: float, risk: RiskAssessment) -> list[Event]:
+    def update(self, time_s: float, risk: RiskAssessment) -> list[Alert]:
         if risk.natural_period_s is not None and math.isfinite(risk.natural_period_s):
             self._hold_s = self.hold_periods * risk.natural_period_s
-        events = []
+        alerts = []
         for kind, level, hold in (
-                ("synchronous_risk", risk.synchronous_level, risk.synchronous_hold_level),
-                ("parametric_risk", risk.parametric_level, risk.parametric_hold_level)):
-            new = self.latches[kind].update(time_s, level, hold, clear_hold_s=self._hold_s)
-            if new is not None:
-                events.append(Event(time_s, kind, new, _message(kind, new, risk), risk_inputs(risk)))
-        return events
+                (AlertKind.SYNCHRONOUS_RISK, risk.synchronous_level, risk.synchronous_hold_level),
+                (AlertKind.PARAMETRIC_RISK, risk.parametric_level, risk.parametric_hold_level)):
+            alert = self.latches.update(kind, time_s, level, functools.partial(_describe, kind, risk),
+                                        hold, self._hold_s)
+            if alert is not None:
+                alerts.append(alert)
+        return alerts
 
     @property
-    def levels(self) -> dict[str, int]:
-        return {kind: latch.level for kind, latch in self.latches.items()}
-
-    def restart_clock(self) -> None:
-        for latch in self.latches.values():
-            latch.restart_clock()
+    def levels(self) -> dict[AlertKind, int]:
+        return {kind: self.latches.level(kind) for kind in (AlertKind.SYNCHRONOUS_RISK, AlertKind.PARAMETRIC_RISK)}
 
 
 def risk_inputs(risk: RiskAssessment) -> dict:
@@ -321,13 +202,17 @@ def risk_inputs(risk: RiskAssessment) -> dict:
     }
 
 
-def _message(kind: str, level: int, risk: RiskAssessment) -> str:
-    name = "synchronous" if kind == "synchronous_risk" else "parametric"
+def _describe(kind: AlertKind, risk: RiskAssessment, level: int) -> tuple[str, dict]:
+    return _message(kind, level, risk), risk_inputs(risk)
+
+
+def _message(kind: AlertKind, level: int, risk: RiskAssessment) -> str:
+    name = "synchronous" if kind is AlertKind.SYNCHRONOUS_RISK else "parametric"
     if level == OK:
         return f"{name} roll risk cleared"
     t0 = f"T0 {risk.natural_period_s:.1f} s" + (" (prior)" if risk.natural_period_source == "prior" else "")
     te = f"Te {risk.encounter_period_s:.1f} s ({risk.encounter_source})"
-    if kind == "synchronous_risk":
+    if kind is AlertKind.SYNCHRONOUS_RISK:
         detail = f"Te/T0 = {risk.tuning:.2f}"
     else:
         detail = f"Te/T0 = {risk.tuning:.2f} (principal zone at 0.5, second zone at 1.0)"
