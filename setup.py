@@ -28,6 +28,8 @@ setup(
         "pyyaml>=6.0",
         "matplotlib>=3.7",  # report and polar plots
         "tqdm>=4.60",  # progress bar for long bags
+        "dask[distributed]>=2024.1",  # roll-monitor fleet: one task per voyage on a local or existing cluster
+        "pyarrow>=14",  # roll-monitor fleet: the Parquet and CSV tables
     ],
     extras_require={
         "ros": [
