@@ -326,12 +326,14 @@ def test_discover_orders_split_bags_and_names_what_it_skips(tmp_path):
     (ship / "listed" / "metadata.yaml").write_text(
         "rosbag2_bagfile_information:\n  relative_file_paths: [b.mcap, a.mcap, gone.mcap]\n")
     (ship / "empty").mkdir()
+    (ship / "natural.mcap").write_bytes(b"x")  # the same voyage name as the folder
     (tmp_path / "loose.mcap").write_bytes(b"z")
     voyages, notes = discover.discover(tmp_path)
     order = {v.voyage: [Path(b.path).name for b in v.bags] for v in voyages}
     assert order == {"natural": ["v_1.mcap", "v_2.mcap", "v_10.mcap"], "listed": ["b.mcap", "a.mcap"]}
     assert any("gone.mcap" in note for note in notes) and any("empty" in note for note in notes)
     assert any("loose.mcap" in note for note in notes) and any("no params.yaml" in note for note in notes)
+    assert any("natural.mcap: a second voyage named 'natural'" in note for note in notes)
     hashed = [discover.fingerprint(v) for v in voyages]
     assert hashed[0].content_hash != hashed[1].content_hash
     (ship / "listed" / "a.mcap").write_bytes(b"Y")  # one byte changed: a new content hash

@@ -90,6 +90,40 @@ def _bag_file(path: Path, root: Path) -> BagFile:
     return BagFile(str(path.relative_to(root)), stat.st_size, stat.st_mtime_ns)
 
 
+def _ship_voyages(ship: Path, root: Path, problems: list[str]) -> list[Voyage]:
+    ship_params = ship / SHIP_PARAMS
+    found: dict[str, tuple] = {}
+    for item in sorted(ship.iterdir(), key=lambda p: _natural_key(p.name)):
+        if not _visible(item):
+            continue
+        if item.is_file() and item.suffix == ".mcap":
+            name, bags, own = item.stem, [item], item.with_name(item.stem + ".params.yaml")
+        elif item.is_dir():
+            name, bags, own = item.name, _split_order(item, problems, root), item / SHIP_PARAMS
+            if not bags:
+                problems.append(f"{item.relative_to(root)}: no .mcap files in this folder, skipped")
+                continue
+        else:
+            continue
+        if name in found:
+            problems.append(f"{item.relative_to(root)}: a second voyage named {name!r} in {ship.name}, skipped")
+            continue
+        found[name] = (bags, own)
+    if not found:
+        problems.append(f"{ship.name}: no voyages in this ship folder")
+        return []
+    orphans = [name for name, (_, own) in found.items() if not own.is_file()] if not ship_params.is_file() else []
+    if orphans:
+        problems.append(f"{ship.name}: no {SHIP_PARAMS}: {len(orphans)} voyage(s) without their own params "
+                        "run on the engine's defaults (no GM without the beam)")
+    voyages = []
+    for name, (bags, own) in found.items():
+        params = own if own.is_file() else ship_params if ship_params.is_file() else None
+        voyages.append(Voyage(ship.name, name, str(root), tuple(_bag_file(b, root) for b in bags),
+                              None if params is None else str(params.relative_to(root))))
+    return voyages
+
+
 def discover(root: str | os.PathLike) -> tuple[list[Voyage], list[str]]:
     """Every voyage under ROOT (sorted by ship, then voyage) and one line per thing skipped."""
     root = Path(root).resolve()
@@ -102,31 +136,10 @@ def discover(root: str | os.PathLike) -> tuple[list[Voyage], list[str]]:
             if entry.suffix == ".mcap":
                 problems.append(f"{entry.name}: a bag outside any ship folder, skipped")
             continue
-        ship_params = entry / SHIP_PARAMS
-        found = []
-        for item in sorted(entry.iterdir(), key=lambda p: _natural_key(p.name)):
-            if not _visible(item):
-                continue
-            if item.is_file() and item.suffix == ".mcap":
-                own = item.with_name(item.stem + ".params.yaml")
-                found.append((item.stem, [item], own))
-            elif item.is_dir():
-                bags = _split_order(item, problems, root)
-                if bags:
-                    found.append((item.name, bags, item / SHIP_PARAMS))
-                else:
-                    problems.append(f"{item.relative_to(root)}: no .mcap files in this folder, skipped")
-        if not found:
-            problems.append(f"{entry.name}: no voyages in this ship folder")
-            continue
-        orphans = [name for name, _, own in found if not own.is_file()] if not ship_params.is_file() else []
-        if orphans:
-            problems.append(f"{entry.name}: no {SHIP_PARAMS}: {len(orphans)} voyage(s) without their own params "
-                            "run on the engine's defaults (no GM without the beam)")
-        for name, bags, own in found:
-            params = own if own.is_file() else ship_params if ship_params.is_file() else None
-            voyages.append(Voyage(entry.name, name, str(root), tuple(_bag_file(b, root) for b in bags),
-                                  None if params is None else str(params.relative_to(root))))
+        try:
+            voyages.extend(_ship_voyages(entry, root, problems))
+        except OSError as error:  # an unreadable ship folder or bag: that ship is left out, not the fleet
+            problems.append(f"{entry.name}: cannot read: {error.strerror or error}, ship skipped")
     return voyages, problems
 
 
