@@ -299,6 +299,9 @@ def test_cli_bad_arguments_exit_2(tmp_path, capsys, monkeypatch):
 
     code, err = exit_code(tmp_path / "missing", "--out", tmp_path / "out")
     assert code == 2 and err == [f"{fleet_cli.PREFIX}{tmp_path / 'missing'}: no such folder"]
+    code, err = exit_code(root, "--out", tmp_path / "empty", "--no-report")
+    assert code == 1 and err == [f"{fleet_cli.PREFIX}{root}: no voyages found (expected ROOT/SHIP/*.mcap or "
+                                 "ROOT/SHIP/VOYAGE/*.mcap)"]
     assert exit_code(root, "--out", tmp_path / "o", "--workers", "0")[0] == 2
     assert exit_code(root, "--out", tmp_path / "o", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1")[0] == 2
     (root / "ship").mkdir()
@@ -307,6 +310,8 @@ def test_cli_bad_arguments_exit_2(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(fleet_cli, "CONNECT_TIMEOUT_S", 1)
     code, err = exit_code(root, "--out", tmp_path / "o", "--scheduler", "tcp://127.0.0.1:1")
     assert code == 2 and len(err) == 1 and "scheduler tcp://127.0.0.1:1: cannot start or connect" in err[0]
+    code, err = exit_code(root, "--out", tmp_path / "o", "--scheduler", "no-port")
+    assert code == 2 and len(err) == 1 and "missing port" in err[0]
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "voyages.parquet").write_bytes(b"not parquet")

@@ -122,7 +122,7 @@ def run(args) -> int:
     if work.todo:
         try:
             execute = fleet.on_dask(stack.enter_context(cluster_client(args.scheduler, args.workers)))
-        except (OSError, TimeoutError) as error:  # an unreachable scheduler, no free port
+        except (OSError, TimeoutError, ValueError) as error:  # unreachable, a malformed address, no free port
             where = f"scheduler {args.scheduler}" if args.scheduler else "local cluster"
             print(f"{PREFIX}{where}: cannot start or connect: {type(error).__name__}: {error}", file=sys.stderr)
             return EXIT_BAD_ARGUMENTS

@@ -85,25 +85,26 @@ def _done_hashes(voyages_table) -> set[str]:
 
 
 class _Tables:
-    """The tables of earlier runs plus this run's results, written on demand."""
+    """The tables of earlier runs plus this run's results (as Arrow tables, one per voyage and
+    table, so a long run holds columns, not millions of dicts), written on demand."""
 
     def __init__(self, out):
         self.out = out
         self.old = {name: table.read(out, name) for name in table.SCHEMAS}
-        self.rows = {name: [] for name in table.SCHEMAS}
+        self.new: dict[str, list] = {name: [] for name in table.SCHEMAS}
         self.keys: set[str] = set()
 
     def add(self, result: dict):
         self.keys.add(f"{result['voyage']['ship']}/{result['voyage']['voyage']}")
-        self.rows["voyages"].append(result["voyage"])
-        self.rows["windows"].extend(result["windows"])
-        self.rows["events"].extend(result["events"])
+        for name, rows in (("voyages", [result["voyage"]]), ("windows", result["windows"]),
+                           ("events", result["events"])):
+            self.new[name].append(table.from_rows(name, rows))
 
     def write(self):
         for name in table.SCHEMAS:
             old = self.old[name]
-            kept = None if old is None else table.without(old, self.keys)
-            table.write(self.out, name, table.combine(name, kept, table.from_rows(name, self.rows[name])))
+            kept = [] if old is None else [table.without(old, self.keys)]
+            table.write(self.out, name, table.combine(name, kept + self.new[name] or [table.from_rows(name, [])]))
 
 
 def _fingerprints(voyages, known) -> Iterable[discover.Voyage | dict]:

@@ -92,10 +92,9 @@ def without(table: pa.Table, keys: set[str]) -> pa.Table:
     return table.filter(pc.invert(pc.is_in(key(table), value_set=pa.array(sorted(keys), pa.string()))))
 
 
-def combine(name: str, old: pa.Table | None, new: pa.Table) -> pa.Table:
-    """`old` and `new` as one table, sorted by the table's key."""
-    table = new if old is None else pa.concat_tables([old, new])
-    return table.sort_by([(column, "ascending") for column in SORT[name]])
+def combine(name: str, parts: list[pa.Table]) -> pa.Table:
+    """The tables `parts` (at least one) as one table, sorted by the table's key."""
+    return pa.concat_tables(parts).sort_by([(column, "ascending") for column in SORT[name]])
 
 
 def path(folder, name: str, suffix: str = ".parquet") -> Path:
