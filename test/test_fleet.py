@@ -300,8 +300,8 @@ def test_cli_bad_arguments_exit_2(tmp_path, capsys, monkeypatch):
     code, err = exit_code(tmp_path / "missing", "--out", tmp_path / "out")
     assert code == 2 and err == [f"{fleet_cli.PREFIX}{tmp_path / 'missing'}: no such folder"]
     code, err = exit_code(root, "--out", tmp_path / "empty", "--no-report")
-    assert code == 1 and err == [f"{fleet_cli.PREFIX}{root}: no voyages found (expected ROOT/SHIP/*.mcap or "
-                                 "ROOT/SHIP/VOYAGE/*.mcap)"]
+    expected = f"{fleet_cli.PREFIX}{root}: no voyages found (expected ROOT/SHIP/*.mcap or ROOT/SHIP/VOYAGE/*.mcap)"
+    assert code == 1 and err == [expected]
     assert exit_code(root, "--out", tmp_path / "o", "--workers", "0")[0] == 2
     assert exit_code(root, "--out", tmp_path / "o", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1")[0] == 2
     (root / "ship").mkdir()
@@ -351,7 +351,8 @@ def test_report_lists_the_warned_voyages_and_draws(dask_run, tmp_path):
     damaged = _rows(tables)["boxship/v2"]["status"]
     assert ships["boxship"].warned == [f"v{i}: parametric" for i in range(3 if damaged == tasks.PARTIAL else 2)]
     assert ships["cargo"].warned == [f"v{i}: synchronous" for i in range(3)]
-    assert ships["coaster"].warned == [] and ships["coaster"].failed == []
+    assert ships["coaster"].warned == [] and ships["coaster"].not_plotted == []
+    assert ships["boxship"].not_plotted == ([] if damaged == tasks.PARTIAL else ["v2: no data"])
     assert np.allclose(ships["coaster"].gm_m, COASTER_GM, rtol=0.02)
     assert [t.timestamp() for t in ships["coaster"].start] == pytest.approx([1.7e9 + i * VOYAGE_SPACING_S for i in range(3)],
                                                                           abs=1.0)

@@ -8,7 +8,7 @@ matplotlib Agg). One row of panels per ship, against each voyage's start time (U
 (b) T0 ± σ of each voyage, coloured by its source, and the reference T0 = 2 C B / √GM_ref that
     the loading computer's GM implies with the given or A.749 formula C;
 (c) the voyages that raised a synchronous or parametric roll warning (WARN or ERROR), and those
-    that failed, by name.
+    that failed or had no usable data, by name.
 
 Both (a) and (b) mark the voyages with a synchronous (square) or parametric (diamond) warning at
 the top of the panel. With a C calibrated from each voyage's own GM_ref, (a) shows GM tied to
@@ -47,7 +47,7 @@ class ShipSeries:
     synchronous: list = field(default_factory=list)  # bool per voyage
     parametric: list = field(default_factory=list)
     warned: list = field(default_factory=list)  # "voyage: synchronous, parametric" lines
-    failed: list = field(default_factory=list)  # voyage names (no start time, not plotted)
+    not_plotted: list = field(default_factory=list)  # "voyage: failed" or "voyage: no data" (no start time)
 
 
 def _number(value) -> float:
@@ -64,7 +64,7 @@ def prepare(voyages_table) -> list[ShipSeries]:
     for row in sorted(rows, key=lambda r: (r["ship"], r["start_utc"] is None, r["start_utc"] or 0, r["voyage"])):
         series = ships.setdefault(row["ship"], ShipSeries(row["ship"]))
         if row["status"] == "failed" or row["start_utc"] is None:
-            series.failed.append(row["voyage"])
+            series.not_plotted.append(f"{row['voyage']}: {'failed' if row['status'] == 'failed' else 'no data'}")
             continue
         series.start.append(row["start_utc"])
         series.voyage.append(row["voyage"])
@@ -123,7 +123,7 @@ def _estimates(axis, series: ShipSeries, values, errors, reference, label_refere
 def _listing(axis, series: ShipSeries):
     axis.axis("off")
     lines = [(text, PARAMETRIC_COLOUR if "parametric" in text else SYNCHRONOUS_COLOUR) for text in series.warned]
-    lines += [(f"{name}: failed", FAILED_COLOUR) for name in series.failed]
+    lines += [(text, FAILED_COLOUR) for text in series.not_plotted]
     shown = lines[:MAX_LISTED]
     if len(lines) > MAX_LISTED:
         shown.append((f"… {len(lines) - MAX_LISTED} more in the voyages table", "#000000"))
