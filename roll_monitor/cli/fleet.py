@@ -85,15 +85,30 @@ def cluster_client(scheduler: str | None, workers: int | None):
         yield client
 
 
-def _progress_bar(quiet: bool):
-    def start(total: int):
+class _ProgressBar:
+    """A tqdm bar over the voyages on stderr (when it is a terminal); `start(total)` for
+    `run.complete`, `write(line)` for messages that must not break the bar."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.bar = None
+
+    def start(self, total: int):
         from tqdm import tqdm
 
-        bar = tqdm(total=total, desc="voyages", unit=" voyage", dynamic_ncols=True, file=sys.stderr,
-                   disable=quiet or not sys.stderr.isatty())
-        return bar.update
+        self.bar = tqdm(total=total, desc="voyages", unit=" voyage", dynamic_ncols=True, file=sys.stderr,
+                        disable=self.quiet or not sys.stderr.isatty())
+        return self.bar.update
 
-    return start
+    def write(self, line: str) -> None:
+        if self.bar is None:
+            print(line, file=sys.stderr)
+        else:
+            self.bar.write(line, file=sys.stderr)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def run(args) -> int:
@@ -108,7 +123,11 @@ def run(args) -> int:
     if problem:
         print(f"{PREFIX}{out}: cannot write there: {problem}", file=sys.stderr)
         return EXIT_BAD_ARGUMENTS
-    log = lambda line: print(PREFIX + line, file=sys.stderr)
+    bar = _ProgressBar(args.quiet)
+
+    def log(line: str) -> None:
+        bar.write(PREFIX + line)
+
     try:
         work = fleet.plan(root, out, force=args.force, log=log)
     except table.TableError as error:
@@ -128,10 +147,12 @@ def run(args) -> int:
             return EXIT_BAD_ARGUMENTS
     with stack:
         try:
-            summary = fleet.complete(work, execute, log=log, progress=_progress_bar(args.quiet))
+            summary = fleet.complete(work, execute, log=log, progress=bar.start)
         except OSError as error:  # OUT full or gone
             print(f"{PREFIX}tables not written: {error.filename or out}: {error.strerror or error}", file=sys.stderr)
             return EXIT_BAD_ARGUMENTS
+        finally:
+            bar.close()
     if not args.quiet:
         done = ", ".join(f"{count} {status}" for status, count in sorted(summary.analysed.items())) or "none"
         print(f"{summary.found} voyages found: {summary.skipped} already in the tables, analysed now: {done}; "
