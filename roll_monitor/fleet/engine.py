@@ -44,12 +44,14 @@ def replay_voyage(paths: list[str], params_path: str | None) -> EngineOutput:
     from roll_monitor.core import config
     from roll_monitor.core.estimation.stability import RollingCoefficient
     from roll_monitor.core.monitor import RollMonitor
-    from roll_monitor.io.bag import BagError
+    from roll_monitor.io.bag import BagError, resolve_topics
     from roll_monitor.io.replay import replay, to_json
+    from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig  # ROS-free: the node's topic names
 
     try:
-        parameters = config.load_yaml(params_path) if params_path else config.defaults()
-        topics = {name.split(".", 1)[1]: parameters[name] for name in config.TOPICS}
+        parameters, node_settings = (config.load_file(params_path, NODE_SPECS) if params_path
+                                     else (config.defaults(), config.validate({}, specs=NODE_SPECS)))
+        topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
         engine = RollMonitor(parameters, keep_history=True)
         outcome = replay(list(paths), parameters, topics=topics, engine=engine)
     except (config.ParameterError, BagError) as error:
@@ -67,5 +69,5 @@ def replay_voyage(paths: list[str], params_path: str | None) -> EngineOutput:
         "D": np.array([np.nan if p.damping is None else p.damping.D for p in points], float),
         "period_source": [p.period_source for p in points],
     }
-    reference = RollingCoefficient(parameters).prior_period()  # C before any calibration from a measured T0
+    reference = RollingCoefficient(config.EngineConfig.from_flat(parameters).ship).prior_period()  # C before any calibration from a measured T0
     return EngineOutput(to_json(outcome), parameters, outcome.start_s, history, reference)
