@@ -34,7 +34,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from roll_monitor.io.bag import BagWriter  # noqa: E402
+from roll_monitor.io.bag_writer import BagWriter  # noqa: E402
 
 DEFAULT_CSV = REPO / "data/kvlcc2/model_test_21337.csv"
 DEFAULT_OUT = REPO / "bags/kvlcc2_decay_21337.mcap"

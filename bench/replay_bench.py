@@ -63,7 +63,7 @@ def analyze(path, params_path, out):
 
 
 def bench(directory: str, seconds: float, repeat: int) -> dict:
-    from roll_monitor.io import bag
+    from roll_monitor.io import mcap_reader as bag
     from roll_monitor.core import config as params
     from roll_monitor.io import replay
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.cli import main
 
 REPO = Path(__file__).resolve().parent.parent
@@ -45,14 +45,14 @@ def one_line(lines, *words):
 def chunked(tmp_path_factory):
     """harbour_decay re-written in 32 KiB chunks (so one chunk is a small part of the file)."""
     path = tmp_path_factory.mktemp("bad") / "chunked.mcap"
-    with bag.BagWriter(path, chunk_size=32 * 1024) as writer:
-        for record in bag.read_bag(SOURCE):
-            if isinstance(record, bag.ImuRecord):
+    with bag_writer.BagWriter(path, chunk_size=32 * 1024) as writer:
+        for record in mcap_reader.read_bag(SOURCE):
+            if isinstance(record, records.ImuRecord):
                 writer.write_imu(record.t_s, record.orientation_xyzw, record.angular_velocity,
                                  record.linear_acceleration)
-            elif isinstance(record, bag.SpeedRecord):
+            elif isinstance(record, records.SpeedRecord):
                 writer.write_speed(record.t_s, record.speed_mps)
-            elif isinstance(record, bag.HeadingRecord):
+            elif isinstance(record, records.HeadingRecord):
                 writer.write_heading(record.t_s, record.heading_deg)
     return path
 
@@ -92,7 +92,7 @@ def test_corrupt_chunk_is_skipped_and_the_rest_analysed(capsys, tmp_path, chunke
 
 def test_wrong_schema_on_the_imu_topic(capsys, tmp_path):
     path = tmp_path / "wrong.mcap"
-    with bag.BagWriter(path, topics={"heading": "/imu/data"}) as writer:
+    with bag_writer.BagWriter(path, topics={"heading": "/imu/data"}) as writer:
         for i in range(100):
             writer.write_heading(1.7e9 + i, 42.0)
     code, lines = analyze(capsys, path)
@@ -103,7 +103,7 @@ def test_wrong_schema_on_the_imu_topic(capsys, tmp_path):
 
 def test_empty_bag(capsys, tmp_path):
     path = tmp_path / "empty.mcap"
-    bag.BagWriter(path).close()
+    bag_writer.BagWriter(path).close()
     code, lines = analyze(capsys, path)
     assert code == 1
     assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data"]
@@ -111,7 +111,7 @@ def test_empty_bag(capsys, tmp_path):
 
 def test_bag_without_imu_topic(capsys, tmp_path):
     path = tmp_path / "noimu.mcap"
-    with bag.BagWriter(path) as writer:
+    with bag_writer.BagWriter(path) as writer:
         for i in range(100):
             writer.write_speed(1.7e9 + i, 5.0)
             writer.write_heading(1.7e9 + i, 90.0)
@@ -123,7 +123,7 @@ def test_bag_without_imu_topic(capsys, tmp_path):
 
 def test_imu_on_another_topic_is_found_with_the_option(capsys, tmp_path):
     path = tmp_path / "other.mcap"
-    with bag.BagWriter(path, topics={"imu": "/ship/imu"}) as writer:
+    with bag_writer.BagWriter(path, topics={"imu": "/ship/imu"}) as writer:
         for i in range(2000):
             writer.write_imu(1.7e9 + i / 20, (0.0, 0.0, 0.0, 1.0))
     assert analyze(capsys, path)[0] == 1

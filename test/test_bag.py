@@ -1,4 +1,4 @@
-"""roll_monitor.io.bag: rosbag2 MCAP writer and the tolerant pure-Python reader.
+"""roll_monitor.io (bag_writer, mcap_reader, cdr): rosbag2 MCAP writer and the tolerant pure-Python reader.
 
 Independent checks: rosbags (its own MCAP reader and CDR decoder) and rclpy's
 deserialize_message read what we write; the KVLCC2 bag reproduces the CSV's angles.
@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.core import config as params
 
 REPO = Path(__file__).resolve().parent.parent
@@ -30,38 +30,38 @@ def _quaternion(roll):
 
 def _expected():
     """What the sample bag holds, as the reader's records."""
-    records = []
+    expected = []
     for i in range(N_IMU):
         t = T0 + i * 0.01
         roll = 0.1 * math.sin(2 * math.pi * t / 8.0)
         has = i % 100 != 50
-        records.append(bag.ImuRecord(t, _quaternion(roll) if has else None, (0.01 * i, -0.5, 0.25),
-                                     (0.1, 0.2, 9.8 + i * 1e-4)))
+        expected.append(records.ImuRecord(t, _quaternion(roll) if has else None, (0.01 * i, -0.5, 0.25),
+                                          (0.1, 0.2, 9.8 + i * 1e-4)))
         if i % 100 == 0:
-            records.append(bag.SpeedRecord(t, math.hypot(6.0, 0.5)))
-            records.append(bag.HeadingRecord(t, 123.5))
-            records.append(bag.WavePeriodRecord(t, 9.5))
-            records.append(bag.WaveDirectionRecord(t, 270.0))
-    return records
+            expected.append(records.SpeedRecord(t, math.hypot(6.0, 0.5)))
+            expected.append(records.HeadingRecord(t, 123.5))
+            expected.append(records.WavePeriodRecord(t, 9.5))
+            expected.append(records.WaveDirectionRecord(t, 270.0))
+    return expected
 
 
 @pytest.fixture(scope="module")
 def sample(tmp_path_factory):
     """A bag with all five topics over several 64 KiB chunks (about 30 s at 100 Hz)."""
     path = tmp_path_factory.mktemp("bags") / "sample.mcap"
-    with bag.BagWriter(path, chunk_size=64 * 1024) as writer:
+    with bag_writer.BagWriter(path, chunk_size=64 * 1024) as writer:
         for record in _expected():
-            if isinstance(record, bag.ImuRecord):
+            if isinstance(record, records.ImuRecord):
                 i = round((record.t_s - T0) / 0.01)
                 writer.write_imu(record.t_s, record.orientation_xyzw or (0.0, 0.0, 0.0, 1.0),
                                  record.angular_velocity, record.linear_acceleration,
                                  frame_id="imu_link" if i % 7 else "imu",
                                  has_orientation=record.orientation_xyzw is not None)
-            elif isinstance(record, bag.SpeedRecord):
+            elif isinstance(record, records.SpeedRecord):
                 writer.write_speed(record.t_s, 6.0, 0.5)
-            elif isinstance(record, bag.HeadingRecord):
+            elif isinstance(record, records.HeadingRecord):
                 writer.write_heading(record.t_s, record.heading_deg)
-            elif isinstance(record, bag.WavePeriodRecord):
+            elif isinstance(record, records.WavePeriodRecord):
                 writer.write_wave(record.t_s, 9.5, 270.0)
     return path
 
@@ -79,11 +79,11 @@ def _assert_same(got, want):
 
 def test_round_trip_values(sample):
     problems = []
-    got = list(bag.read_bag(sample, problems=problems))
+    got = list(mcap_reader.read_bag(sample, problems=problems))
     _assert_same(got, _expected())
     assert problems == []
     # Stamps survive exactly at the 1.7e9 s epoch: float seconds -> (sec, nanosec) -> float.
-    assert [r.t_s for r in got if isinstance(r, bag.ImuRecord)][:3] == [T0, T0 + 0.01, T0 + 0.02]
+    assert [r.t_s for r in got if isinstance(r, records.ImuRecord)][:3] == [T0, T0 + 0.01, T0 + 0.02]
 
 
 def test_rosbag2_layout(sample):
@@ -109,7 +109,7 @@ def test_rosbag2_layout(sample):
         assert "MSG:" not in schemas["std_msgs/msg/Float64"].data.decode()
         for channel in summary.channels.values():
             assert channel.message_encoding == "cdr"
-            assert channel.metadata["offered_qos_profiles"] == bag.OFFERED_QOS_PROFILES
+            assert channel.metadata["offered_qos_profiles"] == bag_writer.OFFERED_QOS_PROFILES
             assert channel.metadata["topic_type_hash"].startswith("RIHS01_")
         for _, _, message in reader.iter_messages():
             assert message.log_time == message.publish_time
@@ -124,7 +124,7 @@ def test_rosbags_reads_our_bag(sample):
     from rosbags.highlevel import AnyReader
 
     want = _expected()
-    imu = [r for r in want if isinstance(r, bag.ImuRecord)]
+    imu = [r for r in want if isinstance(r, records.ImuRecord)]
     with AnyReader([sample]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
         assert counts == {"/imu/data": N_IMU, "/speed": N_IMU // 100, "/heading": N_IMU // 100,
@@ -154,7 +154,7 @@ def test_rclpy_deserializes_raw_payloads(sample):
     from sensor_msgs.msg import Imu
     from std_msgs.msg import Float64
 
-    imu = [r for r in _expected() if isinstance(r, bag.ImuRecord)]
+    imu = [r for r in _expected() if isinstance(r, records.ImuRecord)]
     with open(sample, "rb") as file:
         messages = list(make_reader(file).iter_messages(topics=["/imu/data", "/heading"]))
     raw_imu = [m for _, c, m in messages if c.topic == "/imu/data"]
@@ -169,8 +169,8 @@ def test_rclpy_deserializes_raw_payloads(sample):
     assert heading == [123.5] * (N_IMU // 100)
 
 
-def _assert_arrays_match_records(arrays, records):
-    imu = [r for r in records if isinstance(r, bag.ImuRecord)]
+def _assert_arrays_match_records(arrays, read):
+    imu = [r for r in read if isinstance(r, records.ImuRecord)]
     assert len(arrays["t_s"]) == len(imu)
     np.testing.assert_array_equal(arrays["t_s"], [r.t_s for r in imu])
     np.testing.assert_array_equal(arrays["has_orientation"], [r.orientation_xyzw is not None for r in imu])
@@ -183,35 +183,35 @@ def _assert_arrays_match_records(arrays, records):
 
 def test_imu_arrays_equal_read_bag(sample):
     # Two frame_id lengths ("imu", "imu_link") exercise two fixed layouts.
-    _assert_arrays_match_records(bag.read_imu_arrays(sample), list(bag.read_bag(sample)))
+    _assert_arrays_match_records(mcap_reader.read_imu_arrays(sample), list(mcap_reader.read_bag(sample)))
 
 
 def test_kvlcc2_imu_arrays_equal_read_bag():
-    _assert_arrays_match_records(bag.read_imu_arrays(KVLCC2_BAG), list(bag.read_bag(KVLCC2_BAG)))
+    _assert_arrays_match_records(mcap_reader.read_imu_arrays(KVLCC2_BAG), list(mcap_reader.read_bag(KVLCC2_BAG)))
 
 
-def _imu_times(records):
-    return [r.t_s for r in records if isinstance(r, bag.ImuRecord)]
+def _imu_times(read):
+    return [r.t_s for r in read if isinstance(r, records.ImuRecord)]
 
 
 def test_truncated_bag_keeps_what_precedes_the_cut(sample, tmp_path):
-    full = list(bag.read_bag(sample))
+    full = list(mcap_reader.read_bag(sample))
     data = sample.read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[:int(len(data) * 0.6)])
     problems = []
-    got = list(bag.read_bag(cut, problems=problems))
+    got = list(mcap_reader.read_bag(cut, problems=problems))
     assert 0.5 * len(full) < len(got) < 0.65 * len(full)  # the summary is the file's last few %
     assert got == full[:len(got)]
     assert len(problems) == 1 and "truncated" in problems[0]
     arrays_problems = []
-    arrays = bag.read_imu_arrays(cut, problems=arrays_problems)
+    arrays = mcap_reader.read_imu_arrays(cut, problems=arrays_problems)
     assert arrays_problems == problems
     _assert_arrays_match_records(arrays, got)
 
 
 def _ns(t_s):
-    sec, nsec = bag._split_stamp(t_s)
+    sec, nsec = bag_writer.split_stamp(t_s)
     return sec * 10**9 + nsec
 
 
@@ -222,7 +222,7 @@ def _chunk(path, number):
 
 @pytest.mark.parametrize("number", [0, 2])  # chunk 0 also holds the schemas and channels
 def test_corrupt_chunk_is_skipped_and_the_rest_read(sample, tmp_path, number):
-    full = list(bag.read_bag(sample))
+    full = list(mcap_reader.read_bag(sample))
     chunk = _chunk(sample, number)
     data = bytearray(sample.read_bytes())
     middle = chunk.chunk_start_offset + chunk.chunk_length // 2
@@ -230,7 +230,7 @@ def test_corrupt_chunk_is_skipped_and_the_rest_read(sample, tmp_path, number):
     broken = tmp_path / "corrupt.mcap"
     broken.write_bytes(data)
     problems = []
-    got = list(bag.read_bag(broken, problems=problems))
+    got = list(mcap_reader.read_bag(broken, problems=problems))
     lost = [r for r in full if chunk.message_start_time <= _ns(r.t_s) <= chunk.message_end_time]
     assert 100 < len(lost) < len(full) / 3
     assert got == [r for r in full if r not in lost]
@@ -239,14 +239,14 @@ def test_corrupt_chunk_is_skipped_and_the_rest_read(sample, tmp_path, number):
 
 
 def test_corrupt_record_length_resumes_at_next_chunk(sample, tmp_path):
-    full = list(bag.read_bag(sample))
+    full = list(mcap_reader.read_bag(sample))
     chunk = _chunk(sample, 1)
     data = bytearray(sample.read_bytes())
     data[chunk.chunk_start_offset + 1:chunk.chunk_start_offset + 9] = struct.pack("<Q", 2**62)
     broken = tmp_path / "length.mcap"
     broken.write_bytes(data)
     problems = []
-    got = list(bag.read_bag(broken, problems=problems))
+    got = list(mcap_reader.read_bag(broken, problems=problems))
     assert got == [r for r in full if not chunk.message_start_time <= _ns(r.t_s) <= chunk.message_end_time]
     assert len(got) < len(full) and len(problems) == 1 and "resuming" in problems[0]
 
@@ -255,29 +255,29 @@ def test_corrupt_record_length_resumes_at_next_chunk(sample, tmp_path):
 def test_not_mcap_raises_bag_error(tmp_path, content):
     path = tmp_path / "not.mcap"
     path.write_bytes(content)
-    with pytest.raises(bag.BagError, match="not an MCAP file"):
-        bag.read_bag(path)
-    with pytest.raises(bag.BagError):
-        bag.read_imu_arrays(path)
+    with pytest.raises(records.BagError, match="not an MCAP file"):
+        mcap_reader.read_bag(path)
+    with pytest.raises(records.BagError):
+        mcap_reader.read_imu_arrays(path)
 
 
 def test_missing_file_raises_bag_error(tmp_path):
-    with pytest.raises(bag.BagError, match="cannot open"):
-        bag.read_bag(tmp_path / "absent.mcap")
+    with pytest.raises(records.BagError, match="cannot open"):
+        mcap_reader.read_bag(tmp_path / "absent.mcap")
 
 
 def test_wrong_schema_on_imu_topic_is_a_problem(tmp_path):
     path = tmp_path / "wrong.mcap"
-    with bag.BagWriter(path, topics={"heading": "/imu/data"}) as writer:
+    with bag_writer.BagWriter(path, topics={"heading": "/imu/data"}) as writer:
         for i in range(10):
             writer.write_heading(T0 + i, 42.0)
             writer.write_speed(T0 + i, 3.0)
     problems = []
-    got = list(bag.read_bag(path, problems=problems))
-    assert got == [bag.SpeedRecord(T0 + i, 3.0) for i in range(10)]
+    got = list(mcap_reader.read_bag(path, problems=problems))
+    assert got == [records.SpeedRecord(T0 + i, 3.0) for i in range(10)]
     assert problems == ["/imu/data has type std_msgs/msg/Float64 (cdr), expected sensor_msgs/msg/Imu (cdr): "
                         "its messages are skipped"]
-    assert len(bag.read_imu_arrays(path)["t_s"]) == 0
+    assert len(mcap_reader.read_imu_arrays(path)["t_s"]) == 0
 
 
 def _raw_imu_bag(path, payloads):
@@ -286,7 +286,7 @@ def _raw_imu_bag(path, payloads):
         writer = Writer(file)
         writer.start(profile="ros2")
         schema = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg",
-                                        bag.message_definition("sensor_msgs/msg/Imu").encode())
+                                        bag_writer.message_definition("sensor_msgs/msg/Imu").encode())
         channel = writer.register_channel("/imu/data", "cdr", schema, {"offered_qos_profiles": ""})
         for i, payload in enumerate(payloads):
             writer.add_message(channel, log_time=int(T0 * 1e9) + i, publish_time=0, data=payload)
@@ -304,13 +304,13 @@ def test_fallback_decoder_and_undecodable_messages(tmp_path):
     _raw_imu_bag(path, [_big_endian_imu(1_700_000_000, 5, 0.2), b"\x00\x01\x00\x00garbage",
                         _big_endian_imu(1_700_000_001, 0, -0.1)])
     problems = []
-    got = list(bag.read_bag(path, problems=problems))
+    got = list(mcap_reader.read_bag(path, problems=problems))
     assert [r.t_s for r in got] == [pytest.approx(T0 + 5e-9, abs=1e-7), T0 + 1]
     assert got[0].orientation_xyzw == pytest.approx(_quaternion(0.2))
     assert got[1].angular_velocity == (1.0, 2.0, 3.0) and got[1].linear_acceleration == (0.0, 0.0, 9.81)
     assert len(problems) == 1 and "/imu/data: undecodable message" in problems[0]
     arrays_problems = []
-    _assert_arrays_match_records(bag.read_imu_arrays(path, problems=arrays_problems), got)
+    _assert_arrays_match_records(mcap_reader.read_imu_arrays(path, problems=arrays_problems), got)
     assert arrays_problems == problems
 
 
@@ -318,7 +318,7 @@ def test_many_undecodable_messages_are_counted_not_listed(tmp_path):
     path = tmp_path / "bad.mcap"
     _raw_imu_bag(path, [b"\x00\x01\x00\x00bad"] * 50)
     problems = []
-    assert list(bag.read_bag(path, problems=problems)) == []
+    assert list(mcap_reader.read_bag(path, problems=problems)) == []
     assert len(problems) == 6 and problems[-1] == "/imu/data: 50 undecodable messages in all, skipped"
 
 
@@ -327,7 +327,7 @@ def test_many_undecodable_messages_are_counted_not_listed(tmp_path):
 @pytest.fixture(scope="module")
 def kvlcc2():
     table = np.loadtxt(KVLCC2_CSV, delimiter=",", skiprows=1)
-    return dict(zip(["time", "x", "y", "z", "phi", "theta", "psi"], table.T)), bag.read_imu_arrays(KVLCC2_BAG)
+    return dict(zip(["time", "x", "y", "z", "phi", "theta", "psi"], table.T)), mcap_reader.read_imu_arrays(KVLCC2_BAG)
 
 
 def test_kvlcc2_bag_reproduces_the_csv_angles(kvlcc2):
@@ -386,7 +386,7 @@ def test_kvlcc2_params_file():
 def test_random_damage_never_raises_and_never_invents_data(sample, tmp_path):
     """120 seeded corruptions (byte bursts anywhere, random cuts): records read are always a
     subsequence of the intact bag's, and every loss is reported."""
-    full = list(bag.read_bag(sample))
+    full = list(mcap_reader.read_bag(sample))
     data = sample.read_bytes()
     rng = np.random.default_rng(21337)
     path = tmp_path / "fuzz.mcap"
@@ -400,10 +400,10 @@ def test_random_damage_never_raises_and_never_invents_data(sample, tmp_path):
             damaged = damaged[:len(data)]
         path.write_bytes(bytes(damaged))
         problems = []
-        got = list(bag.read_bag(path, problems=problems))
+        got = list(mcap_reader.read_bag(path, problems=problems))
         remaining = iter(full)
         assert all(any(record == r for r in remaining) for record in got), trial
         if len(got) < len(full):
             assert problems, trial
-        arrays = bag.read_imu_arrays(path)
+        arrays = mcap_reader.read_imu_arrays(path)
         _assert_arrays_match_records(arrays, got)

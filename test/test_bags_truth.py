@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from roll_monitor.core import config as params
-from roll_monitor.io.bag import read_imu_arrays
+from roll_monitor.io.mcap_reader import read_imu_arrays
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import LEVEL_NAMES, replay, to_json
 from roll_monitor.report.report import report_events, roll_trace

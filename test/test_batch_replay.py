@@ -15,7 +15,7 @@ import pytest
 from mcap.reader import make_reader
 
 from compare import assert_same
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
 
@@ -45,7 +45,7 @@ def test_batch_equals_per_record_on_shipped_bags(name):
     batched, per_record, seen = both([path], params.load_yaml(REPO / "bags" / f"{name}.params.yaml"))
     assert_same_replay(batched, per_record)
     assert batched.snapshot.health.samples > 1000 and batched.snapshot.natural_period_s is not None
-    assert batched.imu_messages == sum(isinstance(r, bag.ImuRecord) for r in seen)
+    assert batched.imu_messages == sum(isinstance(r, records.ImuRecord) for r in seen)
 
 
 def test_two_bags_as_one_voyage():
@@ -55,7 +55,7 @@ def test_two_bags_as_one_voyage():
 
 
 def _big_endian_imu(t_s, roll):
-    sec, nsec = bag._split_stamp(t_s)
+    sec, nsec = bag_writer.split_stamp(t_s)
     head = b"\x00\x00\x00\x00" + struct.pack(">iII", sec, nsec, 4) + b"imu\x00"
     values = [math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)] + [0.0] * 33
     return head + struct.pack(">37d", *values)
@@ -66,8 +66,8 @@ def damaged(tmp_path_factory):
     """120 s of 20 Hz roll with 1 Hz speed/heading; every 7th second an undecodable IMU
     payload and every 5th a big-endian one (mcap_ros2 fallback), in small chunks."""
     path = tmp_path_factory.mktemp("batch") / "damaged.mcap"
-    with bag.BagWriter(path, chunk_size=16 * 1024) as writer:
-        imu_channel = writer._channel(bag.DEFAULT_TOPICS["imu"], bag.IMU_TYPE)
+    with bag_writer.BagWriter(path, chunk_size=16 * 1024) as writer:
+        imu_channel = writer._channel(records.DEFAULT_TOPICS["imu"], records.IMU_TYPE)
         for i in range(120 * 20):
             t = T0 + i / 20
             roll = 0.1 * math.exp(-0.02 * i / 20) * math.cos(2 * math.pi * i / 20 / 8.0)
@@ -128,13 +128,13 @@ def test_fields_an_imu_does_not_provide_are_read_alike_by_replay_and_node(tmp_pa
     from roll_monitor.core.monitor import RollMonitor
 
     path = tmp_path / "no_gyro.mcap"
-    with bag.BagWriter(path) as writer:
+    with bag_writer.BagWriter(path) as writer:
         for i in range(200):
             writer.write_imu(T0 + i / 20, None, angular_velocity=None)
     batched, per_record, _ = both([path], params.defaults())
     assert_same_replay(batched, per_record)
     assert batched.snapshot.health.rejected_no_attitude == 200 and batched.snapshot.health.samples == 0
     node_engine = RollMonitor()
-    for message in bag.read_raw(path):
+    for message in mcap_reader.read_raw(path):
         node_engine.add_imu(**ros_convert.imu_sample(deserialize_message(message.data, Imu)))
     assert node_engine.health.rejected_no_attitude == 200

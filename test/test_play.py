@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.cli import play
 
 T0 = 1_700_000_000.0
@@ -21,7 +21,7 @@ N_IMU = 100
 @pytest.fixture(scope="module")
 def small_bag(tmp_path_factory):
     path = tmp_path_factory.mktemp("play") / "small.mcap"
-    with bag.BagWriter(path) as writer:
+    with bag_writer.BagWriter(path) as writer:
         for i in range(N_IMU):
             t = T0 + i * DURATION_S / N_IMU
             writer.write_imu(t, (0.001 * i, 0.0, 0.0, 1.0), (0.5, -0.01 * i, 0.0), (0.0, 1.0, 9.7))
@@ -86,7 +86,7 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
     _spin_until(executor, lambda: False, timeout_s=0.2)  # nothing more arrives
     assert len(got["imu"]) == N_IMU and len(got["heading"]) == N_IMU // 10
 
-    want = [r for r in bag.read_bag(small_bag) if isinstance(r, bag.ImuRecord)]
+    want = [r for r in mcap_reader.read_bag(small_bag) if isinstance(r, records.ImuRecord)]
     for (_, m), w in zip(got["imu"], want):
         assert m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 == pytest.approx(w.t_s, abs=1e-6)
         assert (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w) == w.orientation_xyzw
@@ -129,7 +129,7 @@ def test_not_a_bag_fails_before_ros_starts(tmp_path, capsys):
 
 
 def test_selected_applies_topics_and_start_offset():
-    messages = [bag.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
+    messages = [records.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
                 for i, topic in enumerate(["/a", "/b"] * 10)]
     chosen = list(play.selected(iter(messages), {"/a"}, start_offset_s=0.5))
     assert [m.log_time_ns for m in chosen] == [100 * 10**9 + i * 10**8 for i in range(6, 20, 2)]

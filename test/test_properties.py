@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from compare import assert_same
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, cdr, mcap_reader
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
 from roll_monitor.core.monitor import RollMonitor  # registers the risk/onset/advisory parameters
@@ -230,11 +230,11 @@ payloads = st.builds(imu_payload, st.integers(-2**31, 2**31 - 1), st.integers(0,
 @pytest.fixture(scope="module")
 def decoding(tmp_path_factory):
     path = tmp_path_factory.mktemp("decoder") / "one.mcap"
-    with bag.BagWriter(path) as writer:
+    with bag_writer.BagWriter(path) as writer:
         writer.write_imu(T_EPOCH, (0.0, 0.0, 0.0, 1.0))
-    scan = bag._Scan(path, [])
+    scan = mcap_reader._Scan(path, [])
     channel = next(iter(scan.channels.values()))
-    return bag._Decoding(scan, None), channel
+    return mcap_reader._Decoding(scan, None), channel
 
 
 def _equal_nan(a, b):
@@ -249,7 +249,7 @@ def test_bulk_decoder_reads_what_rclpy_reads(decoding, batch):
     from sensor_msgs.msg import Imu
 
     decoder, channel = decoding
-    arrays, decoded = bag._imu_batch([(channel, 0, memoryview(p)) for p in batch], decoder)
+    arrays, decoded = cdr.imu_batch([(channel, 0, memoryview(p)) for p in batch], decoder)
     assert len(arrays["t_s"]) == len(batch) and decoded.all()
     for i, payload in enumerate(batch):
         m = deserialize_message(payload, Imu)
@@ -288,7 +288,7 @@ def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
             else:
                 data += extra
         batch.append((channel, 0, memoryview(bytes(data))))
-    arrays, decoded = bag._imu_batch(batch, decoder)
+    arrays, decoded = cdr.imu_batch(batch, decoder)
     singles = [decoder.decode("imu", channel, 0, data) for _, _, data in batch]
     records = [r for r in singles if r is not None]
     assert len(arrays["t_s"]) == len(records) and decoded.tolist() == [r is not None for r in singles]
@@ -305,7 +305,7 @@ def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
 def small_bag(tmp_path_factory):
     """60 s of 20 Hz roll decay with 1 Hz speed and heading, in 8 KiB chunks."""
     path = tmp_path_factory.mktemp("files") / "small.mcap"
-    with bag.BagWriter(path, chunk_size=8 * 1024) as writer:
+    with bag_writer.BagWriter(path, chunk_size=8 * 1024) as writer:
         for i in range(1200):
             t = T_EPOCH + i / 20
             roll = 0.1 * math.exp(-0.03 * i / 20) * math.cos(2 * math.pi * i / 20 / 6.0)
@@ -329,8 +329,8 @@ def test_damaged_files_never_raise_and_batched_equals_per_record(small_bag, tmp_
     path.write_bytes(bytes(data[:max(1, int(len(data) * keep))]))
     try:
         batched = replay.replay([path], params.defaults())
-    except bag.BagError:
-        with pytest.raises(bag.BagError):
+    except mcap_reader.BagError:
+        with pytest.raises(mcap_reader.BagError):
             replay.replay([path], params.defaults(), on_record=lambda e, r: None)
         return
     per_record = replay.replay([path], params.defaults(), on_record=lambda e, r: None)

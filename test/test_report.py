@@ -13,7 +13,7 @@ import matplotlib.image
 from roll_monitor.core import config as params
 from roll_monitor.report import report
 from roll_monitor.core.risk import resonance
-from roll_monitor.io.bag import read_imu_arrays
+from roll_monitor.io.mcap_reader import read_imu_arrays
 from roll_monitor.cli import main
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import replay, to_json

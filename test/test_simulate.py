@@ -266,7 +266,7 @@ def test_fixed_seed_is_deterministic_and_seed_matters():
 
 def test_written_bag_sidecars_and_bytes(tmp_path):
     pytest.importorskip("rclpy")
-    bag = pytest.importorskip("roll_monitor.io.bag")
+    bag = pytest.importorskip("roll_monitor.io.mcap_reader")
     scenario = simulate.apply_overrides(simulate.load_scenario("large_ship_decay"), ["duration_s=60"])
     rec = simulate.simulate(scenario)
     paths = simulate.write_recording(rec, tmp_path / "a.mcap")

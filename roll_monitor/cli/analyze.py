@@ -17,7 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from roll_monitor.core import config as params
-from roll_monitor.io.bag import BagError, read_imu_arrays, resolve_topics
+from roll_monitor.io.mcap_reader import BagError, read_imu_arrays, resolve_topics
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import replay, to_json
 

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from roll_monitor.io import bag
+from roll_monitor.io import mcap_reader as bag
 from roll_monitor.core import config as params
 from roll_monitor.core.results import ERROR, LEVEL_NAMES as LEVELS, OK, STALE, WARN
 from roll_monitor.cli import positive_float, run_subcommand

@@ -2,7 +2,7 @@
 
 A small stand-in for `ros2 bag play` (no rosbag2 wheels exist): each message's raw CDR bytes
 are re-published unchanged with the type named by its schema, at its log time scaled by
---rate. Damaged bags play what is readable (see roll_monitor.io.bag).
+--rate. Damaged bags play what is readable (see roll_monitor.io.mcap_reader).
 
 Exit codes: 0 played (or stopped by Ctrl-C), 1 nothing to publish, 2 bad arguments (a missing
 file or one that is not MCAP, a bad option value).
@@ -14,7 +14,7 @@ import importlib
 import sys
 import time
 
-from roll_monitor.io import bag
+from roll_monitor.io import mcap_reader as bag
 from roll_monitor.cli import positive_float, run_subcommand
 
 DESCRIPTION = """\

@@ -7,8 +7,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from roll_monitor.io import bag
-from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
+from roll_monitor.io import mcap_reader as bag
+from roll_monitor.io.mcap_reader import read_bag
+from roll_monitor.io.records import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.results import LEVEL_NAMES, Event, Snapshot
 

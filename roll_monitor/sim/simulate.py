@@ -600,8 +600,8 @@ def params_document(flat_params: dict) -> dict:
 
 
 def write_recording(rec: Recording, path_mcap) -> list[Path]:
-    """Write the bag (roll_monitor.io.bag.BagWriter) and its `.truth.yaml` and `.params.yaml`."""
-    from roll_monitor.io.bag import BagWriter
+    """Write the bag (roll_monitor.io.bag_writer.BagWriter) and its `.truth.yaml` and `.params.yaml`."""
+    from roll_monitor.io.bag_writer import BagWriter
 
     path_mcap = Path(path_mcap)
     path_mcap.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,138 @@
+"""CDR decoding of the four message types roll_monitor reads, without rclpy.
+
+The fast path reads the plain little-endian XCDR1 layout ROS 2 publishes straight from the
+bytes (one message with `struct`, or a batch of Imu payloads as one numpy array); anything else
+goes to `mcap_ros2`'s dynamic decoder. REP-145: a field's covariance[0] == -1 marks a field the
+sensor does not provide.
+"""
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+
+from roll_monitor.io.records import (HeadingRecord, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
+                                     stamp_s)
+
+_CDR_LE = b"\x00\x01"  # encapsulation kind CDR little-endian (XCDR1), options 0
+
+
+class NotFastPath(ValueError):
+    """The bytes are not the plain little-endian layout: let mcap_ros2 try."""
+
+
+def _after_header(data) -> tuple[float, int]:
+    """Parse std_msgs/Header; return (stamp in s, offset of the next 8-aligned field).
+
+    CDR alignment is relative to the byte after the 4-byte encapsulation header.
+    """
+    if len(data) < 17 or data[:2] != _CDR_LE:
+        raise NotFastPath("not little-endian XCDR1")
+    sec, nsec, length = struct.unpack_from("<iII", data, 4)
+    end = 16 + length  # the string includes its NUL
+    if length == 0 or end > len(data) or data[end - 1] != 0:
+        raise NotFastPath("bad frame_id string")
+    return stamp_s(sec, nsec), 4 + (end - 4 + 7) // 8 * 8
+
+
+def _fast_imu(data) -> ImuRecord:
+    t_s, start = _after_header(data)
+    if len(data) < start + 37 * 8:
+        raise NotFastPath("short Imu payload")
+    v = struct.unpack_from("<37d", data, start)
+    # REP-145: covariance[0] == -1 marks a field the IMU does not provide
+    return ImuRecord(t_s, None if v[4] == -1.0 else v[0:4], None if v[16] == -1.0 else v[13:16],
+                     None if v[28] == -1.0 else v[25:28])
+
+
+def _fast_speed(data) -> SpeedRecord:
+    t_s, start = _after_header(data)
+    if len(data) < start + 6 * 8:
+        raise NotFastPath("short TwistStamped payload")
+    vx, vy = struct.unpack_from("<2d", data, start)
+    return SpeedRecord(t_s, math.hypot(vx, vy))
+
+
+def _fast_float(data) -> float:
+    if len(data) < 12 or data[:2] != _CDR_LE:
+        raise NotFastPath("not a little-endian Float64")
+    return struct.unpack_from("<d", data, 4)[0]
+
+
+def from_decoded(key: str, m, log_time_s: float):
+    """Turn an mcap_ros2 decoded message into our record (the slow, general path)."""
+    if key == "imu":
+        stamp = stamp_s(m.header.stamp.sec, m.header.stamp.nanosec)
+        q, w, a = m.orientation, m.angular_velocity, m.linear_acceleration
+        orientation = None if m.orientation_covariance[0] == -1.0 else (q.x, q.y, q.z, q.w)
+        return ImuRecord(stamp, orientation, None if m.angular_velocity_covariance[0] == -1.0 else (w.x, w.y, w.z),
+                         None if m.linear_acceleration_covariance[0] == -1.0 else (a.x, a.y, a.z))
+    if key == "speed":
+        linear = m.twist.linear
+        return SpeedRecord(stamp_s(m.header.stamp.sec, m.header.stamp.nanosec), math.hypot(linear.x, linear.y))
+    return _FLOAT_RECORDS[key](log_time_s, float(m.data))
+
+
+_FLOAT_RECORDS = {"heading": HeadingRecord, "wave_period": WavePeriodRecord, "wave_direction": WaveDirectionRecord}
+
+
+def fast_decode(key: str, data, log_time_s: float):
+    if key == "imu":
+        return _fast_imu(data)
+    if key == "speed":
+        return _fast_speed(data)
+    return _FLOAT_RECORDS[key](log_time_s, _fast_float(data))
+
+
+# sensor_msgs/Imu after the header, in float64 words: (field, first word, width); the
+# field's covariance follows it, and covariance[0] == -1 means "not provided" (REP-145)
+_IMU_FIELDS = (("orientation", 0, 4), ("angular_velocity", 13, 3), ("linear_acceleration", 25, 3))
+
+
+def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
+    """(the arrays of the decodable messages, which of `batch` they are: bool mask)."""
+    n = len(batch)
+    t_s = np.full(n, np.nan)
+    values = np.full((n, 37), np.nan)
+    ok = np.zeros(n, bool)
+    by_length: dict[int, list[int]] = {}
+    for i, (_, _, data) in enumerate(batch):
+        by_length.setdefault(len(data), []).append(i)
+    for length, indices in by_length.items():
+        if length < 17:
+            continue
+        rows_at = np.array(indices)
+        table = np.frombuffer(b"".join(batch[i][2] for i in indices), np.uint8).reshape(len(indices), length)
+        string_length = table[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64)
+        start = 4 + (12 + string_length + 7) // 8 * 8
+        layout = ((table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0)
+                  & (start + 37 * 8 <= length))
+        for first in np.unique(start[layout]):
+            same = np.flatnonzero(layout & (start == first))
+            same = same[table[same, 15 + string_length[same]] == 0]  # the frame_id's NUL is there
+            fields = table[same]
+            sec = fields[:, 4:8].copy().view("<i4")[:, 0]
+            nsec = fields[:, 8:12].copy().view("<u4")[:, 0]
+            rows = rows_at[same]
+            t_s[rows] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
+            values[rows] = fields[:, first:first + 37 * 8].copy().view("<f8")
+            ok[rows] = True
+    for i in np.flatnonzero(~ok):  # other layouts: the per-message path, with its problem lines
+        channel, log_time, data = batch[i]
+        record = decoding.decode("imu", channel, log_time, data)
+        if record is not None:
+            t_s[i] = record.t_s
+            vectors = (record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
+            for vector, (_, at, width) in zip(vectors, _IMU_FIELDS):
+                values[i, at:at + width] = np.nan if vector is None else vector
+                values[i, at + width] = -1.0 if vector is None else 0.0  # its covariance[0]
+            ok[i] = True
+    values, t_s = values[ok], t_s[ok]
+    columns = {"t_s": t_s}
+    for name, at, width in _IMU_FIELDS:
+        given = values[:, at + width] != -1.0  # the field's covariance[0] (REP-145: -1 = not provided)
+        column = values[:, at:at + width].copy()
+        column[~given] = np.nan
+        columns[name], columns[f"has_{name}"] = column, given
+    return columns, ok
