@@ -3,6 +3,9 @@
 The CLI contract: 0 ok, 1 nothing usable read, 2 bad arguments or parameters (one line on
 stderr, never a traceback).
 """
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -37,6 +40,27 @@ def test_analyze_unwritable_output_exits_2_before_the_replay(capsys, option, pat
     captured = capsys.readouterr()
     assert captured.out == ""  # no summary: the bag was not replayed
     assert captured.err.count("\n") == 1 and path in captured.err and "not written" in captured.err
+
+
+def test_analyze_never_creates_a_folder_at_the_root(capsys):
+    """`--json /nonexistent/x.json` once made /nonexistent as root; a missing folder below an
+    existing one that is not the root is still made (`--json out/x.json` in a fresh clone)."""
+    top = Path(f"/roll_monitor_test_{os.getpid()}")
+    assert exit_code("analyze", BAG, "--params", PARAMS, "--json", top / "x.json") == 2
+    assert "not created at the root" in error_line(capsys) and not top.exists()
+
+
+def test_analyze_makes_a_missing_folder_below_an_existing_one(tmp_path):
+    assert analyze._unwritable(str(tmp_path / "out" / "x.json")) is None and (tmp_path / "out").is_dir()
+
+
+def test_analyze_into_a_closed_pipe_exits_141_without_a_traceback():
+    """`roll-monitor analyze BAG | head`: the reader is gone before the summary is written."""
+    child = subprocess.Popen([sys.executable, "-c", "from roll_monitor.cli import main; main()", "analyze", str(BAG),
+                              "--params", str(PARAMS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()
+    err = child.stderr.read().decode()
+    assert child.wait() == 141 and "Traceback" not in err and "BrokenPipe" not in err, err
 
 
 def test_analyze_json_write_failure_after_the_replay_exits_2(capsys, monkeypatch):

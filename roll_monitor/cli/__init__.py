@@ -1,6 +1,7 @@
 """`roll-monitor` command line: one subcommand per module in this package."""
 import argparse
 import importlib
+import os
 import sys
 
 SUBCOMMANDS = ("analyze", "advise", "simulate", "play", "demo")
@@ -35,6 +36,15 @@ def run_subcommand(name: str, argv=None) -> int:
     return args.run(args)
 
 
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell shows for a reader that went away
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    sys.exit(args.run(args))
+    try:
+        code = args.run(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `roll-monitor analyze ... | head`: the reader closed stdout
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        code = EXIT_BROKEN_PIPE
+    sys.exit(code)

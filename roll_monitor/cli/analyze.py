@@ -4,7 +4,8 @@ With `--report FILE.png` it also draws the one-page report of `roll_monitor.repo
 bar runs on stderr when it is a terminal (not with --quiet).
 
 Exit codes: 0 = estimates written, 1 = nothing usable in the bag(s), 2 = bad arguments
-(missing file, bad parameters, a JSON or report that cannot be written).
+(missing file, bad parameters, a JSON or report that cannot be written), 141 = stdout closed
+by its reader (`| head`). Hostile files: docs/robustness.md.
 """
 from __future__ import annotations
 
@@ -156,6 +157,9 @@ def _unwritable(path: str) -> str | None:
     if Path(path).is_dir():
         return "it is a folder"
     folder = Path(path).parent
+    missing = [p for p in (folder.absolute(), *folder.absolute().parents) if not p.exists()]
+    if missing and missing[-1].parent == missing[-1].parent.parent:  # never a new folder at the root
+        return f"no folder {missing[-1]} (folders are not created at the root of the file system)"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):

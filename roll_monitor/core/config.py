@@ -180,9 +180,10 @@ def flatten(tree: dict, prefix: str = "") -> dict:
 
 def load_yaml(path: str | Path, node_name: str = NODE_NAME) -> dict:
     """Read a ROS 2 params YAML and return validated flat parameters (defaults filled in)."""
+    from roll_monitor.io.params_file import read_document as read_params_document
     path = Path(path)
     try:
-        document = yaml.safe_load(path.read_text())
+        document = read_params_document(path)  # bounded, no aliases: roll_monitor.io.params_file
     except FileNotFoundError:
         raise ParameterError(f"{path}: no such params file") from None
     except (OSError, yaml.YAMLError) as error:

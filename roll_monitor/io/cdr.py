@@ -136,3 +136,83 @@ def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
         column[~given] = np.nan
         columns[name], columns[f"has_{name}"] = column, given
     return columns, ok
+
+
+# --- the general path: mcap_ros2's dynamic decoder, behind a size and length check ---------
+
+MAX_MESSAGE_BYTES = 64 << 10  # an Imu is 320 bytes; a message on an input topic 200 times that is damage
+_PRIMITIVE_BYTES = {"bool": 1, "byte": 1, "char": 1, "int8": 1, "uint8": 1, "int16": 2, "uint16": 2, "int32": 4,
+                    "uint32": 4, "float32": 4, "int64": 8, "uint64": 8, "float64": 8}
+_STRING_UNIT = {"string": 1, "wstring": 2}
+
+
+class LengthError(ValueError):
+    """A declared sequence or string length that the message's bytes cannot hold."""
+
+
+class _LengthCheck:
+    """Walk CDR bytes by their schema without building anything; a sequence of n elements of at
+    least b bytes each needs n * b bytes after its length (OMG CDR, XCDR1: lengths are uint32,
+    each primitive aligned to its size from the byte after the 4-byte encapsulation header)."""
+
+    def __init__(self, data, msgdefs: dict):
+        self.data, self.at, self.msgdefs = data, 4, msgdefs
+        self.length = struct.Struct("<I" if data[1] & 1 else ">I")
+
+    def _skip(self, n: int, align: int = 1):
+        self.at += (-(self.at - 4)) % align + n
+        if self.at > len(self.data):
+            raise LengthError(f"message ends at byte {len(self.data)}, its fields need {self.at}")
+
+    def _count(self, element_bytes: int, name: str) -> int:
+        self._skip(4, 4)
+        (n,) = self.length.unpack_from(self.data, self.at - 4)
+        left = len(self.data) - self.at
+        if n * element_bytes > left:
+            raise LengthError(f"{name} declares {n:,} elements, {left:,} bytes left")
+        return n
+
+    def message(self, msgdef):
+        if not msgdef.fields:
+            self._skip(1)  # ROS 2 serialises an empty message as one uint8
+        for field in msgdef.fields:
+            kind = field.type
+            if kind.is_primitive_type() and kind.type in _STRING_UNIT:
+                n = kind.array_size if kind.is_fixed_size_array() else self._count(4, field.name) if kind.is_array else 1
+                for _ in range(n):
+                    self._skip(self._count(_STRING_UNIT[kind.type], field.name) * _STRING_UNIT[kind.type])
+            elif kind.is_primitive_type():
+                size = _PRIMITIVE_BYTES[kind.type]
+                n = 1 if not kind.is_array else kind.array_size if kind.is_fixed_size_array() else self._count(size, field.name)
+                self._skip(n * size, size)
+            else:
+                nested = self.msgdefs.get(f"{kind.pkg_name}/{kind.type}")
+                if nested is None:
+                    raise LengthError(f"{field.name}: no definition of {kind.pkg_name}/{kind.type} in the schema")
+                n = 1 if not kind.is_array else kind.array_size if kind.is_fixed_size_array() else self._count(1, field.name)
+                for _ in range(n):
+                    self.message(nested)
+
+
+def fallback_decoder(schema_name: str, schema_text: str):
+    """decode(data) for one `ros2msg` schema: refuses a message larger than MAX_MESSAGE_BYTES
+    or one whose sequence and string lengths exceed its bytes (LengthError) before
+    `mcap_ros2` builds a single object from it, then decodes it with `mcap_ros2`."""
+    from mcap_ros2._dynamic import TimeDefinition, _for_each_msgdef, generate_dynamic
+
+    decoders = generate_dynamic(schema_name, schema_text)
+    if schema_name not in decoders:
+        raise ValueError(f"schema parsing failed for {schema_name!r}")
+    msgdefs = {"builtin_interfaces/Time": TimeDefinition, "builtin_interfaces/Duration": TimeDefinition}
+    _for_each_msgdef(schema_name, schema_text, lambda name, short, msgdef: msgdefs.update({name: msgdef, short: msgdef}))
+    root, decoder = msgdefs[schema_name], decoders[schema_name]
+
+    def decode(data):
+        if len(data) > MAX_MESSAGE_BYTES:
+            raise LengthError(f"{len(data):,} bytes, above the {MAX_MESSAGE_BYTES:,} byte cap for an input message")
+        if len(data) < 4:
+            raise LengthError(f"{len(data)} bytes, shorter than the CDR header")
+        _LengthCheck(data, msgdefs).message(root)
+        return decoder(bytes(data))
+
+    return decode

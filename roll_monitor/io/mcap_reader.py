@@ -14,17 +14,17 @@ import zlib
 from io import BytesIO
 from typing import Iterator
 
-import lz4.frame
 import numpy as np
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, ChunkIndex, Footer, Schema
+from mcap.records import Channel, ChunkIndex, Footer, Schema
 from mcap.well_known import MessageEncoding
 
-from roll_monitor.io.cdr import NotFastPath, fast_decode, from_decoded, imu_batch
+from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
+from roll_monitor.io.decompress import ChunkError, chunk_records
 from roll_monitor.io.records import (TOPIC_TYPES, BagError, HeadingRecord, ImuBatch, ImuRecord, RawMessage,
                                      SpeedRecord, WaveDirectionRecord, WavePeriodRecord, resolve_topics, stamp_s)
 
@@ -34,6 +34,8 @@ __all__ = ["BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage", "
            "summary_counts"]
 
 _MAX_DETAILED = 5  # undecodable messages reported one by one per topic, then counted
+MAX_PROBLEM_LINES = 20  # problem lines of one file; the rest are counted in one more line
+MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 
 
 # --- tolerant MCAP scanning ---------------------------------------------------------------
@@ -48,21 +50,19 @@ def _parse(record_class, body):
     return record_class.read(ReadDataStream(BytesIO(bytes(body))))
 
 
-def _chunk_records(chunk: Chunk) -> bytes:
-    """The chunk's uncompressed records, checked against its size and CRC."""
-    if chunk.compression == "zstd":
-        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
-    elif chunk.compression == "lz4":
-        data = lz4.frame.decompress(chunk.data)
-    elif chunk.compression == "":
-        data = chunk.data
-    else:
-        raise ValueError(f"unsupported compression {chunk.compression!r}")
-    if len(data) != chunk.uncompressed_size:
-        raise ValueError(f"{len(data)} bytes after decompression, expected {chunk.uncompressed_size}")
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-        raise ValueError("CRC mismatch")
-    return data
+_CHUNK_HEAD = struct.Struct("<QQQII")  # start, end, uncompressed_size, uncompressed_crc, compression length
+
+
+def _chunk_records(body) -> bytearray:
+    """The chunk's uncompressed records (`decompress.chunk_records`), read from the record's
+    body in place: the compressed bytes are not copied before the size checks."""
+    _, _, uncompressed_size, crc, name_length = _CHUNK_HEAD.unpack_from(body, 0)
+    at = _CHUNK_HEAD.size + name_length
+    compression = bytes(body[_CHUNK_HEAD.size:at]).decode()
+    (length,) = struct.unpack_from("<Q", body, at)
+    if at + 8 + length > len(body):
+        raise ChunkError(f"its records ({length} bytes) run past the record's end")
+    return chunk_records(compression, body[at + 8:at + 8 + length], uncompressed_size, crc)
 
 
 class _Scan:
@@ -75,6 +75,7 @@ class _Scan:
 
     def __init__(self, path, problems: list | None):
         self.problems = problems if problems is not None else []
+        self.reported = 0
         try:
             with open(path, "rb") as file:
                 size = os.fstat(file.fileno()).st_size
@@ -92,7 +93,15 @@ class _Scan:
         self._read_summary()
 
     def problem(self, text: str):
-        self.problems.append(text)
+        self.reported += 1
+        if self.reported <= MAX_PROBLEM_LINES:
+            self.problems.append(text)
+
+    def finish(self):
+        """Count the problem lines not shown (called once, at the end of the file)."""
+        if self.reported > MAX_PROBLEM_LINES:
+            self.problems.append(f"{self.reported - MAX_PROBLEM_LINES:,} more problems in this file, not shown")
+        self.reported = 0
 
     def _read_summary(self):
         size = len(self.buf)
@@ -177,7 +186,7 @@ class _Scan:
 
     def _chunk_messages(self, pos: int, body):
         try:
-            messages = [self._message(m) for m in self._inner(_chunk_records(_parse(Chunk, body)))]
+            messages = [self._message(m) for m in self._inner(_chunk_records(body))]
         except _DAMAGE as error:
             self.problem(f"corrupt chunk at byte {pos} ({error}); its messages are skipped")
             return
@@ -229,6 +238,8 @@ class _Decoding:
         self.fallbacks: dict[int, object] = {}
         self.failures: dict[str, int] = {}
         self.lost: set[int] = set()
+        self.channels_on: dict[str, int] = {}  # wanted topic -> channels seen on it
+        self.wrong_types: set[tuple] = set()  # (topic, type, encoding) said once
 
     def kind(self, channel: Channel | None, channel_id: int) -> str | None:
         """The topic key of a channel we read, or None (ignored or unusable: said once)."""
@@ -240,13 +251,20 @@ class _Decoding:
                 self.scan.problem(f"messages on channel id {channel_id}, whose channel record is lost: skipped")
             return None
         key = None
-        if channel.topic in self.by_topic:
+        seen = self.channels_on[channel.topic] = self.channels_on.get(channel.topic, 0) + 1
+        if channel.topic in self.by_topic and seen > MAX_CHANNELS_PER_TOPIC:
+            if seen == MAX_CHANNELS_PER_TOPIC + 1:
+                self.scan.problem(f"{channel.topic}: more than {MAX_CHANNELS_PER_TOPIC} channels on one topic: "
+                                  "the messages of the others are skipped")
+        elif channel.topic in self.by_topic:
             key = self.by_topic[channel.topic]
             schema = self.scan.schemas.get(channel.schema_id)
             name = schema.name if schema else "(no schema)"
             if name != TOPIC_TYPES[key] or channel.message_encoding != MessageEncoding.CDR:
-                self.scan.problem(f"{channel.topic} has type {name} ({channel.message_encoding}), "
-                                  f"expected {TOPIC_TYPES[key]} (cdr): its messages are skipped")
+                if (channel.topic, name, channel.message_encoding) not in self.wrong_types:
+                    self.wrong_types.add((channel.topic, name, channel.message_encoding))
+                    self.scan.problem(f"{channel.topic} has type {name} ({channel.message_encoding}), "
+                                      f"expected {TOPIC_TYPES[key]} (cdr): its messages are skipped")
                 key = None
         self.kinds[channel_id] = key
         return key
@@ -259,7 +277,7 @@ class _Decoding:
         except (NotFastPath, struct.error):
             pass
         try:
-            return from_decoded(key, self._fallback(channel)(bytes(data)), log_time_s)
+            return from_decoded(key, self._fallback(channel)(data), log_time_s)
         except Exception as error:  # mcap_ros2 raises assorted errors on bad bytes
             count = self.failures.get(channel.topic, 0) + 1
             self.failures[channel.topic] = count
@@ -269,18 +287,31 @@ class _Decoding:
             return None
 
     def _fallback(self, channel: Channel):
-        decoder = self.fallbacks.get(channel.id)
+        """The general decoder of the channel's schema, made once per schema."""
+        decoder = self.fallbacks.get(channel.schema_id)
         if decoder is None:
-            from mcap_ros2.decoder import DecoderFactory
-
-            decoder = DecoderFactory().decoder_for(channel.message_encoding, self.scan.schemas[channel.schema_id])
-            self.fallbacks[channel.id] = decoder
+            schema = self.scan.schemas[channel.schema_id]
+            if schema.encoding != "ros2msg":
+                raise ValueError(f"schema encoding {schema.encoding!r} is not ros2msg")
+            try:
+                decoder = fallback_decoder(schema.name, bytes(schema.data).decode())
+            except Exception as error:  # noqa: BLE001 - a damaged schema: every message of it says why
+                decoder = _refusing(error)
+            self.fallbacks[channel.schema_id] = decoder
         return decoder
 
     def finish(self):
         for topic, count in self.failures.items():
             if count > _MAX_DETAILED:
                 self.scan.problem(f"{topic}: {count} undecodable messages in all, skipped")
+        self.scan.finish()
+
+
+def _refusing(error: Exception):
+    def decode(data):
+        raise error
+
+    return decode
 
 
 def read_bag(path, topics: dict | None = None, problems: list | None = None, on_message=None) -> Iterator:
@@ -387,6 +418,7 @@ def _raw(scan: _Scan):
             continue
         schema = scan.schemas.get(channel.schema_id)
         yield RawMessage(channel.topic, schema.name if schema else "", channel.message_encoding, log_time, bytes(data))
+    scan.finish()
 
 
 # --- bulk IMU decoding (fast replay) ------------------------------------------------------
