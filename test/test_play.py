@@ -104,7 +104,11 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
     assert clock == sorted(clock)
 
 
-def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl_c", "sigterm"])
+def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros, stop):
+    """The player handles the signal in Python (rclpy's handler off), so a publish() in flight
+    when the signal comes cannot fail on a context already shut down (what made exit 1 under
+    CPU load): stopped while publishing, it exits 0."""
     from sensor_msgs.msg import Imu
 
     node, executor = ros
@@ -112,12 +116,52 @@ def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros):
     node.create_subscription(Imu, "/imu/data", got.append, 10)
     process = _start(small_bag, "--loop", "--rate", "4", "--topics", "/imu/data", "--wait-for-subscribers")
     try:
-        assert _spin_until(executor, lambda: len(got) > N_IMU)  # into the second loop
-        process.send_signal(signal.SIGINT)
+        assert _spin_until(executor, lambda: len(got) > N_IMU)  # publishing, into the second loop
+        process.send_signal(stop)
         assert process.wait(timeout=10) == 0
         assert "Traceback" not in process.stderr.read()
     finally:
         process.kill()
+
+
+def _split(bag, folder, names):
+    """The bag's messages cut into len(names) consecutive files, the first part in names[0]."""
+    from mcap.well_known import MessageEncoding, SchemaEncoding
+    from mcap.writer import Writer
+
+    messages = list(mcap_reader.read_raw(bag))
+    size = -(-len(messages) // len(names))
+    for number, name in enumerate(names):
+        with open(folder / name, "wb") as file:
+            writer = Writer(file)
+            writer.start(profile="ros2", library="test")
+            schemas, channels = {}, {}
+            for m in messages[number * size:(number + 1) * size]:
+                if m.type_name not in schemas:
+                    schemas[m.type_name] = writer.register_schema(
+                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode())
+                if m.topic not in channels:
+                    channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
+                writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
+            writer.finish()
+
+
+def test_play_accepts_a_recording_folder_in_recording_order(small_bag, ros, tmp_path):
+    """b.mcap holds the first half, a.mcap the second: name order would play them backwards."""
+    from sensor_msgs.msg import Imu
+
+    node, executor = ros
+    got = []
+    node.create_subscription(Imu, "/imu/data", got.append, 1000)
+    _split(small_bag, tmp_path, ["b.mcap", "a.mcap"])
+    process = _start(tmp_path, "--rate", "4", "--topics", "/imu/data", "--wait-for-subscribers")
+    try:
+        assert _spin_until(executor, lambda: len(got) == N_IMU), len(got)
+        assert process.wait(timeout=20) == 0, process.stderr.read()
+    finally:
+        process.kill()
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got]
+    assert stamps == sorted(stamps) and stamps[0] == pytest.approx(T0, abs=1e-6)
 
 
 def test_not_a_bag_fails_before_ros_starts(tmp_path, capsys):

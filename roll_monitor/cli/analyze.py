@@ -18,6 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from roll_monitor.core import config as params
+from roll_monitor.io import bag_files
 from roll_monitor.io.mcap_reader import BagError, read_imu_arrays, resolve_topics
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import replay, to_json
@@ -50,19 +51,7 @@ def add_parser(subparsers):
 
 
 def _bag_files(arguments) -> list[Path]:
-    files = []
-    for name in arguments:
-        path = Path(name)
-        if path.is_dir():
-            found = sorted(path.glob("*.mcap"))
-            if not found:
-                raise FileNotFoundError(f"{path}: no .mcap files in this folder")
-            files.extend(found)
-        elif path.is_file():
-            files.append(path)
-        else:
-            raise FileNotFoundError(f"{path}: no such bag")
-    return files
+    return bag_files.expand(arguments)  # a rosbag2 folder in recording order (io/bag_files.py)
 
 
 def _fmt(value, unit, digits=3, scale=1.0):
@@ -183,7 +172,7 @@ def run(args) -> int:
             return EXIT_BAD_ARGUMENTS
     topics = resolve_topics({key.split(".", 1)[1]: parameters[key] for key in params.TOPICS})
     topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
-    voyages = [files] if args.merge else [[f] for f in files]
+    voyages = [files if len(args.bags) == 1 else bag_files.in_time_order(files)] if args.merge else [[f] for f in files]
     results, usable, report_failed = [], False, False
     for voyage in voyages:
         name = " + ".join(p.name for p in voyage)
@@ -199,7 +188,8 @@ def run(args) -> int:
         for problem in outcome.problems:
             print(f"roll-monitor analyze: {name}: {problem}", file=sys.stderr)
         if outcome.snapshot.health.samples == 0:
-            print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}", file=sys.stderr)
+            print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}"
+                  f"{bag_files.imu_topics_note(voyage, topics['imu'])}", file=sys.stderr)
         else:
             usable = True
         results.append(result)

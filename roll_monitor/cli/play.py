@@ -2,24 +2,28 @@
 
 A small stand-in for `ros2 bag play` (no rosbag2 wheels exist): each message's raw CDR bytes
 are re-published unchanged with the type named by its schema, at its log time scaled by
---rate. Damaged bags play what is readable (see roll_monitor.io.mcap_reader).
+--rate. Damaged bags play what is readable (see roll_monitor.io.mcap_reader); a rosbag2 folder
+plays its files in recording order (roll_monitor.io.bag_files).
 
-Exit codes: 0 played (or stopped by Ctrl-C), 1 nothing to publish, 2 bad arguments (a missing
-file or one that is not MCAP, a bad option value).
+Exit codes: 0 played (or stopped by Ctrl-C or SIGTERM), 1 nothing to publish, 2 bad arguments
+(a missing file or one that is not a bag, a bad option value).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 import time
 
+from roll_monitor.io import bag_files
 from roll_monitor.io import mcap_reader as bag
 from roll_monitor.cli import positive_float, run_subcommand
 
 DESCRIPTION = """\
-Publish the messages of an MCAP bag (rosbag2 layout) on their topics, at the recorded
-timing scaled by --rate, then exit (or start again with --loop). Ctrl-C stops cleanly.
+Publish the messages of a bag (an MCAP or rosbag2 sqlite3 .db3 file, or a rosbag2 folder of
+split files, played in recording order) on their topics, at the recorded timing scaled by
+--rate, then exit (or start again with --loop). Ctrl-C (SIGINT) or SIGTERM stops cleanly.
 
 QoS: every topic is published RELIABLE, VOLATILE, keep-last 1000. DDS matches a publisher
 with a subscriber when what is offered is at least what is requested, and RELIABLE is more
@@ -48,8 +52,9 @@ def add_parser(subparsers):
     parser = subparsers.add_parser(
         "play", help="publish a bag's messages on their ROS topics", description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Exit codes: 0 ok, 1 nothing to publish, 2 bad arguments (missing or not an MCAP file).")
-    parser.add_argument("bag", help="MCAP file")
+        epilog="Exit codes: 0 ok (or stopped by Ctrl-C / SIGTERM), 1 nothing to publish, 2 bad arguments "
+        "(missing or not a bag).")
+    parser.add_argument("bag", help="MCAP or .db3 file, or a rosbag2 folder")
     parser.add_argument("--rate", type=positive_float, default=1.0, help="playback speed factor (default 1.0)")
     parser.add_argument("--clock", nargs="?", type=positive_float, const=40.0, default=None, metavar="HZ",
                         help="publish /clock at HZ wall-clock rate (default 40 Hz when given)")
@@ -82,10 +87,10 @@ def message_class(type_name: str):
 class Player:
     """Publishers for the bag's topics and the paced publishing loop."""
 
-    def __init__(self, node, args):
+    def __init__(self, node, args, files):
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        self.node, self.args = node, args
+        self.node, self.args, self.files = node, args, files
         self.qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         self.publishers = {}
@@ -96,7 +101,7 @@ class Player:
 
     def add_topics(self, problems) -> None:
         """One publisher per topic of the bag (after --topics), typed from its schema."""
-        for message in bag.read_raw(self.args.bag, problems):
+        for message in self._messages(problems):
             if message.topic in self.publishers or (self.args.topics and message.topic not in self.args.topics):
                 continue
             try:
@@ -109,6 +114,11 @@ class Player:
                 continue
             self.publishers[message.topic] = self.node.create_publisher(cls, message.topic, self.qos)
 
+    def _messages(self, problems):
+        """Every message of the recording's files, one file after the other."""
+        for path in self.files:
+            yield from bag.read_raw(path, problems)
+
     def wait_for_subscribers(self) -> None:
         while any(p is not None and p.get_subscription_count() == 0 for p in self.publishers.values()):
             time.sleep(0.05)
@@ -117,7 +127,7 @@ class Player:
         """Publish the bag once at its pace; return the number of messages published."""
         count, wall_start, bag_start, last_tick = 0, None, None, None
         topics = set(self.args.topics) if self.args.topics else None
-        for message in selected(bag.read_raw(self.args.bag, problems), topics, self.args.start_offset):
+        for message in selected(self._messages(problems), topics, self.args.start_offset):
             publisher = self.publishers.get(message.topic)
             if publisher is None:
                 continue
@@ -160,27 +170,38 @@ class Player:
                 publisher.wait_for_all_acked(Duration(seconds=timeout_s))
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM ends the player as Ctrl-C does: publishers destroyed, exit 0
+
+
 def run(args) -> int:
     problems: list[str] = []
     try:
-        bag.read_raw(args.bag)  # BagError now, before ROS starts, if the file is not a bag
-    except bag.BagError as error:  # missing or not MCAP: a bad argument
+        files = bag_files.expand([args.bag])
+        for path in files:
+            bag.read_raw(path)  # BagError now, before ROS starts, if a file is not a bag
+    except (bag.BagError, FileNotFoundError) as error:  # missing or not a bag: a bad argument
         print(f"roll-monitor play: {error}", file=sys.stderr)
         return EXIT_BAD_ARGUMENTS
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init()
-    node = rclpy.create_node("roll_monitor_play")
+    # Python's own SIGINT handling (KeyboardInterrupt at the next bytecode) instead of rclpy's,
+    # which shuts the context down at once, so that a publish() in flight would raise instead.
+    signal.signal(signal.SIGTERM, _stop)
+    node = None
     try:
-        player = Player(node, args)
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        node = rclpy.create_node("roll_monitor_play")
+        player = Player(node, args, files)
         player.add_topics(problems)
         if not any(player.publishers.values()):
             print(f"roll-monitor play: {args.bag}: nothing to publish", file=sys.stderr)
             return EXIT_NOTHING_TO_PUBLISH
         if args.wait_for_subscribers:
             player.wait_for_subscribers()
+        node.get_logger().info(f"playing {args.bag}: {sum(p is not None for p in player.publishers.values())} topics")
         while True:
             count = player.play_once(problems)
             for problem in dict.fromkeys(problems):
@@ -191,10 +212,11 @@ def run(args) -> int:
         player.wait_for_acknowledgements()
         node.get_logger().info(f"played {args.bag}: {count} messages")
         return EXIT_OK
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:
         return EXIT_OK
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 

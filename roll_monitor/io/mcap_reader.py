@@ -25,16 +25,17 @@ from mcap.well_known import MessageEncoding
 
 from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
 from roll_monitor.io.decompress import ChunkError, chunk_records
-from roll_monitor.io.records import (TOPIC_TYPES, BagError, HeadingRecord, ImuBatch, ImuRecord, RawMessage,
-                                     SpeedRecord, WaveDirectionRecord, WavePeriodRecord, resolve_topics, stamp_s)
+from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
+from roll_monitor.io.records import (IMU_TYPE, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError, HeadingRecord, ImuBatch, ImuRecord,
+                                     ProblemLines, RawMessage, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
+                                     resolve_topics, stamp_s)
 
 # What a reader's caller needs: the readers, the records they return, and the one error.
-__all__ = ["BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage", "SpeedRecord", "WaveDirectionRecord",
+__all__ = ["IMU_TYPE", "BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage", "SpeedRecord", "WaveDirectionRecord",
            "WavePeriodRecord", "read_bag", "read_batches", "read_imu_arrays", "read_raw", "resolve_topics",
-           "summary_counts"]
+           "summary_counts", "first_stamp_ns", "topics_of_type", "MAX_PROBLEM_LINES"]
 
 _MAX_DETAILED = 5  # undecodable messages reported one by one per topic, then counted
-MAX_PROBLEM_LINES = 20  # problem lines of one file; the rest are counted in one more line
 MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 
 
@@ -65,7 +66,7 @@ def _chunk_records(body) -> bytearray:
     return chunk_records(compression, body[at + 8:at + 8 + length], uncompressed_size, crc)
 
 
-class _Scan:
+class _Scan(ProblemLines):
     """Walk an MCAP file record by record, keeping what can be read.
 
     `messages()` yields every message in file order. Schemas and channels come from the
@@ -74,8 +75,7 @@ class _Scan:
     """
 
     def __init__(self, path, problems: list | None):
-        self.problems = problems if problems is not None else []
-        self.reported = 0
+        super().__init__(problems)
         try:
             with open(path, "rb") as file:
                 size = os.fstat(file.fileno()).st_size
@@ -92,16 +92,6 @@ class _Scan:
         self.chunk_starts: list[int] = []
         self._read_summary()
 
-    def problem(self, text: str):
-        self.reported += 1
-        if self.reported <= MAX_PROBLEM_LINES:
-            self.problems.append(text)
-
-    def finish(self):
-        """Count the problem lines not shown (called once, at the end of the file)."""
-        if self.reported > MAX_PROBLEM_LINES:
-            self.problems.append(f"{self.reported - MAX_PROBLEM_LINES:,} more problems in this file, not shown")
-        self.reported = 0
 
     def _read_summary(self):
         size = len(self.buf)
@@ -322,7 +312,7 @@ def read_bag(path, topics: dict | None = None, problems: list | None = None, on_
     Raises BagError at once if the file is missing or not MCAP; any damage after that is
     appended to `problems` (one line each) and skipped.
     """
-    scan = _Scan(path, problems)
+    scan = _open_scan(path, problems)
     return _records(scan, _Decoding(scan, topics), on_message)
 
 
@@ -344,7 +334,7 @@ def read_batches(path, topics: dict | None = None, problems: list | None = None,
     """`read_bag`'s records in the same order and with the same problem lines, but each run of
     IMU messages comes as ImuBatch (at most `max_batch` long, decoded in bulk by numpy over
     the concatenated payloads) instead of one ImuRecord per message."""
-    scan = _Scan(path, problems)
+    scan = _open_scan(path, problems)
     return _batches(scan, _Decoding(scan, topics), on_message, max_batch)
 
 
@@ -381,10 +371,25 @@ def _in_file_order(imu, others, decoding: _Decoding):
             yield others[i][1]
 
 
+def _open_scan(path, problems: list | None):
+    """The scan of an MCAP file, or of a rosbag2 sqlite3 (.db3) one: the same interface."""
+    if is_db3(path):
+        try:
+            return Db3Scan(path, problems)
+        except Db3Error as error:
+            raise BagError(str(error)) from None
+    return _Scan(path, problems)
+
+
 def summary_counts(path, topics: dict | None = None) -> tuple[int | None, int]:
     """(messages on the wanted topics, chunks) from the MCAP summary; (None, 0) without one
-    (a truncated file has no footer)."""
+    (a truncated file has no footer). A .db3 bag counts its messages table (no chunks)."""
     wanted = set(resolve_topics(topics).values())
+    if is_db3(path):
+        try:
+            return Db3Scan(path, None).counts(wanted), 0
+        except Exception:  # noqa: BLE001 - damaged: no total, the read says why
+            return None, 0
     try:
         with open(path, "rb") as file:
             summary = make_reader(file).get_summary()
@@ -404,7 +409,7 @@ def read_raw(path, problems: list | None = None) -> Iterator[RawMessage]:
 
     Same damage handling as `read_bag`; raises BagError at once if the file is not MCAP.
     """
-    scan = _Scan(path, problems)
+    scan = _open_scan(path, problems)
     return _raw(scan)
 
 
@@ -419,6 +424,32 @@ def _raw(scan: _Scan):
         schema = scan.schemas.get(channel.schema_id)
         yield RawMessage(channel.topic, schema.name if schema else "", channel.message_encoding, log_time, bytes(data))
     scan.finish()
+
+
+def first_stamp_ns(path) -> int | None:
+    """The log time of the file's first message (the MCAP summary's message_start_time when
+    it has one), None without messages; BagError if it is not a bag."""
+    scan = _open_scan(path, [])
+    if isinstance(scan, Db3Scan):
+        return scan.first_stamp_ns()
+    try:
+        with open(path, "rb") as file:
+            statistics = make_reader(file).get_summary().statistics
+        if statistics is not None and statistics.message_count:
+            return statistics.message_start_time
+    except Exception:  # noqa: BLE001 - no usable summary: the first message says it
+        pass
+    return next((log_time for _, _, log_time, _ in scan.messages()), None)
+
+
+def topics_of_type(path, type_name: str) -> list[str]:
+    """The topics of `type_name` the bag holds (e.g. its sensor_msgs/msg/Imu topics), sorted."""
+    scan = _open_scan(path, [])
+    if isinstance(scan, _Scan) and not scan.channels:  # no summary: the channels as they come
+        for _ in scan.messages():
+            pass
+    return sorted({c.topic for c in scan.channels.values()
+                   if c.schema_id in scan.schemas and scan.schemas[c.schema_id].name == type_name})
 
 
 # --- bulk IMU decoding (fast replay) ------------------------------------------------------
@@ -436,7 +467,7 @@ def read_imu_arrays(path, topic: str | None = None, problems: list | None = None
     length with the same frame_id length share one fixed layout, read as one (n, 37) float64
     array; anything else goes through `read_bag`'s per-message decoder.
     """
-    scan = _Scan(path, problems)
+    scan = _open_scan(path, problems)
     decoding = _Decoding(scan, {"imu": topic} if topic else None, only={"imu"})
     parts, batch = [], []
     for channel, channel_id, log_time, data in scan.messages():

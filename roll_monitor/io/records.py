@@ -99,3 +99,25 @@ class RawMessage:
     log_time_ns: int
     data: bytes
 
+
+
+MAX_PROBLEM_LINES = 20  # problem lines of one file; the rest are counted in one more line
+
+
+class ProblemLines:
+    """The one-line problems of reading one file, appended to the caller's list: the first
+    MAX_PROBLEM_LINES, then (at `finish()`) one line counting the others."""
+
+    def __init__(self, problems: list | None):
+        self.problems = problems if problems is not None else []
+        self.reported = 0
+
+    def problem(self, text: str):
+        self.reported += 1
+        if self.reported <= MAX_PROBLEM_LINES:
+            self.problems.append(text)
+
+    def finish(self):
+        if self.reported > MAX_PROBLEM_LINES:
+            self.problems.append(f"{self.reported - MAX_PROBLEM_LINES:,} more problems in this file, not shown")
+        self.reported = 0
