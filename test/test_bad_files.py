@@ -106,7 +106,7 @@ def test_empty_bag(capsys, tmp_path):
     bag_writer.BagWriter(path).close()
     code, lines = analyze(capsys, path)
     assert code == 1
-    assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data"]
+    assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"]
 
 
 def test_bag_without_imu_topic(capsys, tmp_path):
@@ -117,7 +117,7 @@ def test_bag_without_imu_topic(capsys, tmp_path):
             writer.write_heading(1.7e9 + i, 90.0)
     code, lines, result = analyze_json(capsys, tmp_path, path)
     assert code == 1
-    assert lines == [f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data"]
+    assert lines == [f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"]
     assert result["natural_period_s"] is None and result["imu_messages"] == 0
 
 
@@ -150,7 +150,7 @@ def test_one_good_bag_among_bad_ones_is_ok(capsys, tmp_path, chunked):
 
 @pytest.mark.parametrize("arguments, words", [
     (["{tmp}/absent.mcap"], ["absent.mcap", "no such bag"]),
-    (["{tmp}"], ["no .mcap files"]),
+    (["{tmp}"], ["no .mcap or .db3 files"]),
     (["{good}", "--params", "{tmp}/absent.yaml"], ["absent.yaml"]),
     (["{good}", "--params", "{tmp}/bad.yaml"], ["ship.beam_m"]),
 ])

@@ -105,7 +105,7 @@ def test_simulate_negative_seed_exits_2(capsys, tmp_path):
     assert not (tmp_path / "x.mcap").exists()
 
 
-@pytest.mark.parametrize("content, words", [(None, "No such file"), ("not a bag", "not an MCAP file")])
+@pytest.mark.parametrize("content, words", [(None, "no such bag"), ("not a bag", "not an MCAP file")])
 def test_play_missing_or_not_mcap_file_exits_2(capsys, tmp_path, content, words):
     path = tmp_path / "x.mcap"
     if content is not None:
