@@ -22,6 +22,8 @@ import lz4.frame
 import zstandard
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+from roll_monitor.io.decompress import MAX_CHUNK_BYTES  # noqa: E402
 GOOD_BAG = REPO / "bags" / "harbour_decay.mcap"
 EXIT_NOTHING_USABLE, EXIT_BAD_ARGUMENTS = 1, 2
 IMU = "sensor_msgs/msg/Imu"
@@ -78,7 +80,6 @@ def _finish(records: bytes) -> bytes:
 
 
 def _imu_text() -> str:
-    sys.path.insert(0, str(REPO))
     from roll_monitor.io.bag_writer import message_definition
 
     return message_definition(IMU)
@@ -121,11 +122,14 @@ def write_zstd_claims_1tib(folder: Path, imu_text: str):
 
 
 def write_zstd_bombs(folder: Path, imu_text: str):
-    """4 GiB of zeros in one zstd frame: the chunk declares 4 GiB, or only 1 MiB."""
+    """4 GiB of zeros in one zstd frame: the chunk declares 4 GiB, only 1 MiB, or exactly the
+    reader's cap (the most a chunk may make it decompress)."""
     frame = _zeros_zstd(4 * GIB, content_size=True)
     prelude = _imu_prelude(imu_text)
     (folder / "zstd_bomb_4gib.mcap").write_bytes(_finish(prelude + _chunk(b"", "zstd", frame, 4 * GIB)))
     (folder / "zstd_bomb_claims_1mib.mcap").write_bytes(_finish(prelude + _chunk(b"", "zstd", frame, 1 << 20)))
+    (folder / "zstd_bomb_claims_the_cap.mcap").write_bytes(
+        _finish(prelude + _chunk(b"", "zstd", frame, MAX_CHUNK_BYTES)))
 
 
 def write_lz4_bomb(folder: Path, imu_text: str):
@@ -191,6 +195,8 @@ CASES = (
          "zstd bomb, 4 GiB of zeros, the chunk claiming 4 GiB"),
     Case("zstd_bomb_claims_1mib", ("{dir}/zstd_bomb_claims_1mib.mcap",), EXIT_NOTHING_USABLE, False,
          "zstd bomb, 4 GiB of zeros, the chunk claiming 1 MiB"),
+    Case("zstd_bomb_claims_the_cap", ("{dir}/zstd_bomb_claims_the_cap.mcap",), EXIT_NOTHING_USABLE, False,
+         "zstd bomb, 4 GiB of zeros, the chunk claiming the reader's cap"),
     Case("lz4_bomb_claims_1kib", ("{dir}/lz4_bomb_claims_1kib.mcap",), EXIT_NOTHING_USABLE, False,
          "lz4 bomb, 4 GiB of zeros, the chunk claiming 1 KiB"),
     Case("lz4_bomb_small", ("{dir}/lz4_bomb_small.mcap",), EXIT_NOTHING_USABLE, True,

@@ -46,7 +46,7 @@ def _records(n: int) -> bytes:
 
 def test_chunk_declaring_more_than_the_cap_is_refused_before_decompressing():
     frame = zstandard.ZstdCompressor(write_content_size=False).compress(_records(4096))
-    with pytest.raises(decompress.ChunkError, match="above the 256 MiB cap"):
+    with pytest.raises(decompress.ChunkError, match="above the 128 MiB cap"):
         decompress.chunk_records("zstd", frame, 1 << 40, 0)
 
 

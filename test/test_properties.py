@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from compare import assert_same
-from roll_monitor.io import bag_writer, cdr, mcap_reader
+from roll_monitor.io import bag_writer, cdr, mcap_reader, mcap_scan
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
 from roll_monitor.core.monitor import RollMonitor  # registers the risk/onset/advisory parameters
@@ -232,7 +232,7 @@ def decoding(tmp_path_factory):
     path = tmp_path_factory.mktemp("decoder") / "one.mcap"
     with bag_writer.BagWriter(path) as writer:
         writer.write_imu(T_EPOCH, (0.0, 0.0, 0.0, 1.0))
-    scan = mcap_reader._Scan(path, [])
+    scan = mcap_scan.McapScan(path, [])
     channel = next(iter(scan.channels.values()))
     return mcap_reader._Decoding(scan, None), channel
 

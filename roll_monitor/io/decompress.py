@@ -4,8 +4,9 @@ A chunk record states its uncompressed size. Each codec is read as a stream and 
 byte past that size, so a frame that expands further (a "decompression bomb") or that has no
 content size in its header costs at most the declared size in memory, never what the frame
 would expand to. A declared size above `MAX_CHUNK_BYTES` is refused before any decompression:
-rosbag2 writes chunks of a few MiB (its default `chunk_size` is 4 MiB, MCAP storage options of
-rosbag2_storage_mcap), so 256 MiB marks a damaged or hostile header, not a recording.
+MCAP writers make chunks of about 1 MiB (the MCAP C++ writer that rosbag2_storage_mcap uses
+defaults to 768 KiB, the Python writer to 1 MiB), so 128 MiB marks a damaged or hostile
+header, not a recording, and keeps the reader's peak memory near 300 MB on any file.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import zlib
 import lz4.frame
 import zstandard
 
-MAX_CHUNK_BYTES = 256 << 20
+MAX_CHUNK_BYTES = 128 << 20
 _STEP = 1 << 20  # bytes read from a decompressing stream at a time
 
 
@@ -27,13 +28,17 @@ def _mib(n: int) -> str:
 
 
 def _read_bounded(read, limit: int) -> bytearray:
-    """At most limit + 1 bytes from read(n) (the +1 tells 'more than declared'), grown in place."""
-    records = bytearray()
-    while len(records) <= limit:
-        part = read(min(_STEP, limit + 1 - len(records)))
+    """At most limit + 1 bytes from read(n) (the +1 tells 'more than declared'), into one buffer
+    allocated once: the peak is the declared size, never a multiple of it."""
+    records = bytearray(limit + 1)  # zero pages: memory is used only as it is written
+    size = 0
+    while size <= limit:
+        part = read(min(_STEP, limit + 1 - size))
         if not part:
             break
-        records += part
+        records[size:size + len(part)] = part
+        size += len(part)
+    del records[size:]
     return records
 
 

@@ -3,224 +3,39 @@
 A truncated file, a corrupt chunk, a wrong type on a topic or an undecodable message each
 become a one-line entry in `problems` while all the readable data before and after is still
 returned. Only a file that is not MCAP at all (or cannot be opened) raises `BagError`.
-Decoding is `roll_monitor.io.cdr`'s.
+The record walk is `roll_monitor.io.mcap_scan`'s (or `db3_reader`'s for rosbag2 sqlite3
+files, the same interface), decoding is `roll_monitor.io.cdr`'s.
 """
 from __future__ import annotations
 
-import mmap
-import os
 import struct
-import zlib
-from io import BytesIO
 from typing import Iterator
 
 import numpy as np
-import zstandard
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
-from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, ChunkIndex, Footer, Schema
+from mcap.records import Channel
 from mcap.well_known import MessageEncoding
 
 from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
-from roll_monitor.io.decompress import ChunkError, chunk_records
 from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
-from roll_monitor.io.records import (IMU_TYPE, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError, HeadingRecord, ImuBatch, ImuRecord,
-                                     ProblemLines, RawMessage, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
+from roll_monitor.io.mcap_scan import McapScan
+from roll_monitor.io.records import (IMU_TYPE, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError, HeadingRecord, ImuBatch,
+                                     ImuRecord, RawMessage, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
                                      resolve_topics, stamp_s)
 
 # What a reader's caller needs: the readers, the records they return, and the one error.
-__all__ = ["IMU_TYPE", "BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage", "SpeedRecord", "WaveDirectionRecord",
-           "WavePeriodRecord", "read_bag", "read_batches", "read_imu_arrays", "read_raw", "resolve_topics",
-           "summary_counts", "first_stamp_ns", "topics_of_type", "MAX_PROBLEM_LINES"]
+__all__ = ["IMU_TYPE", "MAX_PROBLEM_LINES", "BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage",
+           "SpeedRecord", "WaveDirectionRecord", "WavePeriodRecord", "first_stamp_ns", "read_bag", "read_batches",
+           "read_imu_arrays", "read_raw", "resolve_topics", "summary_counts", "topics_of_type"]
 
 _MAX_DETAILED = 5  # undecodable messages reported one by one per topic, then counted
 MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 
 
-# --- tolerant MCAP scanning ---------------------------------------------------------------
-
-_MAGIC = b"\x89MCAP0\r\n"
-_FOOTER_SIZE = 1 + 8 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
-_KNOWN_OPCODES = {op.value for op in Opcode}
-_MESSAGE_HEADER = struct.Struct("<HIQQ")  # channel_id, sequence, log_time, publish_time
-
-
-def _parse(record_class, body):
-    return record_class.read(ReadDataStream(BytesIO(bytes(body))))
-
-
-_CHUNK_HEAD = struct.Struct("<QQQII")  # start, end, uncompressed_size, uncompressed_crc, compression length
-
-
-def _chunk_records(body) -> bytearray:
-    """The chunk's uncompressed records (`decompress.chunk_records`), read from the record's
-    body in place: the compressed bytes are not copied before the size checks."""
-    _, _, uncompressed_size, crc, name_length = _CHUNK_HEAD.unpack_from(body, 0)
-    at = _CHUNK_HEAD.size + name_length
-    compression = bytes(body[_CHUNK_HEAD.size:at]).decode()
-    (length,) = struct.unpack_from("<Q", body, at)
-    if at + 8 + length > len(body):
-        raise ChunkError(f"its records ({length} bytes) run past the record's end")
-    return chunk_records(compression, body[at + 8:at + 8 + length], uncompressed_size, crc)
-
-
-class _Scan(ProblemLines):
-    """Walk an MCAP file record by record, keeping what can be read.
-
-    `messages()` yields every message in file order. Schemas and channels come from the
-    summary section when the footer is intact (so messages after a lost chunk keep their
-    channel) and from the data section as they appear.
-    """
-
-    def __init__(self, path, problems: list | None):
-        super().__init__(problems)
-        try:
-            with open(path, "rb") as file:
-                size = os.fstat(file.fileno()).st_size
-                if size < len(_MAGIC):
-                    raise BagError(f"{path}: not an MCAP file ({size} bytes)")
-                self.buf = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ)
-        except OSError as error:
-            raise BagError(f"{path}: cannot open: {error.strerror or error}") from None
-        if self.buf[:len(_MAGIC)] != _MAGIC:
-            self.buf.close()
-            raise BagError(f"{path}: not an MCAP file (bad magic)")
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.chunk_starts: list[int] = []
-        self._read_summary()
-
-
-    def _read_summary(self):
-        size = len(self.buf)
-        footer_at = size - len(_MAGIC) - _FOOTER_SIZE
-        if footer_at < len(_MAGIC) or self.buf[size - len(_MAGIC):] != _MAGIC \
-                or self.buf[footer_at] != Opcode.FOOTER:
-            return  # no footer: truncated, or being written; the data scan says so
-        footer = _parse(Footer, self.buf[footer_at + 9:footer_at + _FOOTER_SIZE])
-        if not footer.summary_start:
-            return
-        covered = self.buf[footer.summary_start:footer_at + _FOOTER_SIZE - 4]
-        if footer.summary_crc and zlib.crc32(covered) != footer.summary_crc:
-            self.problem("summary section CRC mismatch: summary ignored")
-            return
-        schemas, channels, chunk_starts = {}, {}, []
-        try:
-            for _, opcode, body in _records_in(self.buf, footer.summary_start, footer_at):
-                if opcode == Opcode.SCHEMA:
-                    schema = _parse(Schema, body)
-                    schemas[schema.id] = schema
-                elif opcode == Opcode.CHANNEL:
-                    channel = _parse(Channel, body)
-                    channels[channel.id] = channel
-                elif opcode == Opcode.CHUNK_INDEX:
-                    chunk_starts.append(_parse(ChunkIndex, body).chunk_start_offset)
-        except _DAMAGE as error:
-            self.problem(f"summary section unreadable ({error}): summary ignored")
-            return
-        self.schemas, self.channels, self.chunk_starts = schemas, channels, sorted(chunk_starts)
-
-    def _register(self, opcode: int, body) -> None:
-        if opcode == Opcode.SCHEMA:
-            schema = _parse(Schema, body)
-            self.schemas[schema.id] = schema
-        elif opcode == Opcode.CHANNEL:
-            channel = _parse(Channel, body)
-            self.channels[channel.id] = channel
-
-    def _inner(self, records: bytes) -> list:
-        """Message bodies inside one chunk, in order (its schemas and channels registered)."""
-        bodies = []
-        for _, opcode, body in _records_in(records, 0, len(records)):
-            if opcode == Opcode.MESSAGE:
-                bodies.append(body)
-            else:
-                self._register(opcode, body)
-        return bodies
-
-    def messages(self) -> Iterator[tuple[Channel | None, int, int, memoryview]]:
-        """(channel or None if unknown, channel_id, log_time_ns, payload) in file order."""
-        pos, size = len(_MAGIC), len(self.buf)
-        while True:
-            try:
-                for pos, opcode, body in _records_in(self.buf, pos, size):
-                    if opcode in (Opcode.DATA_END, Opcode.FOOTER):
-                        return
-                    if opcode == Opcode.CHUNK:
-                        yield from self._chunk_messages(pos, body)
-                        continue
-                    try:
-                        if opcode == Opcode.MESSAGE:
-                            yield self._message(body)
-                        else:
-                            self._register(opcode, body)
-                    except _DAMAGE as error:
-                        self.problem(f"unreadable {Opcode(opcode).name} record at byte {pos} ({error}): skipped")
-                self.problem(f"truncated after {size} bytes (no end-of-data record)")
-                return
-            except _Broken as broken:
-                resume = next((start for start in self.chunk_starts if start > broken.pos), None)
-                if resume is not None:
-                    self.problem(f"unreadable record at byte {broken.pos}; resuming at the chunk at byte {resume}")
-                    pos = resume
-                elif broken.truncated:
-                    self.problem(f"truncated after {size} bytes: the record at byte {broken.pos} "
-                                 "runs past the end; what follows is lost")
-                    return
-                else:
-                    self.problem(f"unreadable record at byte {broken.pos} (opcode {broken.opcode:#04x}); "
-                                 "the rest of the file is skipped")
-                    return
-
-    def _chunk_messages(self, pos: int, body):
-        try:
-            messages = [self._message(m) for m in self._inner(_chunk_records(body))]
-        except _DAMAGE as error:
-            self.problem(f"corrupt chunk at byte {pos} ({error}); its messages are skipped")
-            return
-        yield from messages
-
-    def _message(self, body):
-        """(channel or None, channel_id, log_time, payload) of a Message record; struct.error if short."""
-        channel_id, _, log_time, _ = _MESSAGE_HEADER.unpack_from(body, 0)
-        return self.channels.get(channel_id), channel_id, log_time, body[_MESSAGE_HEADER.size:]
-
-
-class _Broken(Exception):
-    """A record whose framing cannot be trusted: unknown opcode or running past the end."""
-
-    def __init__(self, pos: int, opcode: int | None, truncated: bool):
-        super().__init__(f"record at byte {pos}")
-        self.pos, self.opcode, self.truncated = pos, opcode, truncated
-
-
-# What damaged bytes raise while parsing (UnicodeDecodeError is a ValueError; lz4 raises
-# RuntimeError; mcap's readers raise McapError subclasses such as EndOfFile).
-# OverflowError: a corrupt length field (2**63) that Python cannot even use as a read size.
-_DAMAGE = (_Broken, McapError, ValueError, struct.error, RuntimeError, OverflowError, zstandard.ZstdError)
-
-
-def _records_in(buf, start: int, stop: int) -> Iterator[tuple[int, int, memoryview]]:
-    """(offset, opcode, body) of each MCAP record (opcode u8, length u64, body) in buf[start:stop]."""
-    view, pos = memoryview(buf), start
-    while pos < stop:
-        if pos + 9 > stop:
-            raise _Broken(pos, None, truncated=True)
-        opcode, length = struct.unpack_from("<BQ", buf, pos)
-        if opcode not in _KNOWN_OPCODES:
-            raise _Broken(pos, opcode, truncated=False)
-        if pos + 9 + length > stop:
-            raise _Broken(pos, opcode, truncated=True)
-        yield pos, opcode, view[pos + 9:pos + 9 + length]
-        pos += 9 + length
-
-
 class _Decoding:
     """Per-channel decisions (topic kind, schema check, decoder) and problem bookkeeping."""
 
-    def __init__(self, scan: _Scan, topics: dict | None, only: set | None = None):
+    def __init__(self, scan: McapScan, topics: dict | None, only: set | None = None):
         self.scan = scan
         by_topic = {topic: key for key, topic in resolve_topics(topics).items()}
         self.by_topic = {t: k for t, k in by_topic.items() if only is None or k in only}
@@ -316,7 +131,7 @@ def read_bag(path, topics: dict | None = None, problems: list | None = None, on_
     return _records(scan, _Decoding(scan, topics), on_message)
 
 
-def _records(scan: _Scan, decoding: _Decoding, on_message):
+def _records(scan: McapScan, decoding: _Decoding, on_message):
     for channel, channel_id, log_time, data in scan.messages():
         key = decoding.kind(channel, channel_id)
         if key is not None:
@@ -338,7 +153,7 @@ def read_batches(path, topics: dict | None = None, problems: list | None = None,
     return _batches(scan, _Decoding(scan, topics), on_message, max_batch)
 
 
-def _batches(scan: _Scan, decoding: _Decoding, on_message, max_batch: int):
+def _batches(scan: McapScan, decoding: _Decoding, on_message, max_batch: int):
     imu, others = [], []  # IMU messages not decoded yet; (IMU messages before it, record)
     for channel, channel_id, log_time, data in scan.messages():
         key = decoding.kind(channel, channel_id)
@@ -378,7 +193,7 @@ def _open_scan(path, problems: list | None):
             return Db3Scan(path, problems)
         except Db3Error as error:
             raise BagError(str(error)) from None
-    return _Scan(path, problems)
+    return McapScan(path, problems)
 
 
 def summary_counts(path, topics: dict | None = None) -> tuple[int | None, int]:
@@ -413,7 +228,7 @@ def read_raw(path, problems: list | None = None) -> Iterator[RawMessage]:
     return _raw(scan)
 
 
-def _raw(scan: _Scan):
+def _raw(scan: McapScan):
     lost = set()
     for channel, channel_id, log_time, data in scan.messages():
         if channel is None:
@@ -445,7 +260,7 @@ def first_stamp_ns(path) -> int | None:
 def topics_of_type(path, type_name: str) -> list[str]:
     """The topics of `type_name` the bag holds (e.g. its sensor_msgs/msg/Imu topics), sorted."""
     scan = _open_scan(path, [])
-    if isinstance(scan, _Scan) and not scan.channels:  # no summary: the channels as they come
+    if isinstance(scan, McapScan) and not scan.channels:  # no summary: the channels as they come
         for _ in scan.messages():
             pass
     return sorted({c.topic for c in scan.channels.values()
