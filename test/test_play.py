@@ -106,9 +106,9 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl_c", "sigterm"])
 def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros, stop):
-    """The player handles the signal in Python (rclpy's handler off), so a publish() in flight
-    when the signal comes cannot fail on a context already shut down (what made exit 1 under
-    CPU load): stopped while publishing, it exits 0."""
+    """Stopped while publishing, the player exits 0. It handles the signal in Python (rclpy's
+    handler off): rclpy's shuts the context down at once, so a publish() in flight when the
+    signal came could raise on the dead context and exit 1, a race that CPU load widens."""
     from sensor_msgs.msg import Imu
 
     node, executor = ros
