@@ -59,7 +59,8 @@ def bench(directory: str, small: bool = False) -> dict:
     bag = make_hostile.GOOD_BAG
     baseline = run_analyze([str(bag), "--params", str(bag.with_suffix(".params.yaml"))])
     print(f"  baseline: analyze {bag.name}: {baseline['peak_rss_mb']:.0f} MB peak RSS, {baseline['seconds']:.1f} s")
-    print(f"  {'file':28s} {'exit':>4s} {'want':>4s} {'peak RSS':>9s} {'x base':>6s} {'time':>6s} {'x base':>6s}  stderr")
+    print(f"  {'file':28s} {'exit':>4s} {'want':>4s} {'peak RSS':>9s} {'x base':>6s} {'time':>6s} {'x base':>6s}"
+          "  stderr")
     for case in cases:
         result = results[case.name] = run_case(case, folder)
         ok = (result["exit"] == case.exit_code and not result["traceback"]
@@ -75,7 +76,8 @@ def bench(directory: str, small: bool = False) -> dict:
     worst_s = max(r["seconds"] for r in results.values())
     print(f"  worst: {worst_rss:.0f} MB peak RSS, {worst_s:.1f} s (limits {MAX_RSS_MB:.0f} MB, {MAX_SECONDS:.0f} s); "
           f"{'all as documented' if not failures else 'FAILED: ' + ', '.join(failures)}")
-    return {"baseline": baseline, "cases": results, "failures": failures, "worst_peak_rss_mb": worst_rss, "worst_seconds": worst_s}
+    return {"baseline": baseline, "cases": results, "failures": failures, "worst_peak_rss_mb": worst_rss,
+            "worst_seconds": worst_s}
 
 
 def main(argv=None) -> int:

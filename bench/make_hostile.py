@@ -135,7 +135,8 @@ def write_zstd_bombs(folder: Path, imu_text: str):
 def write_lz4_bomb(folder: Path, imu_text: str):
     """4 GiB of zeros in one LZ4 frame, the chunk declaring 1 KiB."""
     frame = _zeros_lz4(4 * GIB)
-    (folder / "lz4_bomb_claims_1kib.mcap").write_bytes(_finish(_imu_prelude(imu_text) + _chunk(b"", "lz4", frame, 1024)))
+    (folder / "lz4_bomb_claims_1kib.mcap").write_bytes(
+        _finish(_imu_prelude(imu_text) + _chunk(b"", "lz4", frame, 1024)))
 
 
 def write_small_lz4_bomb(folder: Path, imu_text: str):

@@ -141,3 +141,10 @@ def test_params_file_size_cap(tmp_path):
 def test_honest_params_file_still_loads():
     loaded = params.load_yaml("bags/harbour_decay.params.yaml")
     assert (loaded["ship.beam_m"], loaded["ship.length_m"], loaded["ship.max_speed_kn"]) == (11.0, 60.0, 12.0)
+
+
+def test_general_decoder_refuses_a_string_longer_than_its_bytes(sequence_decoder):
+    data = bytearray(_big_endian_imu(2, [0.0, 0.0]))
+    data[12:16] = struct.pack(">I", 2**32 - 1)  # header.frame_id's length
+    with pytest.raises(cdr.LengthError, match="frame_id declares 4,294,967,295 elements"):
+        sequence_decoder(bytes(data))

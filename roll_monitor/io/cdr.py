@@ -172,25 +172,29 @@ class _LengthCheck:
             raise LengthError(f"{name} declares {n:,} elements, {left:,} bytes left")
         return n
 
+    def _elements(self, kind, element_bytes: int, name: str) -> int:
+        """How many values a field holds: 1, its fixed array size, or its sequence length."""
+        if not kind.is_array:
+            return 1
+        return kind.array_size if kind.is_fixed_size_array() else self._count(element_bytes, name)
+
     def message(self, msgdef):
         if not msgdef.fields:
             self._skip(1)  # ROS 2 serialises an empty message as one uint8
         for field in msgdef.fields:
             kind = field.type
             if kind.is_primitive_type() and kind.type in _STRING_UNIT:
-                n = kind.array_size if kind.is_fixed_size_array() else self._count(4, field.name) if kind.is_array else 1
-                for _ in range(n):
-                    self._skip(self._count(_STRING_UNIT[kind.type], field.name) * _STRING_UNIT[kind.type])
+                unit = _STRING_UNIT[kind.type]
+                for _ in range(self._elements(kind, 4, field.name)):  # each string: a length, then its bytes
+                    self._skip(self._count(unit, field.name) * unit)
             elif kind.is_primitive_type():
                 size = _PRIMITIVE_BYTES[kind.type]
-                n = 1 if not kind.is_array else kind.array_size if kind.is_fixed_size_array() else self._count(size, field.name)
-                self._skip(n * size, size)
+                self._skip(self._elements(kind, size, field.name) * size, size)
             else:
                 nested = self.msgdefs.get(f"{kind.pkg_name}/{kind.type}")
                 if nested is None:
                     raise LengthError(f"{field.name}: no definition of {kind.pkg_name}/{kind.type} in the schema")
-                n = 1 if not kind.is_array else kind.array_size if kind.is_fixed_size_array() else self._count(1, field.name)
-                for _ in range(n):
+                for _ in range(self._elements(kind, 1, field.name)):  # every message takes a byte at least
                     self.message(nested)
 
 
@@ -204,7 +208,8 @@ def fallback_decoder(schema_name: str, schema_text: str):
     if schema_name not in decoders:
         raise ValueError(f"schema parsing failed for {schema_name!r}")
     msgdefs = {"builtin_interfaces/Time": TimeDefinition, "builtin_interfaces/Duration": TimeDefinition}
-    _for_each_msgdef(schema_name, schema_text, lambda name, short, msgdef: msgdefs.update({name: msgdef, short: msgdef}))
+    _for_each_msgdef(schema_name, schema_text,
+                     lambda name, short, msgdef: msgdefs.update({name: msgdef, short: msgdef}))
     root, decoder = msgdefs[schema_name], decoders[schema_name]
 
     def decode(data):

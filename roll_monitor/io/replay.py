@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 from roll_monitor.io import mcap_reader as bag
 from roll_monitor.io.mcap_reader import read_bag
-from roll_monitor.io.records import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord
+from roll_monitor.io.records import (HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord,
+                                     WavePeriodRecord)
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.results import LEVEL_NAMES, Event, Snapshot
 
