@@ -54,7 +54,7 @@ def test_no_import_cycle():
 
 
 # Being split on other branches of issue 10; remove an entry when its split lands (the test says so).
-NOT_YET_SPLIT = {"roll_monitor.io.bag", "roll_monitor.sim.simulate"}
+NOT_YET_SPLIT = {"roll_monitor.sim.simulate"}
 
 
 def test_no_module_over_500_lines():

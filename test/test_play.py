@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from roll_monitor.io import bag
+from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.cli import play
 
 T0 = 1_700_000_000.0
@@ -21,7 +21,7 @@ N_IMU = 100
 @pytest.fixture(scope="module")
 def small_bag(tmp_path_factory):
     path = tmp_path_factory.mktemp("play") / "small.mcap"
-    with bag.BagWriter(path) as writer:
+    with bag_writer.BagWriter(path) as writer:
         for i in range(N_IMU):
             t = T0 + i * DURATION_S / N_IMU
             writer.write_imu(t, (0.001 * i, 0.0, 0.0, 1.0), (0.5, -0.01 * i, 0.0), (0.0, 1.0, 9.7))
@@ -86,7 +86,7 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
     _spin_until(executor, lambda: False, timeout_s=0.2)  # nothing more arrives
     assert len(got["imu"]) == N_IMU and len(got["heading"]) == N_IMU // 10
 
-    want = [r for r in bag.read_bag(small_bag) if isinstance(r, bag.ImuRecord)]
+    want = [r for r in mcap_reader.read_bag(small_bag) if isinstance(r, records.ImuRecord)]
     for (_, m), w in zip(got["imu"], want):
         assert m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 == pytest.approx(w.t_s, abs=1e-6)
         assert (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w) == w.orientation_xyzw
@@ -104,7 +104,11 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
     assert clock == sorted(clock)
 
 
-def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["ctrl_c", "sigterm"])
+def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros, stop):
+    """Stopped while publishing, the player exits 0. It handles the signal in Python (rclpy's
+    handler off): rclpy's shuts the context down at once, so a publish() in flight when the
+    signal came could raise on the dead context and exit 1, a race that CPU load widens."""
     from sensor_msgs.msg import Imu
 
     node, executor = ros
@@ -112,12 +116,52 @@ def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros):
     node.create_subscription(Imu, "/imu/data", got.append, 10)
     process = _start(small_bag, "--loop", "--rate", "4", "--topics", "/imu/data", "--wait-for-subscribers")
     try:
-        assert _spin_until(executor, lambda: len(got) > N_IMU)  # into the second loop
-        process.send_signal(signal.SIGINT)
+        assert _spin_until(executor, lambda: len(got) > N_IMU)  # publishing, into the second loop
+        process.send_signal(stop)
         assert process.wait(timeout=10) == 0
         assert "Traceback" not in process.stderr.read()
     finally:
         process.kill()
+
+
+def _split(bag, folder, names):
+    """The bag's messages cut into len(names) consecutive files, the first part in names[0]."""
+    from mcap.well_known import MessageEncoding, SchemaEncoding
+    from mcap.writer import Writer
+
+    messages = list(mcap_reader.read_raw(bag))
+    size = -(-len(messages) // len(names))
+    for number, name in enumerate(names):
+        with open(folder / name, "wb") as file:
+            writer = Writer(file)
+            writer.start(profile="ros2", library="test")
+            schemas, channels = {}, {}
+            for m in messages[number * size:(number + 1) * size]:
+                if m.type_name not in schemas:
+                    schemas[m.type_name] = writer.register_schema(
+                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode())
+                if m.topic not in channels:
+                    channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
+                writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
+            writer.finish()
+
+
+def test_play_accepts_a_recording_folder_in_recording_order(small_bag, ros, tmp_path):
+    """b.mcap holds the first half, a.mcap the second: name order would play them backwards."""
+    from sensor_msgs.msg import Imu
+
+    node, executor = ros
+    got = []
+    node.create_subscription(Imu, "/imu/data", got.append, 1000)
+    _split(small_bag, tmp_path, ["b.mcap", "a.mcap"])
+    process = _start(tmp_path, "--rate", "4", "--topics", "/imu/data", "--wait-for-subscribers")
+    try:
+        assert _spin_until(executor, lambda: len(got) == N_IMU), len(got)
+        assert process.wait(timeout=20) == 0, process.stderr.read()
+    finally:
+        process.kill()
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got]
+    assert stamps == sorted(stamps) and stamps[0] == pytest.approx(T0, abs=1e-6)
 
 
 def test_not_a_bag_fails_before_ros_starts(tmp_path, capsys):
@@ -129,7 +173,7 @@ def test_not_a_bag_fails_before_ros_starts(tmp_path, capsys):
 
 
 def test_selected_applies_topics_and_start_offset():
-    messages = [bag.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
+    messages = [records.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
                 for i, topic in enumerate(["/a", "/b"] * 10)]
     chosen = list(play.selected(iter(messages), {"/a"}, start_offset_s=0.5))
     assert [m.log_time_ns for m in chosen] == [100 * 10**9 + i * 10**8 for i in range(6, 20, 2)]

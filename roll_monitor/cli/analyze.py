@@ -4,7 +4,8 @@ With `--report FILE.png` it also draws the one-page report of `roll_monitor.repo
 bar runs on stderr when it is a terminal (not with --quiet).
 
 Exit codes: 0 = estimates written, 1 = nothing usable in the bag(s), 2 = bad arguments
-(missing file, bad parameters, a JSON or report that cannot be written).
+(missing file, bad parameters, a JSON or report that cannot be written), 141 = stdout closed
+by its reader (`| head`). Hostile files: docs/robustness.md.
 """
 from __future__ import annotations
 
@@ -17,8 +18,9 @@ import numpy as np
 from tqdm import tqdm
 
 from roll_monitor.core import config as params
+from roll_monitor.io import bag_files
+from roll_monitor.io.mcap_reader import BagError, read_imu_arrays, resolve_topics
 from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig
-from roll_monitor.io.bag import BagError, read_imu_arrays, resolve_topics
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.io.replay import replay, to_json
 
@@ -50,19 +52,7 @@ def add_parser(subparsers):
 
 
 def _bag_files(arguments) -> list[Path]:
-    files = []
-    for name in arguments:
-        path = Path(name)
-        if path.is_dir():
-            found = sorted(path.glob("*.mcap"))
-            if not found:
-                raise FileNotFoundError(f"{path}: no .mcap files in this folder")
-            files.extend(found)
-        elif path.is_file():
-            files.append(path)
-        else:
-            raise FileNotFoundError(f"{path}: no such bag")
-    return files
+    return bag_files.expand(arguments)  # a rosbag2 folder in recording order (io/bag_files.py)
 
 
 def _fmt(value, unit, digits=3, scale=1.0):
@@ -157,6 +147,9 @@ def _unwritable(path: str) -> str | None:
     if Path(path).is_dir():
         return "it is a folder"
     folder = Path(path).parent
+    missing = [p for p in (folder.absolute(), *folder.absolute().parents) if not p.exists()]
+    if missing and missing[-1].parent == missing[-1].parent.parent:  # never a new folder at the root
+        return f"no folder {missing[-1]} (folders are not created at the root of the file system)"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
@@ -181,7 +174,7 @@ def run(args) -> int:
             return EXIT_BAD_ARGUMENTS
     topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
     topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
-    voyages = [files] if args.merge else [[f] for f in files]
+    voyages = [files if len(args.bags) == 1 else bag_files.in_time_order(files)] if args.merge else [[f] for f in files]
     results, usable, report_failed = [], False, False
     for voyage in voyages:
         name = " + ".join(p.name for p in voyage)
@@ -197,7 +190,8 @@ def run(args) -> int:
         for problem in outcome.problems:
             print(f"roll-monitor analyze: {name}: {problem}", file=sys.stderr)
         if outcome.snapshot.health.samples == 0:
-            print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}", file=sys.stderr)
+            print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}"
+                  f"{bag_files.imu_topics_note(voyage, topics['imu'])}", file=sys.stderr)
         else:
             usable = True
         results.append(result)

@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from roll_monitor.io import bag
+from roll_monitor.io import mcap_reader as bag
 from roll_monitor.core import config as params
 from roll_monitor.ros.node_config import NODE_SPECS
 from roll_monitor.core.alerts import alerts_in

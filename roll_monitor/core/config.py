@@ -29,7 +29,7 @@ from pathlib import Path
 
 import yaml
 
-from roll_monitor.core.inputs import TOPIC_DEFAULTS
+from roll_monitor.core import params_file
 
 NODE_NAME = "roll_monitor"
 ANY_NODE = "/**"  # params-file key matching the node under any name and namespace
@@ -270,9 +270,6 @@ COMPONENTS = (ShipConfig, EstimationConfig, LimitsConfig, WavesConfig, InputsCon
 SPECS: dict[str, ParamSpec] = {name: spec for component in COMPONENTS for name, spec in component.specs().items()}
 # Params-file sections that belong to the ROS node (roll_monitor.ros.node_config), not to the engine.
 NODE_SECTIONS = ("node", "topics")
-# Transitional, for io/bag.py until it reads roll_monitor.core.inputs.TOPIC_DEFAULTS: the default
-# input topic names. The topics.* parameters themselves are the node's (ros/node_config.py).
-TOPICS = {f"topics.{name}": ParamSpec(f"topics.{name}", topic, "") for name, topic in TOPIC_DEFAULTS.items()}
 
 
 @dataclass(frozen=True)
@@ -337,9 +334,6 @@ def flatten(tree: dict, prefix: str = "") -> dict:
     return flat
 
 
-def read_document(path: Path):
-    """The parsed YAML document of a params file (the one place that parses one)."""
-    return yaml.safe_load(path.read_text())
 
 
 def load_yaml(path: str | Path, node_name: str = NODE_NAME) -> dict:
@@ -357,7 +351,7 @@ def load_file(path: str | Path, node_specs: dict[str, ParamSpec] | None = None,
     """
     path = Path(path)
     try:
-        document = read_document(path)
+        document = params_file.read_document(path)  # bounded, no aliases
     except FileNotFoundError:
         raise ParameterError(f"{path}: no such params file") from None
     except (OSError, yaml.YAMLError) as error:

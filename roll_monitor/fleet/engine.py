@@ -44,7 +44,7 @@ def replay_voyage(paths: list[str], params_path: str | None) -> EngineOutput:
     from roll_monitor.core import config
     from roll_monitor.core.estimation.stability import RollingCoefficient
     from roll_monitor.core.monitor import RollMonitor
-    from roll_monitor.io.bag import BagError, resolve_topics
+    from roll_monitor.io.mcap_reader import BagError, resolve_topics
     from roll_monitor.io.replay import replay, to_json
     from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig  # ROS-free: the node's topic names
 

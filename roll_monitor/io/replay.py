@@ -7,8 +7,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from roll_monitor.io import bag
-from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
+from roll_monitor.io import mcap_reader as bag
+from roll_monitor.io.mcap_reader import read_bag
+from roll_monitor.io.records import (HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord,
+                                     WavePeriodRecord)
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.alerts import Alert
 from roll_monitor.core.inputs import feed_input
