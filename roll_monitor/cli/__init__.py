@@ -3,7 +3,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("analyze", "advise", "simulate", "play", "demo")
+SUBCOMMANDS = ("analyze", "advise", "simulate", "play", "demo", "display")
 
 
 def positive_float(text: str) -> float:
