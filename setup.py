@@ -12,7 +12,7 @@ setup(
     license="Apache-2.0",
     python_requires=">=3.10",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["sim/scenarios/*.yaml"]},
+    package_data={PACKAGE: ["sim/scenarios/*.yaml", "display/static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -35,7 +35,8 @@ setup(
             "ros-jazzy-common-interfaces",
             "ros-jazzy-rmw-fastrtps-cpp",
         ],
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9"],
+        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9",
+                 "playwright>=1.40"],  # drives the system Chromium (apt-get install chromium); no browser download
     },
     zip_safe=True,
     entry_points={

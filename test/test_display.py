@@ -49,6 +49,26 @@ def test_state_formats_fixed_decimals_and_says_why_gm_is_missing():
     assert shown("inf", 2) == "∞" and shown("nan", 2) == "n/a" and shown("garbage", 1) == "n/a"
 
 
+def test_warnings_give_each_reason_its_own_line_events_in_words():
+    state = BridgeState()
+    state.update([Status("resonance", 2, "parametric ERROR: Te 11.19 s; T0 is a prior; "
+                         "parametric_onset: amplitude 1.1 deg growing x1.19 per cycle", {}),
+                  Status("roll", 1, "roll_limit: roll amplitude 15.9 deg", {})], received_s=1.0, stamp_s=1.0)
+    assert [(w["part"], w["level"], w["message"]) for w in state.view(1.0)["warnings"]] == [
+        ("resonance", "ERROR", "parametric ERROR: Te 11.19 s"),
+        ("resonance", "ERROR", "parametric onset: amplitude 1.1 deg growing x1.19 per cycle"),
+        ("resonance", "ERROR", "T0 is a prior"),
+        ("stability", "STALE", "no status from the node yet"),  # never heard: not silently OK
+        ("advisory", "STALE", "no status from the node yet"),
+        ("inputs", "STALE", "no status from the node yet"),
+        ("roll", "WARN", "roll limit: roll amplitude 15.9 deg")]
+    state.update([Status("advisory", 2, "recommend heading 005 deg; T0 is a prior", {}),
+                  Status("inputs", 2, "no IMU data for 3.0 s", {})], received_s=1.0, stamp_s=1.0)
+    assert [w["message"] for w in state.view(1.0)["warnings"]][:4] == [
+        "parametric ERROR: Te 11.19 s", "recommend heading 005 deg", "no IMU data for 3.0 s",
+        "parametric onset: amplitude 1.1 deg growing x1.19 per cycle"]  # headlines, then events
+
+
 def test_state_goes_stale_when_the_node_falls_silent():
     state = BridgeState(stale_after_s=5.0)
     state.update(_statuses(level=1), received_s=100.0, stamp_s=1000.0)
@@ -87,7 +107,7 @@ def test_server_serves_the_page_and_state_and_refuses_to_change_anything():
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base = f"http://127.0.0.1:{server.server_address[1]}"
     try:
-        assert b"ROLL MONITOR" in urllib.request.urlopen(base + "/").read()
+        assert b"<title>Roll monitor</title>" in urllib.request.urlopen(base + "/").read()
         assert b"EventSource" in urllib.request.urlopen(base + "/static/app.js").read()
         assert json.loads(urllib.request.urlopen(base + "/api/state").read())["fields"]["t0_s"] == "22.46"
         for method, path, code in (("POST", "/api/state", 405), ("PUT", "/", 405), ("DELETE", "/", 405),
@@ -268,7 +288,7 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
             wait_line(lines, "node up", 30)
 
             # During the playback: the page against the node's own /diagnostics, stamp by stamp.
-            matched, stamps, trend_points, layout, parametric_shot = 0, set(), [], None, False
+            matched, stamps, trend_points, layout, parametric_shot, onset_shot = 0, set(), [], None, False, False
             finished = threading.Event()
             threading.Thread(target=lambda: (wait_line(lines, "playback finished", 60), finished.set()),
                              daemon=True).start()
@@ -284,11 +304,20 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
                         matched += 1
                         layout = layout or shown_now["boxes"]
                         assert shown_now["boxes"] == layout, "the layout moved as values changed"
-                        if not parametric_shot and shown_now["fields"]["parametric_level"] == "ERROR":
+                        if matched == 12:  # the same page on a tablet, portrait, mid-voyage
+                            tablet = browser.new_page(viewport={"width": 768, "height": 1024})
+                            tablet.goto(url + "?palette=day")
+                            tablet.wait_for_function("document.body.dataset.stale === 'false'", timeout=10_000)
+                            tablet.screenshot(path=str(IMG / "display_tablet_day.png"), full_page=True)
+                            tablet.close()
+                        # The parametric warning: its first sight, then again once the roll grows (onset).
+                        growing = shown_now["fields"]["onset_level"] != "OK"
+                        if shown_now["fields"]["parametric_level"] == "ERROR" and (
+                                not parametric_shot or (growing and not onset_shot)):
                             assert shown_now["levels"]["resonance"] == "ERROR"
                             assert any("parametric ERROR" in w for w in shown_now["warnings"])
                             page.screenshot(path=str(IMG / "display_parametric_warning.png"))
-                            parametric_shot = True
+                            parametric_shot, onset_shot = True, growing
                 time.sleep(0.3)
             assert matched >= 10, f"only {matched} page views matched a /diagnostics stamp"
             assert len(stamps) >= 10, "the page stopped updating"
@@ -298,6 +327,7 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
             missing = [(f.part, f.key) for f in FIELDS.values() if f.key not in listener.keys[f.part]]
             assert not missing, f"keys the node no longer publishes: {missing}"
             page.screenshot(path=str(IMG / "display_night.png"))
+
             page.click("#palette")
             assert page.evaluate("document.body.dataset.palette") == "day"
             page.screenshot(path=str(IMG / "display_day.png"))
@@ -311,13 +341,14 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
                 time.sleep(0.1)
                 shown_now = page.evaluate(READ_PAGE)
                 said = listener.by_stamp.get(float(shown_now["stamp"] or "nan"))
-                if said is not None and said["inputs"][0] == 2 and shown_now["stale"] == "false":
+                if (said is not None and said["inputs"][0] == 2 and shown_now["stale"] == "false"
+                        and float(said["inputs"][2]["imu_age_s"]) > 2.5):  # clear of node.imu_timeout_s
                     break
                 assert time.monotonic() < deadline, "the node never said the IMU stopped"
             assert "no IMU data for" in said["inputs"][1]
             assert_page_matches(shown_now, said)
             assert shown_now["levels"]["inputs"] == "ERROR"
-            assert shown_now["inputs"]["IMU"] == "STALE"
+            assert shown_now["inputs"]["IMU"] == "STALE", (shown_now["ages"], said["inputs"])
             assert shown_now["inputs"]["speed"] == "OK"  # still within inputs.timeout_s (30 s)
             assert any("no IMU data for" in w for w in shown_now["warnings"])
             page.screenshot(path=str(IMG / "display_imu_stopped_day.png"))
@@ -331,10 +362,6 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
             page.click("#palette")
             page.screenshot(path=str(IMG / "display_stale_night.png"))
 
-            tablet = browser.new_page(viewport={"width": 768, "height": 1024})
-            tablet.goto(url + "?palette=day")
-            tablet.wait_for_function("document.body.dataset.stamp !== ''", timeout=10_000)
-            tablet.screenshot(path=str(IMG / "display_tablet.png"), full_page=True)
             browser.close()
     finally:
         listener.close()

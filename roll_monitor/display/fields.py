@@ -46,6 +46,7 @@ FIELDS: dict[str, Field] = {
     "recommended_speed_kn": Field("advisory", "recommended_speed_kn", 1),
     "recommended_te_s": Field("advisory", "recommended_encounter_period_s", 1),
     "recommended_level": Field("advisory", "recommended_level", None),
+    "recommended_path_level": Field("advisory", "recommended_path_level", None),
     # inputs: values and ages (node clock) of every input
     "input_heading_deg": Field("inputs", "heading_deg", 0),
     "input_speed_kn": Field("inputs", "speed_kn", 1),

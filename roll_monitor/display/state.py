@@ -9,6 +9,7 @@ said: the page never presents an old OK as current.
 from __future__ import annotations
 
 import math
+import re
 import threading
 from collections import deque
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 TREND_S = 15 * 60.0       # roll trend window, s of status time
 TREND_STEP_S = 1.0        # at most one trend point per second of status time
 PREFIX = "roll_monitor: "
+EVENT = re.compile(r"^([a-z][a-z0-9_]*): ")  # an engine event in a status message ("roll_limit: ...")
 SOURCE_WORDS = {"decay": "roll decay", "random_decrement": "seaway (random decrement)",
                 "prior": "prior (ship.gm_reference_m)", "none": "none",
                 "waves": "waves", "pitch": "pitch"}
@@ -58,7 +60,8 @@ def shown(text, decimals: int | None) -> str:
         return "n/a"
     if math.isinf(value):
         return "∞" if value > 0 else "-∞"
-    return f"{value:.{decimals}f}"
+    text = f"{value:.{decimals}f}"
+    return text.lstrip("-") if float(text) == 0.0 else text  # no "-0.0" on the screen
 
 
 class BridgeState:
@@ -127,8 +130,7 @@ class BridgeState:
             "sources": {"t0": SOURCE_WORDS.get(fields["t0_source"], fields["t0_source"]),
                         "te": SOURCE_WORDS.get(fields["te_source"], fields["te_source"])},
             "why": self._why(latest, fields),
-            "warnings": [{"part": p, **levels[p]} for p in sorted(PARTS, key=lambda p: -_rank(levels[p]["level"]))
-                         if levels[p]["level"] != "OK"],
+            "warnings": warnings(levels),
             "inputs": self._inputs(fields, values.get("inputs", {}), levels["inputs"]["level"] == "STALE"),
             "trend": _trend_json(trend, stamp_s),
         }
@@ -156,8 +158,27 @@ class BridgeState:
         for name, (field, limit) in INPUT_AGES.items():
             age = number(raw.get(FIELDS[field].key))
             rows.append({"name": name, "age": fields[field],
-                         "state": "none" if age is None else ("STALE" if node_stale or age > limit else "OK")})
+                         "state": "none" if age is None else ("STALE" if node_stale or age >= limit else "OK")})
         return rows
+
+
+def warnings(levels: dict) -> list[dict]:
+    """Each reason of each status above OK on its own line: worst level first; within a level
+    the statuses' headlines, then their events ("kind: text", the kind in words), then their
+    notes (so the fifth line of one status never hides the headline of another)."""
+    lines = []
+    for order, part in enumerate(PARTS):
+        level, message = levels[part]["level"], levels[part]["message"]
+        if level == "OK":
+            continue
+        head, *rest = message.split("; ")
+        for text in (head, *rest):
+            match = EVENT.match(text)
+            kind = 0 if text is head else (1 if match else 2)
+            if match:
+                text = match.group(1).replace("_", " ") + text[match.end(1):]
+            lines.append((-_rank(level), kind, order, {"part": part, "level": level, "message": text}))
+    return [line for *_, line in sorted(lines, key=lambda line: line[:3])]
 
 
 def _rank(level: str) -> int:

@@ -66,7 +66,7 @@ function render(s, linkLost) {
     node.dataset.level = text;
   }
   $("t0src").textContent = s.sources.t0;
-  $("gmsrc").textContent = s.sources.t0;
+  $("gmsrc").textContent = s.fields.t0_source;
   $("tesrc").textContent = s.sources.te;
   $("t0why").textContent = s.why.t0;
   $("gmwhy").textContent = s.why.gm;
@@ -90,9 +90,11 @@ function adviceText(f, advisory) {
   if (f.recommended_heading_deg === "n/a") return advisory.message;
   if (f.recommended_heading_deg === f.heading_deg && f.recommended_speed_kn === f.speed_kn)
     return "Hold heading and speed: clear of every band";
-  const clear = f.recommended_level === "OK" ? "clear of the bands" : `still ${f.recommended_level}`;
+  const clear = f.recommended_level === "OK" ? "clear" : `still ${f.recommended_level}`;
+  const path = f.recommended_path_level === "OK" || f.recommended_path_level === "n/a" ? ""
+             : ". The turn crosses a band: slow down first, or turn quickly";
   return `Recommend ${f.recommended_heading_deg.padStart(3, "0")}° at ${f.recommended_speed_kn} kn` +
-         ` (Te ${f.recommended_te_s} s, ${clear})`;
+         ` (Te ${f.recommended_te_s} s, ${clear})${path}`;
 }
 
 function renderWarnings(s, linkLost) {
@@ -106,7 +108,7 @@ function renderWarnings(s, linkLost) {
     li.textContent = "no warnings";
     list.appendChild(li);
   }
-  for (const w of rows.slice(0, 4)) {
+  for (const w of rows) {
     const li = document.createElement("li");
     li.className = w.level;
     li.dataset.part = w.part;
@@ -127,23 +129,23 @@ function drawBands(f) {
   const svg = $("bands");
   svg.replaceChildren();
   const x = (r) => 10 + (Math.min(Math.max(r, 0), 1.6) / 1.6) * 380;
-  el("line", { x1: 10, y1: 50, x2: 390, y2: 50, stroke: "var(--line)", "stroke-width": 2 }, svg);
+  el("line", { x1: 10, y1: 34, x2: 390, y2: 34, stroke: "var(--line)", "stroke-width": 2 }, svg);
   const half = num(f.principal_alarm_half_width);
   if (half !== null) {
-    el("rect", { x: x(0.5 - half / 2), y: 30, width: x(0.5 + half / 2) - x(0.5 - half / 2), height: 40,
+    el("rect", { x: x(0.5 - half / 2), y: 20, width: x(0.5 + half / 2) - x(0.5 - half / 2), height: 28,
                  fill: levelColour(f.parametric_level), opacity: 0.35 }, svg);
   }
   for (const [r, label] of [[0.5, "parametric"], [1.0, "synchronous"]]) {
-    el("line", { x1: x(r), y1: 24, x2: x(r), y2: 76, stroke: "var(--dim)", "stroke-width": 2 }, svg);
-    el("text", { x: x(r), y: 18, "text-anchor": "middle", "font-size": 14 }, svg, label);
+    el("line", { x1: x(r), y1: 18, x2: x(r), y2: 50, stroke: "var(--dim)", "stroke-width": 2 }, svg);
+    el("text", { x: x(r), y: 13, "text-anchor": "middle", "font-size": 13 }, svg, label);
   }
-  for (const r of [0, 0.5, 1.0, 1.5]) el("text", { x: x(r), y: 88, "text-anchor": "middle", "font-size": 12 }, svg, r.toFixed(1));
+  for (const r of [0, 1.5]) el("text", { x: x(r), y: 58, "text-anchor": "middle", "font-size": 11 }, svg, r.toFixed(1));
   const ratio = num(f.te_over_t0);
   if (ratio !== null) {
     const px = x(ratio);
     const level = f.parametric_level === "ERROR" || f.synchronous_level === "ERROR" ? "ERROR"
                 : (f.parametric_level === "WARN" || f.synchronous_level === "WARN" ? "WARN" : "OK");
-    el("path", { d: `M${px - 9},34 L${px + 9},34 L${px},52 Z`, fill: levelColour(level), stroke: "var(--fg)" }, svg);
+    el("path", { d: `M${px - 9},18 L${px + 9},18 L${px},36 Z`, fill: levelColour(level), stroke: "var(--fg)" }, svg);
   }
 }
 
@@ -172,7 +174,7 @@ function drawPolar(f) {
   if (wave !== null) {
     const [x1, y1] = at(wave, R - 2), [x2, y2] = at(wave, R - 48);
     arrow(svg, x1, y1, x2, y2, "var(--dim)", "", 4);
-    const [tx, ty] = at(wave, R - 62);
+    const [tx, ty] = at(wave + 10, R - 30);
     el("text", { x: tx, y: ty + 5, "text-anchor": "middle", "font-size": 13 }, svg, "waves");
   }
   if (recSpeed !== null && recHeading !== null && !(recHeading === heading && recSpeed === speed)) {
@@ -206,8 +208,7 @@ function drawTrend(t) {
   const x = (s) => W + (s / t.window_s) * W;
   const y = (deg) => H / 2 - (deg / scale) * (H / 2 - 4);
   el("line", { x1: 0, y1: H / 2, x2: W, y2: H / 2, stroke: "var(--line)" }, svg);
-  el("text", { x: 4, y: 14, "font-size": 12 }, svg, `+${scale}°`);
-  el("text", { x: 4, y: H - 4, "font-size": 12 }, svg, `-${scale}°`);
+  $("trendscale").textContent = String(scale);
   const series = (values, sign) => {
     let d = "";
     t.t.forEach((s, i) => {
