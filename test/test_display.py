@@ -93,9 +93,9 @@ def test_trend_keeps_fifteen_minutes_one_point_a_second_and_restarts_when_time_g
 def test_a_late_latched_copy_never_overwrites_a_fresh_status():
     state = BridgeState(stale_after_s=5.0)
     state.update([Status("resonance", 2, "parametric ERROR", {})], received_s=10.0, stamp_s=1.0)
-    state.update([Status("resonance", 0, "older latched copy", {})], received_s=10.1)
+    state.update([Status("resonance", 0, "older latched copy", {})], received_s=10.1, latched=True)
     assert state.view(10.2)["levels"]["resonance"]["message"] == "parametric ERROR"
-    state.update([Status("resonance", 1, "latched, the node ticks no more", {})], received_s=16.0)
+    state.update([Status("resonance", 1, "latched, the node ticks no more", {})], received_s=16.0, latched=True)
     assert state.view(16.1)["levels"]["resonance"]["level"] == "WARN"
 
 
@@ -116,8 +116,26 @@ def test_server_serves_the_page_and_state_and_refuses_to_change_anything():
                 urllib.request.urlopen(urllib.request.Request(base + path, data=b"x" if method != "GET" else None,
                                                               method=method))
             assert refused.value.code == code, (method, path)
+        # A browser that goes away mid-stream ends its own stream only.
+        stream = urllib.request.urlopen(base + "/api/events", timeout=5)
+        assert stream.readline().startswith(b"data: {")
+        stream.close()
+        time.sleep(0.6)  # the server's next push meets the closed socket
+        assert json.loads(urllib.request.urlopen(base + "/api/state").read())["fields"]["t0_s"] == "22.46"
     finally:
         server.close()
+
+
+def test_malformed_statuses_show_as_unknown_not_as_a_crash():
+    state = BridgeState()
+    state.update([Status("roll", 7, "", {"roll_deg": "", "roll_amplitude_deg": "1e400"}),
+                  Status("inputs", 0, "x", {"imu_age_s": "-nan"}), Status("not_ours", 0, "", {})],
+                 received_s=1.0, stamp_s=float("nan"))
+    view = state.view(1.0)
+    assert view["levels"]["roll"]["level"] == "STALE"  # a level byte out of range is not OK
+    assert view["fields"]["roll_deg"] == "n/a" and view["fields"]["roll_amplitude_deg"] == "∞"
+    assert {row["name"]: row["state"] for row in view["inputs"]}["IMU"] == "none"
+    json.dumps(view, allow_nan=False)  # strict JSON for the browser
 
 
 def test_display_binds_to_localhost_unless_told():
@@ -156,8 +174,13 @@ class Diagnostics:
         self.clock = self.node.create_publisher(Clock, "/clock", 10)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
+
+    def _spin(self):
+        while not self.stopping.is_set():
+            self.executor.spin_once(timeout_sec=0.1)
 
     def _on_diagnostics(self, msg):
         statuses = {}
@@ -179,6 +202,8 @@ class Diagnostics:
     def close(self):
         import rclpy
 
+        self.stopping.set()
+        self.thread.join()  # before executor and node go (see roll_monitor.display.subscriber)
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)

@@ -110,14 +110,11 @@ def run(args) -> int:
         log_dir = Path(tempfile.mkdtemp(prefix="roll_monitor_display_"))
         replay = Replay(bag_file, params_file, args.rate, env, log_dir)
         source = f"replay {bag_file.name} at {args.rate:g}x"
-    else:
+        # This process's own ROS settings (the listener), as demo.run_live sets them.
+        os.environ.update({k: v for k, v in env.items() if k.startswith(("ROS_", "RMW_", "AMENT_"))})
+    else:  # live: the shell's ROS environment, as the node's (discovery range included)
         domain = args.domain_id
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"))
-        if domain is not None:
-            env["ROS_DOMAIN_ID"] = str(domain)
         source = "live"
-    # This process's own ROS settings (the listener), as demo.run_live sets them.
-    os.environ.update({k: v for k, v in env.items() if k.startswith(("ROS_", "RMW_", "AMENT_"))})
 
     from roll_monitor.display.server import serve
     from roll_monitor.display.state import BridgeState
@@ -132,8 +129,8 @@ def run(args) -> int:
     threading.Thread(target=server.serve_forever, name="http", daemon=True).start()
     host, bound_port = server.server_address[:2]
     listener = Listener(state, domain_id=domain)
-    print(f"roll-monitor display: http://{host}:{bound_port}/ ({source}, ROS_DOMAIN_ID "
-          f"{os.environ.get('ROS_DOMAIN_ID', '0')})", flush=True)
+    shown_domain = domain if domain is not None else os.environ.get("ROS_DOMAIN_ID", "0")
+    print(f"roll-monitor display: http://{host}:{bound_port}/ ({source}, ROS_DOMAIN_ID {shown_domain})", flush=True)
     try:
         if replay is not None:
             return run_replay(replay, listener)

@@ -62,7 +62,7 @@ def make_handler(state, clock=time.monotonic):
                 kind = mimetypes.guess_type(name)[0] or "application/octet-stream"
                 self._send(asset(name), f"{kind}; charset=utf-8", head)
             elif path == "/api/state":
-                self._send(json.dumps(state.view(clock())).encode(), "application/json", head)
+                self._send(json.dumps(state.view(clock()), allow_nan=False).encode(), "application/json", head)
             elif path == "/api/events" and not head:
                 self._events()
             else:
@@ -89,7 +89,7 @@ def make_handler(state, clock=time.monotonic):
                 now = clock()
                 if state.version != seen or now - sent_s >= PUSH_MAX_S:
                     seen, sent_s = state.version, now
-                    self.wfile.write(b"data: " + json.dumps(state.view(now)).encode() + b"\n\n")
+                    self.wfile.write(b"data: " + json.dumps(state.view(now), allow_nan=False).encode() + b"\n\n")
                     self.wfile.flush()
                 time.sleep(PUSH_MIN_S)
 

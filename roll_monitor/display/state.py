@@ -71,26 +71,29 @@ class BridgeState:
         self.stale_after_s = stale_after_s
         self.source = source
         self._lock = threading.Lock()
-        self._latest: dict[str, tuple] = {}  # part -> (status, received_s, from /diagnostics)
+        self._latest: dict[str, tuple] = {}  # part -> (status, received_s, latched)
         self._stamp_s: float | None = None                  # header stamp of the latest array
         self._trend: deque = deque()                        # (stamp_s, roll_deg, amplitude_deg)
         self.version = 0                                    # bumped on every update
         self.rejected = 0                                   # updates that could not be read
 
-    def update(self, statuses: list[Status], received_s: float, stamp_s: float | None = None) -> None:
-        """A /diagnostics array (stamp_s: its header stamp) or a latched status (no stamp).
+    def update(self, statuses: list[Status], received_s: float, stamp_s: float | None = None,
+               latched: bool = False) -> None:
+        """A /diagnostics array (stamp_s: its header stamp; not finite: ignored) or a latched status.
 
         A latched status (~/risk, ~/advisory) is for a display that starts late: it stands in
         for its part only while /diagnostics has not brought that part fresh (within
         stale_after_s), so a late latched copy never overwrites a newer status."""
+        if stamp_s is not None and not math.isfinite(stamp_s):
+            stamp_s = None
         with self._lock:
             for status in statuses:
                 if status.name not in PARTS:
                     continue
                 held = self._latest.get(status.name)
-                if stamp_s is None and held is not None and held[2] and received_s - held[1] <= self.stale_after_s:
+                if latched and held is not None and not held[2] and received_s - held[1] <= self.stale_after_s:
                     continue
-                self._latest[status.name] = (status, received_s, stamp_s is not None)
+                self._latest[status.name] = (status, received_s, latched)
             if stamp_s is not None:
                 if self._stamp_s is not None and stamp_s < self._stamp_s:
                     self._trend.clear()  # time went back: another voyage or a restarted replay

@@ -13,6 +13,7 @@ import time
 from roll_monitor.display.state import PREFIX, BridgeState, status_from_msg
 
 NODE_NAME = "roll_monitor"  # the monitor node's name (roll_monitor.core.config.NODE_NAME)
+SPIN_PERIOD_S = 0.1  # the spinning thread looks at its stop flag this often
 
 
 class Listener:
@@ -38,6 +39,7 @@ class Listener:
             self.node.create_subscription(DiagnosticStatus, f"/{monitor_name}/{topic}", self._on_latched, latched)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._stopping = threading.Event()
         self._thread = threading.Thread(target=self._spin, name="ros-listener", daemon=True)
         self._thread.start()
 
@@ -45,7 +47,8 @@ class Listener:
         from rclpy.executors import ExternalShutdownException
 
         try:
-            self.executor.spin()
+            while not self._stopping.is_set():
+                self.executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         except ExternalShutdownException:
             pass
 
@@ -62,7 +65,7 @@ class Listener:
         try:
             status = status_from_msg(msg)
             if status.name in ("resonance", "advisory"):
-                self.state.update([status], self.clock())
+                self.state.update([status], self.clock(), latched=True)
         except Exception as error:  # noqa: BLE001
             self._rejected(error)
 
@@ -75,9 +78,12 @@ class Listener:
         return self.node.count_publishers("/diagnostics")
 
     def close(self) -> None:
+        """End the spinning thread first, then executor, node and context from this thread:
+        shutting the executor down under a thread still in its wait can hang the interpreter."""
         import rclpy
 
+        self._stopping.set()
+        self._thread.join()  # at most SPIN_PERIOD_S and the callback under way
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=2.0)
