@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -46,7 +47,7 @@ def add_parser(subparsers):
     parser = subparsers.add_parser(
         "display", help="serve the bridge page (live from the node, or replaying a bag)",
         description=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Exit codes: 0 stopped by Ctrl-C, 1 the node or the port failed, 2 bad arguments.")
+        epilog="Exit codes: 0 stopped by Ctrl-C or SIGTERM, 1 the node or the port failed, 2 bad arguments.")
     parser.add_argument("--port", type=port, default=DEFAULT_PORT, help=f"HTTP port (default {DEFAULT_PORT}; 0: any free)")
     parser.add_argument("--bind", type=address, default="127.0.0.1",
                         help="address to serve on (default 127.0.0.1, this computer only)")
@@ -129,6 +130,7 @@ def run(args) -> int:
     threading.Thread(target=server.serve_forever, name="http", daemon=True).start()
     host, bound_port = server.server_address[:2]
     listener = Listener(state, domain_id=domain)
+    signal.signal(signal.SIGTERM, _stop_on_sigterm)  # after rclpy.init, which installs its own
     shown_domain = domain if domain is not None else os.environ.get("ROS_DOMAIN_ID", "0")
     print(f"roll-monitor display: http://{host}:{bound_port}/ ({source}, ROS_DOMAIN_ID {shown_domain})", flush=True)
     try:
@@ -143,6 +145,11 @@ def run(args) -> int:
             replay.stop()
         listener.close()
         server.close()
+
+
+def _stop_on_sigterm(signum, frame):
+    """SIGTERM (a service manager stopping the display) ends it as Ctrl-C does: children stopped."""
+    raise KeyboardInterrupt
 
 
 def run_replay(replay: Replay, listener) -> int:
