@@ -31,13 +31,15 @@
   <!-- pip only, no rosdep key: install them with `pip install mcap mcap-ros2-support`
        (docs/colcon.md); mcap brings lz4 and zstandard, which roll_monitor.io.bag imports too
        (Debian and Ubuntu package them as python3-lz4 and python3-zstandard, but rosdep has
-       no key for either). setup.py install_requires has mcap and mcap-ros2-support. -->
+       no key for either). setup.py install_requires has mcap and mcap-ros2-support.
+       `roll-monitor fleet` needs dask, distributed (`pip install "dask[distributed]"`) and pyarrow. -->
 
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
-  <!-- test, pip only: `pip install rosbags` (test_bag.py reads our bags with it). -->
+  <!-- test, pip only: `pip install rosbags` (test_bag.py reads our bags with it) and playwright
+       (test_display.py drives the system Chromium with it: `apt-get install chromium`). -->
 
   <export>
     <build_type>ament_python</build_type>

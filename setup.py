@@ -12,7 +12,7 @@ setup(
     license="Apache-2.0",
     python_requires=">=3.10",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["sim/scenarios/*.yaml"]},
+    package_data={PACKAGE: ["sim/scenarios/*.yaml", "display/static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -37,8 +37,9 @@ setup(
             "ros-jazzy-common-interfaces",
             "ros-jazzy-rmw-fastrtps-cpp",
         ],
-        # colcon from PyPI: test/test_colcon.py builds and tests the package in a colcon workspace
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9", "colcon-common-extensions>=0.3"],
+        # colcon from PyPI: test/test_colcon.py builds and tests the package in a colcon workspace;
+        # playwright drives the system Chromium (apt-get install chromium); no browser download
+        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9", "colcon-common-extensions>=0.3", "playwright>=1.40"],
     },
     zip_safe=True,
     entry_points={

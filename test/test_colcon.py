@@ -208,7 +208,8 @@ PROVIDERS = {
     "tqdm": "python3-tqdm", "filterpy": "python3-filterpy-pip", "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "mcap": ("pip", "mcap"), "mcap_ros2": ("pip", "mcap-ros2-support"), "lz4": ("pip", "lz4"),
-    "zstandard": ("pip", "zstandard"), "rosbags": ("pip", "rosbags"),
+    "zstandard": ("pip", "zstandard"), "rosbags": ("pip", "rosbags"), "dask": ("pip", "dask"),
+    "distributed": ("pip", "distributed"), "pyarrow": ("pip", "pyarrow"), "playwright": ("pip", "playwright"),
 }
 # Keys no import names: what they are for.
 NOT_IMPORTED = {"ros2launch": "the `ros2 launch` command for launch/",

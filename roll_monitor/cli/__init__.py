@@ -4,7 +4,7 @@ import importlib
 import os
 import sys
 
-SUBCOMMANDS = ("analyze", "advise", "simulate", "play", "demo", "fleet")
+SUBCOMMANDS = ("analyze", "advise", "simulate", "play", "demo", "display", "fleet")
 
 
 def positive_float(text: str) -> float:
