@@ -1,4 +1,4 @@
-# Ground truth of beam_sea_synchronous.mcap, simulated by roll_monitor.simulate (scenario beam_sea_synchronous).
+# Ground truth of beam_sea_synchronous.mcap, simulated by roll_monitor.sim.simulate (scenario beam_sea_synchronous).
 scenario: beam_sea_synchronous
 description: 120 m cargo ship in regular beam swell, Te = T0 = 15.5 s, synchronous roll builds from 1 deg beyond 10 deg
 seed: 303

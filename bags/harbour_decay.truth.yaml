@@ -1,4 +1,4 @@
-# Ground truth of harbour_decay.mcap, simulated by roll_monitor.simulate (scenario harbour_decay).
+# Ground truth of harbour_decay.mcap, simulated by roll_monitor.sim.simulate (scenario harbour_decay).
 scenario: harbour_decay
 description: 60 m coaster, rolling-period test in harbour, T0 8.0 s, free decay from 4 deg
 seed: 101

@@ -1,4 +1,4 @@
-# Ground truth of head_sea_parametric.mcap, simulated by roll_monitor.simulate (scenario head_sea_parametric).
+# Ground truth of head_sea_parametric.mcap, simulated by roll_monitor.sim.simulate (scenario head_sea_parametric).
 scenario: head_sea_parametric
 description: 280 m container ship in regular head seas, lambda = L, Te = T0/2, h = 0.30 > 4D; parametric roll from 0.5 deg beyond 20 deg
 seed: 404

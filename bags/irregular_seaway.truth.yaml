@@ -1,4 +1,4 @@
-# Ground truth of irregular_seaway.mcap, simulated by roll_monitor.simulate (scenario irregular_seaway).
+# Ground truth of irregular_seaway.mcap, simulated by roll_monitor.sim.simulate (scenario irregular_seaway).
 scenario: irregular_seaway
 description: 100 m ship in a JONSWAP sea (Hs 3.5 m, Tp 16 s) on the bow quarter (mu 120 deg), non-resonant, T0 10 s by random decrement
 seed: 606

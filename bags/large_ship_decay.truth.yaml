@@ -1,4 +1,4 @@
-# Ground truth of large_ship_decay.mcap, simulated by roll_monitor.simulate (scenario large_ship_decay).
+# Ground truth of large_ship_decay.mcap, simulated by roll_monitor.sim.simulate (scenario large_ship_decay).
 scenario: large_ship_decay
 description: 350 m container ship, free decay from 12 deg, T0 27 s, quadratic damping, 10 Hz IMU with list, noise, drops, jitter
 seed: 202

@@ -1,4 +1,4 @@
-# Ground truth of quartering_sea_parametric.mcap, simulated by roll_monitor.simulate (scenario quartering_sea_parametric).
+# Ground truth of quartering_sea_parametric.mcap, simulated by roll_monitor.sim.simulate (scenario quartering_sea_parametric).
 scenario: quartering_sea_parametric
 description: 200 m container ship in regular quartering seas (mu 35 deg), Te = T0/2, no wave sensor; parametric roll
 seed: 505
