@@ -1,4 +1,4 @@
-"""roll_monitor benchmarks (`make bench`): replay, engine, node, memory and an opt-in soak.
+"""roll_monitor benchmarks (`make bench`): replay, engine, node, memory, seaway and an opt-in soak.
 
 Each benchmark prints its figures and the ratio to a baseline measured in the same run.
 Generated inputs go to a temporary directory, never into the repository.
@@ -20,12 +20,12 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
-ALL = ("replay", "engine", "node", "memory", "soak")
+ALL = ("replay", "engine", "node", "memory", "seaway", "soak")
 
 
 def parse(argv=None):
     parser = argparse.ArgumentParser(description="roll_monitor benchmarks")
-    parser.add_argument("--only", default="replay,engine,node,memory",
+    parser.add_argument("--only", default="replay,engine,node,memory,seaway",
                         help=f"comma-separated subset of {','.join(ALL)} (default: all but soak)")
     parser.add_argument("--quick", action="store_true", help="short runs: 10 min recording, 10 s node runs, 2 h memory")
     parser.add_argument("--soak-minutes", type=float, default=0.0,
@@ -85,6 +85,10 @@ def run(name: str, args, directory: str) -> dict:
         import memory_bench
 
         return memory_bench.bench(2.0 if args.quick else 24.0)
+    if name == "seaway":
+        import seaway_bench
+
+        return seaway_bench.bench(args.quick)
     import node_bench
 
     return node_bench.soak(args.soak_minutes)

@@ -1,0 +1,238 @@
+"""Seaway T0 benchmark: the estimator on a grid of simulated seaways, and the GM-change test.
+
+    .venv/bin/python bench/seaway_bench.py            # 48 seaways + change tests (a few minutes, one core)
+    .venv/bin/python bench/seaway_bench.py --quick    # 16 seaways, fewer voyages
+
+Each seaway is drawn (fixed seed) over ship size (T0 8–27 s), Tp/T0 0.55–1.6, spectrum shape
+(Pierson–Moskowitz, JONSWAP γ 2–7, swell + wind sea), encounter angle 45–150°, speed 0–15 kn,
+20 or 40 min, roll σ 0.5–4°, long- or short-crested, with or without heave in the IMU. Per
+method (the raw fits, and the shipped estimator with its no-estimate rules): within 2 %, within
+5 %, no estimate, confidently wrong (off > 5 % while σ < 2 % of T0), 2σ coverage.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from roll_monitor.core.estimation import seaway_fit
+from roll_monitor.core.estimation.gm_change import GmChangeDetector
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
+
+SHIPS = (  # (T0 s, B m, L m)
+    (8.0, 12.0, 60.0), (11.0, 18.0, 110.0), (14.5, 24.0, 160.0), (19.0, 32.0, 230.0), (26.0, 40.0, 300.0))
+RATIOS = (0.55, 0.7, 0.85, 1.0, 1.2, 1.6)
+SHAPES = ("pm", "jonswap", "swell+wind")
+
+
+def draw_case(i: int):
+    """The i-th seaway of the grid (deterministic)."""
+    rng = np.random.default_rng([2026, i])
+    t0, beam, length = SHIPS[i % len(SHIPS)]
+    ratio = RATIOS[(i // len(SHIPS)) % len(RATIOS)] * float(rng.uniform(0.97, 1.03))
+    shape = SHAPES[i % len(SHAPES)]
+    mu = float(rng.choice([45.0, 60.0, 90.0, 120.0, 150.0]))
+    spreading = float(rng.choice([0.0, 0.0, 2.0, 6.0]))
+    tp = ratio * t0
+    if shape == "pm":
+        waves = (WaveSystem(1.0, tp, 1.0, mu, spreading),)
+    elif shape == "jonswap":
+        waves = (WaveSystem(1.0, tp, float(rng.choice([2.0, 3.3, 7.0])), mu, spreading),)
+    else:  # swell at Tp, wind sea at half its period from 30–60° off
+        waves = (WaveSystem(1.0, tp, 5.0, mu, min(spreading, 6.0) or 8.0),
+                 WaveSystem(0.8, 0.5 * tp, 1.0, mu + float(rng.choice([-60.0, 30.0, 60.0])), 2.0))
+    ship = Ship(beam_m=beam, length_m=length, zeta=float(rng.uniform(0.02, 0.06)),
+                b2_per_rad=float(rng.uniform(0.0, 0.3)))
+    leg = Leg(float(rng.choice([1200.0, 2400.0])), t0, waves, float(rng.choice([0.0, 5.0, 10.0, 15.0])))
+    roll_std = math.radians(float(rng.uniform(0.5, 4.0)))
+    leg = scale_to_roll(leg, ship, roll_std)
+    heave = bool(i % 2 == 0)
+    sensors = Sensors(heave=heave, accel_bias_m_s2=float(rng.uniform(-0.1, 0.1)))
+    label = f"T0 {t0:4.1f} Tp/T0 {ratio:4.2f} {shape:10s} mu {mu:3.0f} V {leg.speed_kn:2.0f} s {spreading:.0f} " \
+            f"{leg.duration_s / 60:2.0f} min {'heave' if heave else 'no heave'}"
+    return leg, ship, sensors, label, ratio, heave
+
+
+def run_case(i: int, config: SeawayConfig):
+    leg, ship, sensors, label, ratio, heave = draw_case(i)
+    rec = simulate_voyage([leg], ship, sensors, seed=1000 + i)
+    truth = rec.legs[0]
+    est = SeawayEstimator(SeawayConfig(**{**config.__dict__, "window_s": leg.duration_s,
+                                          "min_duration_s": min(config.min_duration_s, leg.duration_s - 60)}))
+    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    shipped = est.estimate()
+    rows = {"shipped": (shipped.natural_period_s, shipped.natural_period_std_s, shipped.no_estimate_reason)}
+    rows.update(raw_fits(est, config))
+    return {"label": label, "t0": truth["natural_period_s"], "d_eq": truth["damping_equivalent"], "ratio": ratio,
+            "heave": heave, "rows": rows, "damping": (shipped.damping, shipped.damping_std),
+            "roll_deg": math.degrees(truth["roll_std_rad"])}
+
+
+def raw_fits(est: SeawayEstimator, config: SeawayConfig) -> dict:
+    """Each candidate method without the shipped no-estimate rules (only: a fit came out)."""
+    t, values = est._window()
+    roll = values[:, 0]
+    proxies = {name: values[:, k] for name, k in (("heave", 3), ("pitch", 2)) if np.all(np.isfinite(values[:, k]))}
+    nperseg = 2 * int(roll.size // (config.segments + 1))
+    seg = seaway_fit.segment_ffts(config.analysis_rate_hz, nperseg, roll, proxies)
+    omega_range = (2 * math.pi / config.period_range_s[1], 2 * math.pi / config.period_range_s[0])
+    out = {}
+    for name in ("heave", "pitch"):
+        fit = seaway_fit.frf_fit(seg, name, omega_range, config.min_coherence) if name in proxies else None
+        out[f"frf_{name}"] = _row(fit)
+    fit = seaway_fit.frf_fit(seg, "heave", omega_range, config.min_coherence, degree=2) if "heave" in proxies else None
+    out["frf_heave2"] = _row(fit)
+    result = seaway_fit.spectrum_fit(seg, omega_range)
+    out["roll_spectrum"] = _row(result[0] if result else None)
+    out["slope"] = (result[1], 0, None) if result else (None, None, None)
+    return out
+
+
+def _row(fit):
+    if fit is None:
+        return None, None, "no fit"
+    t0 = 2 * math.pi / fit.omega0
+    return t0, t0 * fit.std_ln_omega0, None
+
+
+def score(results, method, subset=None):
+    n = within2 = within5 = none = wrong = covered = estimates = 0
+    for r in results:
+        if subset and not subset(r):
+            continue
+        n += 1
+        t0, std, _ = r["rows"][method]
+        if t0 is None:
+            none += 1
+            continue
+        estimates += 1
+        err = abs(t0 / r["t0"] - 1)
+        within2 += err <= 0.02
+        within5 += err <= 0.05
+        wrong += err > 0.05 and std < 0.02 * r["t0"]
+        covered += abs(t0 - r["t0"]) <= 2 * std
+    return {"n": n, "within_2pct": within2, "within_5pct": within5, "no_estimate": none,
+            "confidently_wrong": wrong, "coverage_2sigma": covered / estimates if estimates else float("nan")}
+
+
+def print_table(results):
+    subsets = {"whole grid": None, "heave, Tp/T0 >= 0.7": lambda r: r["heave"] and r["ratio"] >= 0.68,
+               "no heave": lambda r: not r["heave"]}
+    print(f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} "
+          f"{'2σ cov':>7s}")
+    table = {}
+    for method in ("shipped", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
+        for name, subset in subsets.items():
+            s = score(results, method, subset)
+            table[f"{method}/{name}"] = s
+            print(f"  {method:14s} {name:22s} {s['n']:3d} {s['within_2pct']:5d} {s['within_5pct']:5d} "
+                  f"{s['no_estimate']:5d} {s['confidently_wrong']:5d} {s['coverage_2sigma']:7.2f}")
+    return table
+
+
+def change_voyages(n_voyages: int, window_s: float = 1800.0):
+    """A 10 % GM drop (T0 × 1/√0.9) after 3 windows; windows of the shipped estimator, non-overlapping."""
+    flagged = []
+    for k in range(n_voyages):
+        rng = np.random.default_rng([77, k])
+        t0 = float(rng.uniform(10.0, 20.0))
+        ship = Ship(beam_m=2.0 * t0, length_m=12.0 * t0, zeta=0.03, b2_per_rad=0.1)
+        mu = float(rng.choice([60.0, 90.0, 120.0]))
+        waves = (WaveSystem(1.0, t0 * float(rng.uniform(0.8, 1.3)), 3.3, mu, 2.0),)
+        before = scale_to_roll(Leg(3 * window_s, t0, waves, 8.0), ship, math.radians(2.0))
+        after = scale_to_roll(Leg(3 * window_s, t0 / math.sqrt(0.9), waves, 8.0), ship, math.radians(2.0))
+        rec = simulate_voyage([before, after], ship, Sensors(), seed=500 + k)
+        events = _detect(rec, window_s)
+        windows_after = [e["window_index"] - 3 for e in events if e["window_index"] >= 3]
+        early = [e for e in events if e["window_index"] < 3]
+        flagged.append(bool(windows_after) and windows_after[0] <= 1 and not early)
+        print(f"  voyage {k}: T0 {t0:.1f} -> {t0 / math.sqrt(0.9):.1f} s, flags at windows "
+              f"{[e['window_index'] for e in events]} (change after window 2): "
+              f"{'flagged within two windows' if flagged[-1] else 'MISSED or false'}")
+    return flagged
+
+
+def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
+    """A steady ship through changing seas and headings, one leg per window; returns the flags."""
+    rng = np.random.default_rng([88, seed])
+    t0 = 14.0
+    ship = Ship(beam_m=24.0, length_m=160.0, zeta=0.03, b2_per_rad=0.15)
+    legs = []
+    for _ in range(int(round(hours * 3600 / window_s))):
+        ratio = float(rng.uniform(0.6, 1.6))
+        mu = float(rng.choice([45.0, 60.0, 90.0, 120.0, 150.0]))
+        gamma = float(rng.choice([1.0, 3.3, 7.0]))
+        waves = (WaveSystem(1.0, ratio * t0, gamma, mu, float(rng.choice([0.0, 2.0, 6.0]))),)
+        legs.append(scale_to_roll(Leg(window_s, t0, waves, float(rng.choice([0.0, 8.0, 15.0]))), ship,
+                                  math.radians(float(rng.uniform(0.7, 3.5)))))
+    rec = simulate_voyage(legs, ship, Sensors(), seed=seed)
+    return _detect(rec, window_s)
+
+
+def window_estimates(rec, window_s):
+    """The shipped estimator on successive, non-overlapping windows of the recording."""
+    config = SeawayConfig(window_s=window_s, min_duration_s=window_s - 60)
+    per_window = int(round(window_s * 5.0))
+    estimates = []
+    for w in range(rec.t_s.size // per_window):
+        est = SeawayEstimator(config)
+        part = slice(w * per_window, (w + 1) * per_window)
+        est.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
+                rec.heave_accel_m_s2[part])
+        estimates.append(est.estimate())
+    return estimates
+
+
+def detect(estimates, **detector_args):
+    detector = GmChangeDetector(**detector_args)
+    events = []
+    for w, estimate in enumerate(estimates):
+        change = detector.update(estimate)
+        if change is not None:
+            events.append({"window_index": w, **change.__dict__})
+    return events
+
+
+def _detect(rec, window_s):
+    return detect(window_estimates(rec, window_s))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="16 seaways, 2 change voyages, 6 steady hours")
+    parser.add_argument("--verbose", action="store_true", help="print every seaway")
+    args = parser.parse_args(argv)
+    bench(args.quick, args.verbose)
+    return 0
+
+
+def bench(quick: bool = False, verbose: bool = True) -> dict:
+    config = SeawayConfig()
+    n_cases = 16 if quick else 48
+    start = time.perf_counter()
+    results = []
+    for i in range(n_cases):
+        r = run_case(i, config)
+        results.append(r)
+        if verbose:
+            t0, std, reason = r["rows"]["shipped"]
+            shown = f"{t0:6.2f} ± {std:4.2f} ({100 * (t0 / r['t0'] - 1):+5.1f} %)" if t0 else f"none: {reason}"
+            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items() if m != "shipped")
+            print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)
+    print(f"  ({n_cases} seaways in {time.perf_counter() - start:.0f} s)")
+    table = print_table(results)
+    flagged = change_voyages(2 if quick else 5)
+    hours = 6.0 if quick else 24.0
+    false_flags = steady_voyage(hours)
+    print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
+    print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
+    return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
+            "steady_hours": hours, "false_flags": len(false_flags)}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,240 @@
+"""Spectral fits behind the seaway T0 estimator: the frequency response of roll against an
+excitation proxy (heave acceleration or pitch), and the roll spectrum alone.
+
+Spectra are Welch averages (Hann segments, 50 % overlap) of K segment FFTs X_k, Y_k
+(Bendat & Piersol, *Random Data*, 4th ed. 2010, §11.5–11.6)::
+
+    Gxx = mean |X_k|²,  Gyy = mean |Y_k|²,  Gxy = mean conj(X_k) Y_k,
+    H1 = Gxy / Gxx,     γ² = |Gxy|² / (Gxx Gyy),
+    σ(|H1|)/|H1| ≈ √((1 − γ²) / (2 K γ²))            (Bendat & Piersol eq. 9.90)
+
+Roll per unit excitation is a second-order system times a slowly varying complex gain (the
+moment per unit heave acceleration is k sin μ / ωe² · ω0² r, constant in beam seas at rest and
+slowly varying with speed, heading and the ship's size)::
+
+    H(ω) = (c0 + c1 (ω − ωc)/ωc) / (ω0² − ω² + 2 i ζ ω0 ω)
+
+fitted by weighted least squares (residuals divided by the Bendat–Piersol σ) with the linear
+gains c projected out (variable projection, Golub & Pereyra 1973), over (ln ω0, ln ζ). On roll
+alone the Welch roll spectrum is fitted by ``Gyy = A (ω/ωc)^p / |ω0² − ω² + 2iζω0ω|²``
+(a resonance times a locally smooth, power-law sea) in the log domain.
+
+Uncertainty: the delete-one-segment jackknife over the K Welch segments (Efron & Stein 1981;
+Thomson & Chave 1991 for spectra) and the fit covariance scaled by the misfit; the larger is
+kept. ζ from the fit is the equivalent linear damping at the observed roll level (stochastic
+linearisation, Roberts & Spanos 1990).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import least_squares
+
+ZETA_BOUNDS = (0.003, 0.5)
+MIN_FIT_COHERENCE = 0.1  # bins with less γ² carry almost no weight anyway
+SUPPORT = 0.3  # coherent bins are counted within ω0 (1 ± SUPPORT)
+SUPPORT_COHERENCE = 0.3
+RESOLUTION_FRACTION = 0.25  # σ floor of ln ω0: this fraction of the Welch bin width over ω0
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Per-segment FFTs (rows) of the roll y and of each proxy; f in rad/s."""
+
+    omega: np.ndarray
+    roll: np.ndarray
+    proxies: dict
+
+
+@dataclass(frozen=True)
+class Fit:
+    omega0: float
+    zeta: float
+    std_ln_omega0: float  # the larger of jackknife and scaled-covariance σ of ln ω0
+    std_zeta: float
+    band: tuple  # (ω_lo, ω_hi) of the bins used, rad/s
+    bins_below: int  # used bins below ω0 and above it
+    bins_above: int
+    coherence: float  # mean γ² over the band (1 on roll alone)
+    misfit: float  # reduced χ²
+
+
+def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) -> Segments:
+    """Hann-windowed, linearly detrended segments with 50 % overlap, FFT of each."""
+    step = nperseg // 2
+    starts = np.arange(0, roll.size - nperseg + 1, step)
+    window = np.hanning(nperseg)
+    ramp = np.linspace(-1.0, 1.0, nperseg)
+
+    def ffts(x):
+        seg = np.stack([x[s:s + nperseg] for s in starts])
+        slope = seg @ ramp / (ramp @ ramp)
+        seg = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * ramp
+        return np.fft.rfft(seg * window, axis=1)
+
+    omega = 2 * math.pi * np.fft.rfftfreq(nperseg, 1.0 / fs_hz)
+    return Segments(omega, ffts(roll), {name: ffts(x) for name, x in proxies.items()})
+
+
+def _frf_residuals(theta, omega, h1, weight, centre, degree):
+    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
+    basis = _basis(omega, omega0, zeta, centre, degree)
+    coef, *_ = np.linalg.lstsq(basis * weight[:, None], h1 * weight, rcond=None)
+    r = (basis @ coef - h1) * weight
+    return np.concatenate([r.real, r.imag])
+
+
+def _basis(omega, omega0, zeta, centre, degree):
+    resonance = 1.0 / (omega0 ** 2 - omega ** 2 + 2j * zeta * omega0 * omega)
+    x = (omega - centre) / centre
+    return np.stack([resonance * x ** k for k in range(degree + 1)], axis=1)
+
+
+def _spectrum_residuals(theta, omega, log_gyy, centre):
+    omega0, zeta, log_a, p = math.exp(theta[0]), math.exp(theta[1]), theta[2], theta[3]
+    resonance = np.abs(omega0 ** 2 - omega ** 2 + 2j * zeta * omega0 * omega) ** 2
+    model = log_a + p * np.log(omega / centre) - np.log(resonance)
+    return model - log_gyy
+
+
+def _solve(fun, theta0, lower, upper, args):
+    return least_squares(fun, theta0, bounds=(lower, upper), args=args, x_scale="jac")
+
+
+def _std_from_cov(result, n_params_total):
+    m = result.fun.size
+    dof = max(m - n_params_total, 1)
+    s2 = float(result.fun @ result.fun) / dof
+    try:
+        cov = np.linalg.inv(result.jac.T @ result.jac) * s2
+    except np.linalg.LinAlgError:
+        return None, s2
+    return cov, s2
+
+
+def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.5, degree=1, span=(0.6, 1.7)) -> Fit | None:
+    """Fit H1(roll / proxy) with the second-order model; None if no coherent band holds a resonance."""
+    x, y = seg.proxies[proxy], seg.roll
+    k = x.shape[0]
+    gxx = np.mean(np.abs(x) ** 2, axis=0)
+    gyy = np.mean(np.abs(y) ** 2, axis=0)
+    gxy = np.mean(np.conj(x) * y, axis=0)
+    omega = seg.omega
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h1 = gxy / gxx
+        coh = np.abs(gxy) ** 2 / (gxx * gyy)
+    in_range = (omega >= omega_range[0]) & (omega <= omega_range[1]) & np.isfinite(coh)
+    if not np.any(in_range):
+        return None
+    good = in_range & (coh >= MIN_FIT_COHERENCE) & (gxx >= 1e-3 * np.max(gxx[in_range]))
+    if np.count_nonzero(good) < 6:
+        return None
+    score = np.where(good, np.abs(h1) * coh, 0.0)
+    omega_init = float(omega[int(np.argmax(score))])
+    fit = None
+    for _ in range(3):  # re-centre the band on the fitted resonance
+        band = good & (omega >= omega_init * span[0]) & (omega <= omega_init * span[1])
+        if np.count_nonzero(band) < 2 * (degree + 1) + 3:
+            return None
+        fit = _fit_frf_band(omega[band], x[:, band], y[:, band], h1[band], coh[band], k, omega_init, degree,
+                             float(omega[1] - omega[0]))
+        if fit is None:
+            return None
+        if abs(fit.omega0 / omega_init - 1) < 0.02:
+            break
+        omega_init = fit.omega0
+    near = (coh >= SUPPORT_COHERENCE) & good
+    below = np.count_nonzero(near & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
+    above = np.count_nonzero(near & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
+    return replace(fit, bins_below=int(below), bins_above=int(above))
+
+
+def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
+    centre = float(np.mean(omega))
+    weight = 1.0 / (np.abs(h1) * np.sqrt((1 - np.clip(coh, 0, 0.999)) / (2 * k * np.clip(coh, 1e-3, 1))))
+    lower = [math.log(omega[0] * 0.8), math.log(ZETA_BOUNDS[0])]
+    upper = [math.log(omega[-1] * 1.2), math.log(ZETA_BOUNDS[1])]
+    theta0 = [min(max(math.log(omega_init), lower[0] + 1e-6), upper[0] - 1e-6), math.log(0.05)]
+    best = None
+    for zeta0 in (0.02, 0.05, 0.15):
+        theta0[1] = math.log(zeta0)
+        result = _solve(_frf_residuals, theta0, lower, upper, (omega, h1, weight, centre, degree))
+        if best is None or result.cost < best.cost:
+            best = result
+    cov, s2 = _std_from_cov(best, 2 + 2 * (degree + 1))
+    if cov is None:
+        return None
+    # jackknife: drop one Welch segment at a time
+    estimates = []
+    for drop in range(k):
+        keep = np.arange(k) != drop
+        gxx = np.mean(np.abs(xb[keep]) ** 2, axis=0)
+        gyy = np.mean(np.abs(yb[keep]) ** 2, axis=0)
+        gxy = np.mean(np.conj(xb[keep]) * yb[keep], axis=0)
+        h = gxy / gxx
+        c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
+        w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
+        r = _solve(_frf_residuals, best.x, lower, upper, (omega, h, w, centre, degree))
+        estimates.append(r.x)
+    estimates = np.array(estimates)
+    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
+    std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * resolution / omega0)
+    std_zeta = zeta * math.sqrt(max(cov[1, 1], jack_var[1]))
+    return Fit(omega0, zeta, std_ln_w, std_zeta, (float(omega[0]), float(omega[-1])),
+               int(np.count_nonzero(omega < omega0)), int(np.count_nonzero(omega > omega0)),
+               float(np.mean(coh)), s2)
+
+
+def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
+    """Fit the roll spectrum alone: a resonance times a power-law sea (fit, exponent p), jackknife σ."""
+    y = seg.roll
+    k = y.shape[0]
+    omega = seg.omega
+    gyy = np.mean(np.abs(y) ** 2, axis=0)
+    in_range = (omega >= omega_range[0]) & (omega <= omega_range[1])
+    if not np.any(in_range):
+        return None
+    peak = float(omega[in_range][int(np.argmax(gyy[in_range]))])
+    band = (omega >= peak * span[0]) & (omega <= peak * span[1]) & (omega > 0)
+    if np.count_nonzero(band) < 8:
+        return None
+    ob = omega[band]
+    centre = float(np.mean(ob))
+
+    def fit(g, theta0):
+        lower = [math.log(ob[0] * 0.8), math.log(ZETA_BOUNDS[0]), -np.inf, -12.0]
+        upper = [math.log(ob[-1] * 1.2), math.log(ZETA_BOUNDS[1]), np.inf, 12.0]
+        return _solve(_spectrum_residuals, theta0, lower, upper, (ob, np.log(g), centre))
+
+    g_band = gyy[band]
+    log_a0 = float(np.log(np.max(g_band))) + math.log((2 * 0.05 * peak ** 2) ** 2)
+    best = min((fit(g_band, [math.log(peak), math.log(z), log_a0 + 2 * math.log(z / 0.05), 0.0])
+                for z in (0.02, 0.05, 0.15)), key=lambda r: r.cost)
+    cov, s2 = _std_from_cov(best, 4)
+    if cov is None:
+        return None
+    estimates = []
+    for drop in range(k):
+        keep = np.arange(k) != drop
+        estimates.append(fit(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0), best.x).x)
+    estimates = np.array(estimates)
+    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
+    std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * (omega[1] - omega[0]) / omega0)
+    fitted = Fit(omega0, zeta, std_ln_w, zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+                 (float(ob[0]), float(ob[-1])), int(np.count_nonzero(ob < omega0)), int(np.count_nonzero(ob > omega0)),
+                 1.0, s2)
+    return fitted, float(best.x[3])
+
+
+def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
+    """Frequency of the largest Welch-spectrum bin of a proxy within omega_range (rad/s)."""
+    x = seg.proxies[name]
+    gxx = np.mean(np.abs(x) ** 2, axis=0)
+    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    if not np.any(inside) or not np.any(gxx[inside] > 0):
+        return None
+    return float(seg.omega[inside][int(np.argmax(gxx[inside]))])

@@ -1,0 +1,190 @@
+"""The seaway T0 estimator, the GM-change test and the seaway simulator, against the simulator's
+truth and closed forms (JONSWAP/PM moments, stochastic linearisation, GM = (2CB/T0)²)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import trapezoid
+from scipy.signal import coherence
+
+from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
+from roll_monitor.sim.seaway import (Leg, Sensors, Ship, WaveSystem, linear_roll_std, scale_to_roll,
+                                     simulate_seaway, simulate_voyage)
+from roll_monitor.sim.simulate import jonswap
+
+DEG = math.pi / 180
+
+
+def run(rec, **config):
+    est = SeawayEstimator(SeawayConfig(**config))
+    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    return est.estimate()
+
+
+def seaway(t0, ratio, mu, gamma=3.3, spreading=0.0, heave=True, roll_deg=2.0, minutes=30, speed_kn=0.0, seed=1,
+           ship=None):
+    ship = ship or Ship(beam_m=1.6 * t0, length_m=9 * t0, zeta=0.03, b2_per_rad=0.1)
+    leg = scale_to_roll(Leg(minutes * 60.0, t0, (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),), speed_kn),
+                        ship, roll_deg * DEG)
+    return simulate_voyage([leg], ship, Sensors(heave=heave), seed=seed)
+
+
+# ------------------------------------------------------------ estimator
+
+def test_heave_seaway_gives_t0_within_2_percent_and_truth_within_2_sigma():
+    """Bow-quarter JONSWAP sea, Tp/T0 0.9, heave in the IMU: the roll/heave frequency response."""
+    rec = seaway(12.0, 0.9, 120.0, seed=3)
+    est = run(rec)
+    truth = rec.legs[0]
+    assert est.no_estimate_reason is None, est.no_estimate_reason
+    assert est.method == "frf_heave"
+    assert abs(est.natural_period_s / truth["natural_period_s"] - 1) < 0.02
+    assert abs(est.natural_period_s - truth["natural_period_s"]) < 2 * est.natural_period_std_s
+    assert est.damping is None or abs(est.damping - truth["damping_equivalent"]) < 3 * est.damping_std
+
+
+def test_without_heave_in_long_waves_tp_over_t0_above_one():
+    """No heave in the IMU (roll and pitch only): JONSWAP at Tp/T0 1.5 off the bow; the ship rolls in the
+    waves' high-frequency tail, so the roll spectrum and the roll/pitch response agree on T0."""
+    rec = seaway(10.0, 1.5, 150.0, heave=False, seed=5)
+    est = run(rec)
+    t0 = rec.legs[0]["natural_period_s"]
+    assert est.method in ("frf_pitch", "roll_spectrum"), est.no_estimate_reason
+    assert abs(est.natural_period_s / t0 - 1) < 0.02
+    assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
+
+
+def test_roll_alone_says_it_cannot_tell_the_resonance_from_the_waves():
+    rec = seaway(10.0, 0.7, 90.0, heave=False, seed=6)
+    rec.pitch_rad[:] = np.nan
+    est = run(rec)
+    assert est.natural_period_s is None
+    assert "roll alone" in est.no_estimate_reason
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_the_trap_single_peaked_sea_at_055_t0_without_heave_never_gives_the_wave_period(seed):
+    """JONSWAP γ 3.3, Tp/T0 0.55, no heave: T0 within 2 % or a no-estimate with its reason, never ≈ Tp."""
+    rec = seaway(14.0, 0.55, 120.0, heave=False, seed=seed)
+    est = run(rec)
+    t0 = rec.legs[0]["natural_period_s"]
+    if est.natural_period_s is None:
+        assert est.no_estimate_reason
+    else:
+        assert abs(est.natural_period_s / t0 - 1) < 0.02
+
+
+def test_too_little_history_and_too_little_roll_are_said_in_words():
+    rec = seaway(10.0, 1.0, 90.0, minutes=10)
+    assert "min of roll" in run(rec).no_estimate_reason
+    calm = seaway(10.0, 1.0, 90.0, roll_deg=0.05, minutes=20)
+    assert "too little roll" in run(calm, min_duration_s=900.0).no_estimate_reason
+
+
+def test_ring_buffer_is_bounded_and_batching_does_not_change_the_answer():
+    rec = seaway(10.0, 1.2, 120.0, minutes=25, seed=2)
+    config = SeawayConfig(window_s=1200.0, min_duration_s=1100.0)
+    whole = SeawayEstimator(config)
+    whole.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    pieces = SeawayEstimator(config)
+    for part in np.array_split(np.arange(rec.t_s.size), 97):
+        pieces.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
+                   rec.heave_accel_m_s2[part])
+    pieces.add(rec.t_s[:10], rec.roll_rad[:10], rec.roll_rate_rad_s[:10], rec.pitch_rad[:10],
+               rec.heave_accel_m_s2[:10])  # stale samples: dropped and counted
+    assert pieces.dropped_out_of_order == 10
+    assert whole._values.shape[0] == int(config.window_s * config.analysis_rate_hz)
+    a, b = whole.estimate(), pieces.estimate()
+    assert a == b
+    assert a.window_end_s - a.window_start_s == pytest.approx(config.window_s, abs=1.0)
+
+
+# ------------------------------------------------------------ GM change
+
+def _estimate(t0, std, k, window_s=1800.0):
+    return SeawayEstimate(t0, std, None, None, "frf_heave", k * window_s, (k + 1) * window_s, 0.03, 0.9, None)
+
+
+def test_gm_from_period_is_the_a749_formula_with_propagated_sigma():
+    gm, std = gm_from_period(14.0, 0.14, 0.39, 20.0, rolling_coefficient_std=0.0039)
+    assert gm == pytest.approx((2 * 0.39 * 20.0 / 14.0) ** 2)
+    assert std / gm == pytest.approx(math.hypot(0.02, 0.02))
+
+
+def test_change_test_is_quiet_on_a_steady_ship_and_flags_a_5_percent_t0_step_within_two_windows():
+    rng = np.random.default_rng(4)
+    detector = GmChangeDetector()
+    t0 = 12.0
+    flags = [detector.update(_estimate(t0 * (1 + 0.012 * rng.standard_normal()), 0.012 * t0, k)) for k in range(200)]
+    assert not any(flags)
+    detector = GmChangeDetector()
+    for k in range(4):
+        assert detector.update(_estimate(t0 * (1 + 0.01 * rng.standard_normal()), 0.012 * t0, k)) is None
+    after = t0 / math.sqrt(0.9)
+    results = [detector.update(_estimate(after, 0.012 * t0, k)) for k in (4, 5)]
+    change = next(r for r in results if r is not None)
+    assert change.period_before_s == pytest.approx(t0, rel=0.02)
+    assert change.period_after_s == pytest.approx(after, rel=0.02)
+
+
+def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():
+    """Two legs of an hour, T0 10 → 10/√0.9 s (GM −10 %), 30 min windows: flagged within two windows."""
+    ship = Ship(beam_m=16.0, length_m=90.0, zeta=0.03, b2_per_rad=0.1)
+    waves = (WaveSystem(1.0, 11.0, 3.3, 110.0, 2.0),)
+    legs = [scale_to_roll(Leg(3600.0, t0, waves, 5.0), ship, 2.0 * DEG) for t0 in (10.0, 10.0 / math.sqrt(0.9))]
+    rec = simulate_voyage(legs, ship, Sensors(), seed=21)
+    detector = GmChangeDetector()
+    flags = []
+    per_window = int(1800 * 5)
+    for w in range(4):
+        part = slice(w * per_window, (w + 1) * per_window)
+        est = SeawayEstimator()
+        est.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
+                rec.heave_accel_m_s2[part])
+        flags.append(detector.update(est.estimate()))
+    assert flags[:2] == [None, None]
+    change = next(f for f in flags[2:] if f is not None)
+    assert change.period_after_s / change.period_before_s == pytest.approx(1 / math.sqrt(0.9), abs=0.025)
+
+
+# ------------------------------------------------------------ simulator
+
+@pytest.mark.parametrize("gamma", [1.0, 3.3])
+def test_spectrum_zeroth_moment_gives_hs(gamma):
+    """Hs = 4 √m0: exact for Pierson–Moskowitz (γ 1), within 1 % for JONSWAP γ 3.3 (DNV-RP-C205's A_γ)."""
+    omega = np.linspace(0.05, 8.0, 200_000)
+    m0 = trapezoid(jonswap(omega, 3.0, 10.0, gamma), omega)
+    assert 4 * math.sqrt(m0) == pytest.approx(3.0, rel=1e-4 if gamma == 1.0 else 0.01)
+    assert omega[np.argmax(jonswap(omega, 3.0, 10.0, gamma))] == pytest.approx(2 * math.pi / 10.0, rel=1e-3)
+
+
+def test_heave_in_long_waves_follows_the_surface():
+    """Small ship, long waves, at rest: σ(z'') = √(∫ ω⁴ S(ω) dω) (heave RAO → 1)."""
+    ship = Ship(beam_m=6.0, length_m=20.0)
+    rec = simulate_seaway(1800.0, 8.0, [WaveSystem(2.0, 16.0, 1.0, 90.0)], ship,
+                          Sensors(accel_noise_m_s2=0.0, accel_bias_m_s2=0.0), seed=2)
+    omega = np.linspace(0.5, 4.0, 20_000) * 2 * math.pi / 16.0
+    expected = math.sqrt(trapezoid(omega ** 4 * jonswap(omega, 2.0, 16.0, 1.0), omega))
+    assert np.std(rec.heave_accel_m_s2) == pytest.approx(expected, rel=0.06)
+
+
+def test_short_crested_seas_lower_the_roll_heave_coherence():
+    coh = {}
+    for s in (0.0, 2.0):
+        rec = simulate_seaway(1800.0, 10.0, [WaveSystem(2.0, 11.0, 3.3, 90.0, s)], seed=3)
+        f, c = coherence(rec.roll_rad, rec.heave_accel_m_s2, fs=5.0, nperseg=1024)
+        band = (f > 0.7 / 11.0) & (f < 1.5 / 11.0)
+        coh[s] = float(np.mean(c[band]))
+    assert coh[0.0] > 0.9
+    assert coh[2.0] < coh[0.0] - 0.15
+
+
+def test_roll_level_matches_the_stochastic_linearisation():
+    """σφ of the RK4 roll with quadratic damping vs linear theory at D_eq = ζ + b2 √(8/π) σv / (2ω0)."""
+    ship = Ship(zeta=0.02, b2_per_rad=0.3)
+    leg = scale_to_roll(Leg(2400.0, 12.0, (WaveSystem(1.0, 12.0, 1.0, 90.0),)), ship, 3.0 * DEG)
+    rec = simulate_voyage([leg], ship, Sensors(), seed=4)
+    truth = rec.legs[0]
+    assert truth["damping_equivalent"] > ship.zeta
+    assert truth["roll_std_rad"] == pytest.approx(linear_roll_std(leg, ship, truth["damping_equivalent"]), rel=0.15)
