@@ -201,6 +201,21 @@ def _detect(rec, window_s):
     return detect(window_estimates(rec, window_s))
 
 
+def cpu_at_100_hz(minutes: float) -> float:
+    """Fraction of one core the estimator takes when fed 100 Hz samples in batches of 10 (as a node's
+    drain would), estimating every update_period_s: process time over simulated time."""
+    leg = scale_to_roll(Leg(minutes * 60.0, 12.0, (WaveSystem(1.0, 11.0, 3.3, 120.0, 2.0),), 5.0), Ship(),
+                        math.radians(2.0))
+    rec = simulate_voyage([leg], Ship(), Sensors(rate_hz=100.0), seed=3)
+    est = SeawayEstimator()
+    start = time.process_time()
+    for i in range(0, rec.t_s.size, 10):
+        part = slice(i, i + 10)
+        est.update(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
+                   rec.heave_accel_m_s2[part])
+    return (time.process_time() - start) / (minutes * 60.0)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="16 seaways, 2 change voyages, 6 steady hours")
@@ -228,10 +243,12 @@ def bench(quick: bool = False, verbose: bool = True) -> dict:
     flagged = change_voyages(2 if quick else 5)
     hours = 6.0 if quick else 24.0
     false_flags = steady_voyage(hours)
+    cpu = cpu_at_100_hz(20.0 if quick else 60.0)
+    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core")
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
     return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
-            "steady_hours": hours, "false_flags": len(false_flags)}
+            "steady_hours": hours, "false_flags": len(false_flags), "cpu_fraction_100hz": cpu}
 
 
 if __name__ == "__main__":

@@ -100,6 +100,18 @@ def test_ring_buffer_is_bounded_and_batching_does_not_change_the_answer():
     assert a.window_end_s - a.window_start_s == pytest.approx(config.window_s, abs=1.0)
 
 
+def test_update_estimates_once_per_update_period_of_sample_time():
+    config = SeawayConfig(window_s=600.0, update_period_s=60.0, min_duration_s=300.0)
+    est = SeawayEstimator(config)
+    t = np.arange(0.0, 400.0, 0.1)
+    roll = 0.05 * np.sin(2 * np.pi * t / 10.0)
+    results = [est.update(t[i:i + 10], roll[i:i + 10], np.nan, np.nan, np.nan) for i in range(0, t.size, 10)]
+    produced = [r for r in results if r is not None]
+    assert len(produced) == 7  # at t = 0, 60, …, 360 s of sample time, never from a clock
+    assert "min of roll" in produced[0].no_estimate_reason
+    assert "roll alone" in produced[-1].no_estimate_reason
+
+
 # ------------------------------------------------------------ GM change
 
 def _estimate(t0, std, k, window_s=1800.0):

@@ -159,7 +159,7 @@ class SeawayEstimator:
         self._last_estimate_bin = self._open_bin
         t, values = self._window()
         if t is None:
-            return _none("no samples yet", None, None)
+            return _none("no samples in the window", None, None)
         start, end = float(t[0]), float(t[-1])
         span = end - start
         if span < cfg.min_duration_s:

@@ -19,9 +19,11 @@ gains c projected out (variable projection, Golub & Pereyra 1973), over (ln ω0,
 alone the Welch roll spectrum is fitted by ``Gyy = A (ω/ωc)^p / |ω0² − ω² + 2iζω0ω|²``
 (a resonance times a locally smooth, power-law sea) in the log domain.
 
-Uncertainty: the delete-one-segment jackknife over the K Welch segments (Efron & Stein 1981;
-Thomson & Chave 1991 for spectra) and the fit covariance scaled by the misfit; the larger is
-kept. ζ from the fit is the equivalent linear damping at the observed roll level (stochastic
+Uncertainty of ln ω0: the larger of the delete-one-segment jackknife over the K Welch segments
+(Efron & Stein 1981; Thomson & Chave 1991 for spectra) and the fit covariance scaled by the
+misfit, plus in quadrature a resolution floor (a quarter of the Welch bin width over ω0) and, for
+the frequency response, the shift of ln ω0 when the gain polynomial gets one more degree (the
+gain model's own error). ζ from the fit is the equivalent linear damping at the observed roll level (stochastic
 linearisation, Roberts & Spanos 1990).
 """
 from __future__ import annotations
@@ -181,7 +183,10 @@ def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
     estimates = np.array(estimates)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
-    std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * resolution / omega0)
+    # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
+    richer = _solve(_frf_residuals, best.x, lower, upper, (omega, h1, weight, centre, degree + 1))
+    std_ln_w = math.sqrt(max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2
+                         + (richer.x[0] - best.x[0]) ** 2)
     std_zeta = zeta * math.sqrt(max(cov[1, 1], jack_var[1]))
     return Fit(omega0, zeta, std_ln_w, std_zeta, (float(omega[0]), float(omega[-1])),
                int(np.count_nonzero(omega < omega0)), int(np.count_nonzero(omega > omega0)),
