@@ -200,3 +200,27 @@ def test_roll_level_matches_the_stochastic_linearisation():
     truth = rec.legs[0]
     assert truth["damping_equivalent"] > ship.zeta
     assert truth["roll_std_rad"] == pytest.approx(linear_roll_std(leg, ship, truth["damping_equivalent"]), rel=0.15)
+
+
+def test_a_voyage_written_as_a_bag_keeps_roll_heave_and_each_legs_truth(tmp_path):
+    """The MCAP IMU gives back the roll (from the quaternion) and the heave as |specific force| − g."""
+    import yaml
+
+    from roll_monitor.io.bag import read_imu_arrays
+    from roll_monitor.sim.seaway_bag import write_voyage
+    from roll_monitor.sim.simulate import G
+
+    ship = Ship(beam_m=16.0, length_m=90.0)
+    legs = [Leg(300.0, t0, (WaveSystem(2.0, 10.0, 3.3, 90.0),)) for t0 in (10.0, 11.0)]
+    rec = simulate_voyage(legs, ship, Sensors(), seed=5)
+    paths = write_voyage(rec, ship, tmp_path / "voyage.mcap")
+    imu = read_imu_arrays(paths[0])
+    x, y, z, w = imu["orientation"].T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    assert np.max(np.abs(roll - rec.roll_rad)) < 1e-9
+    heave = np.linalg.norm(imu["linear_acceleration"], axis=1) - G
+    assert np.max(np.abs(heave - rec.heave_accel_m_s2)) < 1e-9
+    truth = yaml.safe_load(paths[1].read_text())
+    assert [leg["natural_period_s"] for leg in truth["legs"]] == [10.0, 11.0]
+    assert truth["legs"][1]["gm_m"] == pytest.approx((2 * 0.39 * 16.0 / 11.0) ** 2)
+    assert truth["legs"][0]["damping_equivalent"] > ship.zeta

@@ -72,6 +72,7 @@ class Leg:
 class Ship:
     beam_m: float = 20.0
     length_m: float = 120.0
+    draught_m: float = 7.0
     rolling_coefficient: float = 0.39  # C in T0 = 2CB/√GM
     zeta: float = 0.03
     b2_per_rad: float = 0.1
