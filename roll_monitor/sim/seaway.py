@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roll_monitor.core.estimation.gm_change import gm_from_period
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.simulate import G, jonswap
 
@@ -102,11 +103,6 @@ class SeawayRecording:
     heave_accel_m_s2: np.ndarray  # vertical specific force minus g, or NaN
     true_roll_rad: np.ndarray
     legs: list[dict] = field(default_factory=list)
-
-
-def gm_from_period(t0_s: float, ship: Ship) -> float:
-    """GM = (2 C B / T0)² (IMO A.749 rolling-period formula)."""
-    return (2 * ship.rolling_coefficient * ship.beam_m / t0_s) ** 2
 
 
 def spreading_angles(s: float, n: int, rng) -> np.ndarray:
@@ -225,7 +221,7 @@ def simulate_voyage(legs, ship: Ship = Ship(), sensors: Sensors = Sensors(), see
         truth.append({
             "start_s": t_start, "end_s": t_start + n * dt,
             "natural_period_s": leg.natural_period_s,
-            "gm_m": gm_from_period(leg.natural_period_s, ship),
+            "gm_m": gm_from_period(leg.natural_period_s, 0.0, ship.rolling_coefficient, ship.beam_m)[0],
             "rolling_coefficient": ship.rolling_coefficient,
             "roll_std_rad": float(np.std(roll)), "roll_rate_std_rad_s": sigma_v,
             "damping_equivalent": ship.zeta + ship.b2_per_rad * math.sqrt(8 / math.pi) * sigma_v / (2 * omega0),

@@ -44,7 +44,7 @@ class SeawayConfig:
     analysis_rate_hz: float = 4.0  # bin rate of the ring buffer (Nyquist 2 Hz)
     period_range_s: tuple = (4.0, 35.0)  # T0 searched within this range
     segments: int = 9  # Welch segments (50 % overlap) over the window
-    min_coherence: float = 0.5  # bins with γ² below this are not fitted
+    min_coherence: float = 0.3  # a resonance needs bins with at least this γ² on both sides of it
     max_relative_std: float = 0.04  # withhold T0 when σ(T0)/T0 is larger
     max_damping_relative_std: float = 0.5  # report D only when σ(D)/D is at most this
     min_roll_std_rad: float = math.radians(0.15)  # less roll than this: nothing to analyse

@@ -37,7 +37,6 @@ from scipy.optimize import least_squares
 ZETA_BOUNDS = (0.003, 0.5)
 MIN_FIT_COHERENCE = 0.1  # bins with less γ² carry almost no weight anyway
 SUPPORT = 0.3  # coherent bins are counted within ω0 (1 ± SUPPORT)
-SUPPORT_COHERENCE = 0.3
 RESOLUTION_FRACTION = 0.25  # σ floor of ln ω0: this fraction of the Welch bin width over ω0
 
 
@@ -116,8 +115,10 @@ def _std_from_cov(result, n_params_total):
     return cov, s2
 
 
-def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.5, degree=1, span=(0.6, 1.7)) -> Fit | None:
-    """Fit H1(roll / proxy) with the second-order model; None if no coherent band holds a resonance."""
+def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1, span=(0.6, 1.7)) -> Fit | None:
+    """Fit H1(roll / proxy) with the second-order model; None if no coherent band holds a resonance.
+
+    bins_below / bins_above count the bins with γ² ≥ min_coherence within ω0 (1 ± SUPPORT)."""
     x, y = seg.proxies[proxy], seg.roll
     k = x.shape[0]
     gxx = np.mean(np.abs(x) ** 2, axis=0)
@@ -147,7 +148,7 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.5, degree=1,
         if abs(fit.omega0 / omega_init - 1) < 0.02:
             break
         omega_init = fit.omega0
-    near = (coh >= SUPPORT_COHERENCE) & good
+    near = (coh >= min_coherence) & good
     below = np.count_nonzero(near & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
     above = np.count_nonzero(near & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
     return replace(fit, bins_below=int(below), bins_above=int(above))
