@@ -152,7 +152,7 @@ def change_voyages(n_voyages: int, window_s: float = 1800.0):
         flagged.append(bool(windows_after) and windows_after[0] <= 1 and not early)
         print(f"  voyage {k}: T0 {t0:.1f} -> {t0 / math.sqrt(0.9):.1f} s, flags at windows "
               f"{[e['window_index'] for e in events]} (change after window 2): "
-              f"{'flagged within two windows' if flagged[-1] else 'MISSED or false'}")
+              f"{'flagged within two windows' if flagged[-1] else 'not flagged within two windows (or flagged early)'}")
     return flagged
 
 
