@@ -37,9 +37,18 @@
       outlier_sigma: 3.0
       # Roll amplitude at which the damping D is reported, deg (damping grows with amplitude).
       reference_amplitude_deg: 5.0
-      # Also estimate T0 while the ship rolls in waves (random decrement), not only from free
-      # decays.
-      random_decrement: true
+      # Also estimate T0 from the random decrement signature while the ship rolls in waves. Off:
+      # in a narrow sea near the ship's period the signature repeats the waves' period, not the
+      # ship's (docs/seaway.md); the seaway estimator below separates the two.
+      random_decrement: false
+    seaway:
+      # T0 and D from roll in a seaway: the frequency response of roll against heave and pitch
+      # over a sliding window (docs/seaway.md). An estimate needs 60 % of the window.
+      enabled: true
+      # Roll history analysed, s (30 min: 60 periods of a ship of T0 = 30 s).
+      window_s: 1800.0
+      # A new seaway estimate after this much new roll, s.
+      update_period_s: 300.0
     limits:
       # Roll amplitude that raises a roll-limit WARNING, deg.
       roll_warn_deg: 15.0

@@ -85,9 +85,20 @@ def test_kvlcc2_decay_t0_d_gm():
     assert result["gm_m"] == pytest.approx(KVLCC2_TRUTH["gm_m"], rel=0.02)
 
 
-def test_irregular_seaway_random_decrement_t0():
-    """No decay in a seaway: T0 from the random-decrement signature, within 5 %."""
-    result, _, _, truth = run("irregular_seaway")
+def test_irregular_seaway_says_why_there_is_no_t0():
+    """10 min of forced roll, no decay: less than the 18 min the seaway estimator needs, so no T0
+    and the reason in words (the random decrement is off by default: it can lock onto the waves)."""
+    result, _, _, _ = run("irregular_seaway")
+    assert result["natural_period_s"] is None and result["period_source"] == "none"
+    assert "min" in result["no_estimate_reason"] and "seaway" in result["no_estimate_reason"]
+
+
+def test_irregular_seaway_random_decrement_t0_when_opted_in():
+    """With estimation.random_decrement on: T0 from the random-decrement signature, within 5 %."""
+    parameters = params.load_yaml(str(BAGS / "irregular_seaway.params.yaml"))
+    parameters["estimation.random_decrement"] = True
+    result = to_json(replay([BAGS / "irregular_seaway.mcap"], parameters))
+    truth = yaml.safe_load((BAGS / "irregular_seaway.truth.yaml").read_text())
     assert result["period_source"] == "random_decrement"
     assert result["natural_period_s"] == pytest.approx(truth["natural_period_s"], rel=0.05)
 

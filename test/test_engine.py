@@ -64,12 +64,12 @@ def test_quadratic_damping_matches_equivalent_linearisation():
 @pytest.mark.parametrize("peak_period_s", [20.0, 14.0, 25.0])
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_irregular_beam_seas_random_decrement(peak_period_s, seed):
-    """Forced roll in irregular seas with Tp well away from T0: T0 within 5 % (random decrement)."""
+    """Forced roll in irregular seas with Tp well away from T0: T0 within 5 % (random decrement, opted in)."""
     natural_period_s, zeta = 10.0, 0.04
     t = np.arange(0.0, 2500.0, 0.25)
     roll = roll_ode(t, natural_period_s, zeta, moment=jonswap_moment(peak_period_s, 2500.0, seed=seed, scale=0.01,
                                                                       components=150))
-    snap = feed(RollMonitor(), t, roll)
+    snap = feed(RollMonitor({"estimation.random_decrement": True}), t, roll)
     assert snap.period_source in ("random_decrement", "decay")
     assert snap.natural_period_s == pytest.approx(natural_period_s, rel=0.05)
 

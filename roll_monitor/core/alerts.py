@@ -26,6 +26,7 @@ class AlertKind(str, Enum):
     PARAMETRIC_ONSET = "parametric_onset"
     LOW_GM = "low_gm"
     GM_LOSS = "gm_loss"
+    GM_CHANGE = "gm_change"  # a change of T0 between seaway windows (a sequential test on their σ)
     ROLL_LIMIT = "roll_limit"
     ENCOUNTER_CHECK = "encounter_check"  # Te from the wave input against Te from pitch
     INPUT = "input"  # one-off notices: rejected samples, gaps, clock resets, C calibrated

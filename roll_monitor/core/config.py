@@ -128,7 +128,9 @@ class EstimationConfig(Section):
         "(0 = auto: a tenth of the measured half period, at least 10 sample intervals).", 0.0, 3600.0)
     outlier_sigma: float = param(3.0, "Half periods further than this many robust sigmas are rejected.", 1.0, 10.0)
     reference_amplitude_deg: float = param(5.0, "Roll amplitude at which D is reported, deg.", 0.1, 45.0)
-    random_decrement: bool = param(True, "Use the random decrement signature when roll is forced.")
+    random_decrement: bool = param(
+        False, "Also use the random decrement signature when roll is forced (off: in a narrow sea near T0 it "
+        "repeats the waves' period; the seaway estimator separates the two).")
 
     @property
     def reference_amplitude_rad(self) -> float:
@@ -265,7 +267,20 @@ class AdvisoryConfig(Section):
         0.0, 10.0)
 
 
-COMPONENTS = (ShipConfig, EstimationConfig, LimitsConfig, WavesConfig, InputsConfig,
+@dataclass(frozen=True)
+class SeawaySettings(Section):
+    """The seaway estimator of T0 and D (docs/seaway.md): whether it runs, its window and how often
+    (the estimator's own constants are roll_monitor.core.estimation.seaway.SeawayConfig)."""
+
+    SECTION: ClassVar[str] = "seaway"
+    enabled: bool = param(True, "Estimate T0 and D from roll in a seaway: the frequency response of roll "
+                          "against heave and pitch over a sliding window (docs/seaway.md).")
+    window_s: float = param(1800.0, "Roll history the seaway estimator analyses, s (30 min: 60 periods "
+                            "of a ship of T0 = 30 s; an estimate needs 60 % of it).", 600.0, 7200.0)
+    update_period_s: float = param(300.0, "A new seaway estimate after this much new roll, s.", 10.0, 3600.0)
+
+
+COMPONENTS = (ShipConfig, EstimationConfig, SeawaySettings, LimitsConfig, WavesConfig, InputsConfig,
               ResonanceConfig, OnsetConfig, AdvisoryConfig)
 SPECS: dict[str, ParamSpec] = {name: spec for component in COMPONENTS for name, spec in component.specs().items()}
 # Params-file sections that belong to the ROS node (roll_monitor.ros.node_config), not to the engine.
@@ -278,6 +293,7 @@ class EngineConfig:
 
     ship: ShipConfig = ShipConfig()
     estimation: EstimationConfig = EstimationConfig()
+    seaway: SeawaySettings = SeawaySettings()
     limits: LimitsConfig = LimitsConfig()
     waves: WavesConfig = WavesConfig()
     inputs: InputsConfig = InputsConfig()

@@ -27,6 +27,7 @@ from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.decay import DecayResult
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
 from roll_monitor.core.estimation.pitch import PitchEncounter
+from roll_monitor.core.estimation.seaway_source import SeawaySource, heave_acceleration, heave_accelerations
 from roll_monitor.core.estimation.stability import RollingCoefficient
 from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.results import OK, WARN, Damping, InputHealth, Snapshot
@@ -65,6 +66,9 @@ class RollMonitor:
         self._advice_cache: tuple | None = None  # (advisory.State, Advice): the grid runs on a change only
         c = self.config = EngineConfig.from_flat(self.parameters)
         self._period = NaturalPeriodEstimator(c.estimation)
+        self._seaway = SeawaySource(c.seaway)
+        self._decay_time_s = None  # stamp of the latest accepted free decay (the newer source wins)
+        self._gm_change = None  # (time, Check) of the latest GM change found at sea
         self._encounter_source = EncounterSource(self._inputs, self._pitch_te, c.waves, c.inputs)
         self._roll_detector = CycleDetector(c.estimation.max_gap_s)
         self._pitch_detector = CycleDetector(c.estimation.max_gap_s)
@@ -83,6 +87,7 @@ class RollMonitor:
         """Hand each component its config; estimates, history and latched levels stay."""
         c = self.config
         self._period.configure(c.estimation)
+        self._seaway.configure(c.seaway)
         self._encounter_source.configure(c.waves, c.inputs)
         self._roll_detector.max_gap_s = self._pitch_detector.max_gap_s = c.estimation.max_gap_s
         self._coefficient = RollingCoefficient(c.ship)
@@ -105,6 +110,7 @@ class RollMonitor:
         self._alerts.restart_clock()
         self._coupling.clear()
         self._gyro_filter.reset()
+        self._seaway.restart()
 
     def add_imu(self, t_s, orientation_xyzw=None, angular_velocity=None, linear_acceleration=None) -> bool:
         """One sensor_msgs/Imu sample; orientation None = use gyro + gravity. False if rejected."""
@@ -116,7 +122,8 @@ class RollMonitor:
                 return False
             if status == NORMALISED:
                 gate.count(normalised_quaternion=1)
-            return self.add_attitude(t_s, *rpy)
+            heave = heave_acceleration(rpy[0], rpy[1], linear_acceleration) if _finite3(linear_acceleration) else math.nan
+            return self.add_attitude(t_s, *rpy, heave_accel_m_s2=heave)
         values = tuple(angular_velocity or ()) + tuple(linear_acceleration or ())
         if len(values) != 6:
             gate.reject("rejected_no_attitude", "IMU sample(s) with neither orientation nor gyro + accelerometer")
@@ -128,7 +135,7 @@ class RollMonitor:
             return False
         roll_acc, pitch_acc = gravity_roll_pitch(*values[3:])
         roll = self._gyro_filter.update(t_s, values[0], roll_acc)
-        return self._add(t_s, roll, pitch_acc, self._yaw)  # no yaw from gyro + gravity: keep the last one, if any
+        return self._add(t_s, roll, pitch_acc, self._yaw, heave_acceleration(roll, pitch_acc, values[3:]))  # no yaw from gyro + gravity: keep the last one, if any
 
     def add_imu_batch(self, t_s, orientation_xyzw, has_orientation, angular_velocity, linear_acceleration,
                       has_angular_velocity=None, has_linear_acceleration=None) -> int:
@@ -143,9 +150,13 @@ class RollMonitor:
         clean = has & (status == 0) & np.isfinite(t_s) & np.all(np.isfinite(rpy), axis=1)
         accepted = 0
         gyro, accel = np.asarray(angular_velocity, float), np.asarray(linear_acceleration, float)
-        for i, (t, ok, angles) in enumerate(zip(t_s.tolist(), clean.tolist(), rpy.tolist())):
+        with np.errstate(all="ignore"):
+            heave = heave_accelerations(rpy[:, 0], rpy[:, 1], accel)
+        if has_linear_acceleration is not None:
+            heave[~np.asarray(has_linear_acceleration, bool)] = np.nan
+        for i, (t, ok, angles, a_heave) in enumerate(zip(t_s.tolist(), clean.tolist(), rpy.tolist(), heave.tolist())):
             if ok and self._inputs.takes_fast(t):
-                accepted += self._add(t, *angles)
+                accepted += self._add(t, *angles, a_heave)
             elif not has[i]:
                 given_gyro = has_angular_velocity is None or has_angular_velocity[i]
                 given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
@@ -155,16 +166,17 @@ class RollMonitor:
                 accepted += self.add_imu(t, tuple(q[i].tolist()))
         return accepted
 
-    def add_attitude(self, t_s, roll_rad, pitch_rad, yaw_rad) -> bool:
-        """One attitude sample (rad, REP-103). False if rejected."""
+    def add_attitude(self, t_s, roll_rad, pitch_rad, yaw_rad, heave_accel_m_s2: float = math.nan) -> bool:
+        """One attitude sample (rad, REP-103), with the heave acceleration (m/s², NaN if not known:
+        the seaway estimator then works from roll and pitch). False if rejected."""
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (roll_rad, pitch_rad, yaw_rad)):
             self._inputs.reject_nonfinite()
             return False
         if not self._inputs.accept_time(t_s):
             return False
-        return self._add(t_s, roll_rad, pitch_rad, yaw_rad)
+        return self._add(t_s, roll_rad, pitch_rad, yaw_rad, heave_accel_m_s2)
 
-    def _add(self, t, roll, pitch, yaw) -> bool:
+    def _add(self, t, roll, pitch, yaw, heave=math.nan) -> bool:
         gate = self._inputs
         inputs_changed = gate.changed  # a roll half cycle's check below runs at its earlier crossing
         sequence = self._roll_detector.sequence
@@ -175,6 +187,8 @@ class RollMonitor:
                 gate.count(gaps=1)
                 self._notice(t, f"gap of {t - gate.last_t:.3f} s in the IMU samples: cycle sequence restarted")
         gate.sample(t)
+        if self._seaway.add(t, roll, pitch, heave):
+            self._on_seaway_estimate(t)
         self._roll, self._pitch, self._yaw = roll, pitch, yaw
         self._encounter_source.yaw_rad = yaw
         level = self._roll_detector.level
@@ -218,7 +232,8 @@ class RollMonitor:
         self._check_encounter()
         result = self._period.decay_half_cycle(hc, self._wave_locking_te)
         if result is not None:
-            self._set_estimate(result, hc.t_end)
+            self._decay_time_s = hc.t_end
+            self._set_estimate(result.natural_period_s, result.natural_period_std_s, hc.t_end)
         te, te_source, _ = self._encounter_source.encounter()
         coupling = self._coupling.value(te) if self._pitch_te.cycles else None  # needs a pitch signal
         alert = self._onset.update(hc.t_end, hc.amplitude, hc.duration, te, te_source,
@@ -227,14 +242,13 @@ class RollMonitor:
             self.events.append(alert)
         result = self._period.random_decrement_half_cycle(self._pitch_te.period_s, self._wave_locking_te)
         if result is not None:
-            self._set_estimate(result, hc.t_end)
+            self._set_estimate(result.natural_period_s, result.natural_period_std_s, hc.t_end)
         self._evaluate(hc.t_end)
         if self.history is not None:
             t0, t0_std, source = self._natural_period()
             stability = self._stability()
-            estimate = self._period.estimate
             self.history.append(HistoryPoint(hc, t0, t0_std, source, stability.gm_m, stability.gm_std_m, te,
-                                             estimate.damping if estimate else None))
+                                             self._damping(source)))
 
     def damping_points(self):
         """(φm, D) of every half-cycle pair in the current estimate's window (for the report)."""
@@ -248,14 +262,25 @@ class RollMonitor:
             return None
         return te
 
-    def _set_estimate(self, result: DecayResult, t: float):
-        if self._coefficient.calibrate(result.natural_period_s, result.natural_period_std_s):
-            self._calibrated_from = (result.natural_period_s, result.natural_period_std_s)
+    def _on_seaway_estimate(self, t: float):
+        """A new seaway window estimate: C calibration and the gm_loss baseline as for any measured
+        T0, and each GM change found raises gm_change (WARN for one window length)."""
+        estimate = self._seaway.latest
+        if estimate.natural_period_s is not None:
+            self._set_estimate(estimate.natural_period_s, estimate.natural_period_std_s, t)
+        for change in self._seaway.changes:
+            self._gm_change = checks.gm_change(change, self._coefficient, self.config.ship.beam_m)
+        self._seaway.changes.clear()
+        self._evaluate(t)
+
+    def _set_estimate(self, natural_period_s: float, natural_period_std_s: float, t: float):
+        if self._coefficient.calibrate(natural_period_s, natural_period_std_s):
+            self._calibrated_from = (natural_period_s, natural_period_std_s)
             self.events.append(Alert(float(t), AlertKind.INPUT, OK,
                                      f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
                                      f"from GM_ref {self.config.ship.gm_reference_m:.2f} m", {}))
         if self._t0_reference is None:
-            self._t0_reference = result.natural_period_s
+            self._t0_reference = natural_period_s
 
     def _check_encounter(self):
         """Latch encounter_check: Te from the wave input against Te from pitch."""
@@ -274,8 +299,8 @@ class RollMonitor:
         t0, _, source = self._natural_period()
         te, te_source, mu = self._encounter_source.encounter()
         period, _ = self._encounter_source.waves()
-        estimate = self._period.estimate
-        damping = estimate.damping.D if estimate is not None and estimate.damping else None
+        damping = self._damping(source)
+        damping = damping.D if damping is not None else None
         wavelength = encounter.wavelength(period) if period is not None else None
         return resonance.assess(t0, te, self.config.resonance, ship_length_m=self.config.ship.length_m,
                                 damping=damping, mu_rad=mu, wavelength_m=wavelength,
@@ -313,6 +338,7 @@ class RollMonitor:
         t0, _, source = self._natural_period()
         for check in (checks.low_gm(self._stability().gm_m, self.config.ship.gm_minimum_m, t0),
                       checks.gm_loss(t0, self._t0_reference, source),
+                      checks.gm_change_level(self._gm_change, float(t), self.config.seaway.window_s),
                       checks.roll_limit(self._period.last_amplitude_rad, self.config.limits)):
             if check is not None:
                 self._latch(t, check)
@@ -323,7 +349,12 @@ class RollMonitor:
         return self._coefficient.stability(None if source == "prior" else t0, t0_std)
 
     def _natural_period(self):
-        estimate = self._period.estimate
+        """T0, σT0 and its source: the newer of the latest free decay and the latest seaway window
+        estimate, else the random decrement, else the prior from ship.gm_reference_m."""
+        estimate, seaway = self._period.estimate, self._seaway.accepted
+        decay = estimate if self._period.source == "decay" else None
+        if seaway is not None and (decay is None or seaway.window_end_s > self._decay_time_s):
+            return seaway.natural_period_s, seaway.natural_period_std_s, "seaway"
         if estimate is not None:
             return estimate.natural_period_s, estimate.natural_period_std_s, self._period.source
         prior = self._coefficient.prior_period()
@@ -338,11 +369,34 @@ class RollMonitor:
         events, self.events = self.events, []
         return events
 
+    def _damping(self, source: str) -> Damping | None:
+        """D of the source that gave T0. A seaway window gives the equivalent linear D at the roll
+        level it saw (no amplitude dependence is identified: D1 = D, D2 = 0), at the amplitude √2 σφ."""
+        if source == "seaway":
+            seaway = self._seaway.accepted
+            if seaway.damping is None:
+                return None
+            return Damping(seaway.damping, seaway.damping_std, seaway.damping, 0.0, math.sqrt(2.0) * seaway.roll_std_rad, 0)
+        estimate = self._period.estimate
+        return estimate.damping if estimate is not None and source in ("decay", "random_decrement") else None
+
+    def _no_estimate_reason(self, source: str) -> str | None:
+        """Why T0 is not measured (None when it is)."""
+        if source not in ("prior", "none"):
+            return None
+        if not self.config.seaway.enabled:
+            return "no free decay yet, and the seaway estimator is off (seaway.enabled)"
+        latest = self._seaway.latest
+        if latest is None:
+            return (f"no free decay yet, and less roll history than the seaway estimator needs "
+                    f"({self.config.seaway.window_s * 0.6 / 60:.0f} min)")
+        return f"no free decay yet; seaway: {latest.no_estimate_reason}"
+
     def snapshot(self) -> Snapshot:
         """The current estimates, with no side effect (`advance` is the clock input; a pending
         input change is already in the instantaneous risk, and in the latched levels once checked)."""
         t0, t0_std, source = self._natural_period()
-        estimate = self._period.estimate
+        estimate = self._period.estimate if source in ("decay", "random_decrement") else None
         te, te_source, _ = self._encounter_source.encounter()
         risk = self._assess()
         return Snapshot(
@@ -356,7 +410,9 @@ class RollMonitor:
             damped_period_s=estimate.damped_period_s if estimate else None,
             period_source=source,
             cycles_used=int(estimate.cycles_used) if estimate else 0,
-            damping=estimate.damping if estimate else None,
+            damping=self._damping(source),
+            no_estimate_reason=self._no_estimate_reason(source),
+            seaway=self._seaway.latest,
             stability=self._stability(),
             encounter_period_s=te,
             encounter_source=te_source,
@@ -366,3 +422,9 @@ class RollMonitor:
             advisory=self._advice(risk),
             health=self.health,
         )
+
+
+def _finite3(vector) -> bool:
+    """A 3-vector of finite numbers (an accelerometer reading that can give the heave)."""
+    return vector is not None and len(vector) == 3 and all(isinstance(v, (int, float)) and math.isfinite(v)
+                                                            for v in vector)

@@ -66,10 +66,12 @@ class Snapshot:
     natural_period_s: float | None
     natural_period_std_s: float | None
     damped_period_s: float | None
-    period_source: str  # "decay", "random_decrement", "prior" or "none"
+    period_source: str  # "decay", "seaway", "random_decrement", "prior" or "none"
     cycles_used: int
     damping: Damping | None
     stability: Stability
+    no_estimate_reason: str | None = None  # why T0 is the prior or none, in plain words
+    seaway: object | None = None  # estimation.seaway.SeawayEstimate: the latest window, with its reason
     encounter_period_s: float | None = None
     encounter_source: str = "none"  # "waves", "pitch" or "none"
     wave_periods_from_pitch_s: tuple = ()  # every Tw consistent with the pitch Te, speed and wave direction

@@ -129,6 +129,20 @@ def _json_inputs(inputs: dict) -> dict:
             for key, value in (inputs or {}).items()}
 
 
+def _seaway_json(estimate) -> dict | None:
+    """The latest seaway window estimate (None before the first window)."""
+    if estimate is None:
+        return None
+    return {"natural_period_s": _rounded(estimate.natural_period_s),
+            "natural_period_std_s": _rounded(estimate.natural_period_std_s),
+            "damping_D": _rounded(estimate.damping), "damping_D_std": _rounded(estimate.damping_std),
+            "method": estimate.method, "coherence": _rounded(estimate.coherence, 3),
+            "roll_std_deg": _rounded(None if estimate.roll_std_rad is None else math.degrees(estimate.roll_std_rad), 3),
+            "window_s": _rounded(estimate.window_end_s - estimate.window_start_s, 1)
+            if estimate.window_start_s is not None else None,
+            "no_estimate_reason": estimate.no_estimate_reason}
+
+
 def to_json(result: Replay) -> dict:
     """The analyze JSON (docs/bags.md): fields with no estimate are null."""
     snap = result.snapshot
@@ -141,6 +155,8 @@ def to_json(result: Replay) -> dict:
         "natural_period_std_s": _rounded(snap.natural_period_std_s),
         "damped_period_s": _rounded(snap.damped_period_s),
         "period_source": snap.period_source,
+        "no_estimate_reason": snap.no_estimate_reason,
+        "seaway": _seaway_json(snap.seaway),
         "damping": None if damping is None else {
             "D": _rounded(damping.D), "D_std": _rounded(damping.D_std), "D1": _rounded(damping.D1),
             "D2_per_rad": _rounded(damping.D2_per_rad), "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),

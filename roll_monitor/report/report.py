@@ -36,7 +36,7 @@ SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#
 SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement", "prior": "prior from C, GM_ref",
                  "none": "none"}
 KIND_MARKERS = {AlertKind.SYNCHRONOUS_RISK: "s", AlertKind.PARAMETRIC_RISK: "D", AlertKind.PARAMETRIC_ONSET: "*",
-                AlertKind.ROLL_LIMIT: "^", AlertKind.LOW_GM: "v", AlertKind.GM_LOSS: "v",
+                AlertKind.ROLL_LIMIT: "^", AlertKind.LOW_GM: "v", AlertKind.GM_LOSS: "v", AlertKind.GM_CHANGE: "v",
                 AlertKind.ENCOUNTER_CHECK: "x", AlertKind.INPUT: "x"}
 MAX_PLOT_POINTS = 40000  # longer roll traces are drawn as a min/max envelope per bucket
 MAX_LISTED_EVENTS = 14

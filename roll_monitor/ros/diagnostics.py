@@ -31,6 +31,7 @@ LEVEL_BYTES = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
 # levels raise the status named here.
 RISK_KINDS = (AlertKind.SYNCHRONOUS_RISK, AlertKind.PARAMETRIC_RISK)
 LEVEL_PARTS = {AlertKind.PARAMETRIC_ONSET: "resonance", AlertKind.LOW_GM: "stability", AlertKind.GM_LOSS: "stability",
+               AlertKind.GM_CHANGE: "stability",
                AlertKind.ROLL_LIMIT: "roll", AlertKind.ENCOUNTER_CHECK: "inputs"}
 
 
@@ -115,11 +116,19 @@ def stability_part(snap) -> Part:
         "gm_std_m": s.gm_std_m,
         "rolling_coefficient": s.rolling_coefficient,
         "rolling_coefficient_source": s.rolling_coefficient_source,
+        "no_estimate_reason": snap.no_estimate_reason,
+        "seaway_natural_period_s": snap.seaway.natural_period_s if snap.seaway else None,
+        "seaway_natural_period_std_s": snap.seaway.natural_period_std_s if snap.seaway else None,
+        "seaway_method": snap.seaway.method if snap.seaway else None,
+        "seaway_no_estimate_reason": snap.seaway.no_estimate_reason if snap.seaway else None,
     }
     if snap.natural_period_s is None:
-        message = f"collecting roll cycles ({snap.cycles_used} used so far)"
+        message = f"no T0: {snap.no_estimate_reason}" if snap.no_estimate_reason else \
+            f"collecting roll cycles ({snap.cycles_used} used so far)"
     else:
         message = f"T0 {snap.natural_period_s:.2f} s"
+        if snap.period_source == "seaway":
+            message += f" ± {snap.natural_period_std_s:.2f} s (seaway, {snap.seaway.method})"
         if d:
             message += f", D {d.D:.3f} at {math.degrees(d.at_amplitude_rad):.1f} deg"
         if s.gm_m is not None:

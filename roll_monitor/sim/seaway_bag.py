@@ -26,6 +26,8 @@ def to_recording(rec: SeawayRecording, ship: Ship, name: str, heading_deg: float
     gyro = body_rates(rec.roll_rad, rec.pitch_rad, rec.roll_rate_rad_s, pitch_rate, np.zeros(rec.t_s.size))
     heave = np.nan_to_num(rec.heave_accel_m_s2, nan=0.0)
     accel = gravity_body(rec.true_roll_rad, rec.pitch_rad) * (1.0 + heave / G)[:, None]
+    if not np.isfinite(rec.heave_accel_m_s2).any():  # no accelerometer: REP-145 "not provided"
+        accel[:] = np.nan
     t_in = np.arange(int(rec.t_s[-1]) + 1, dtype=float)
     legs = [{key: value for key, value in leg.items()} for leg in rec.legs]
     truth = {"scenario": name, "description": f"seaway voyage of {len(legs)} leg(s)",

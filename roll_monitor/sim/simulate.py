@@ -617,7 +617,8 @@ def write_recording(rec: Recording, path_mcap) -> list[Path]:
     with BagWriter(path_mcap) as writer:
         for stamp, _, kind, i in events:
             if kind == "imu":
-                writer.write_imu(stamp, tuple(quat[i]), tuple(gyro[i]), tuple(accel[i]),
+                writer.write_imu(stamp, tuple(quat[i]), tuple(gyro[i]),
+                                 tuple(accel[i]) if math.isfinite(accel[i][0]) else None,  # NaN: not provided
                                  has_orientation=rec.imu_has_orientation)
             elif kind == "speed":
                 writer.write_speed(stamp, float(rec.speed_mps[i]))

@@ -4,6 +4,8 @@
 - low_gm: GM from the rolling period below ship.gm_minimum_m (2008 IS Code Part A 2.2.4: 0.15 m).
 - gm_loss: the natural period risen more than GM_LOSS_RISE over the first measured one; with
   T0 ∝ 1/√GM (IMO A.749 rolling-period formula) a 10 % rise is a GM about 20 % down.
+- gm_change: the GM-change test on the seaway window estimates (estimation.gm_change) found a
+  change of T0; WARN for one window length from the change, with T0 and GM before and after.
 - roll_limit: the latest roll amplitude at or above limits.roll_warn_deg / roll_alarm_deg.
 """
 from __future__ import annotations
@@ -13,6 +15,7 @@ from dataclasses import dataclass, field
 
 from roll_monitor.core.alerts import AlertKind
 from roll_monitor.core.config import LimitsConfig
+from roll_monitor.core.estimation.gm_change import GmChange, gm_from_period
 from roll_monitor.core.results import ERROR, OK, WARN
 
 GM_LOSS_RISE = 0.10  # T0 rising by 10 % over its reference: GM down by about 20 %
@@ -53,3 +56,33 @@ def roll_limit(amplitude_rad: float | None, limits: LimitsConfig) -> Check | Non
     amplitude = math.degrees(amplitude_rad)
     level = ERROR if amplitude >= limits.roll_alarm_deg else WARN if amplitude >= limits.roll_warn_deg else OK
     return Check(AlertKind.ROLL_LIMIT, level, f"roll amplitude {amplitude:.1f} deg", {"roll_amplitude_deg": amplitude})
+
+
+def gm_change(change: GmChange, coefficient, beam_m: float) -> tuple[float, Check]:
+    """(time, the WARN check) of a GM change: T0 before → after with σ, and GM = (2CB/T0)² with σ
+    from σT0 and σC when C is known (`coefficient`: estimation.stability.RollingCoefficient)."""
+    words = (f"T0 {change.period_before_s:.2f} ± {change.period_before_std_s:.2f} s → "
+             f"{change.period_after_s:.2f} ± {change.period_after_std_s:.2f} s")
+    inputs = {"natural_period_before_s": change.period_before_s, "natural_period_before_std_s": change.period_before_std_s,
+              "natural_period_after_s": change.period_after_s, "natural_period_after_std_s": change.period_after_std_s,
+              "z": change.z}
+    if coefficient.value is not None and beam_m > 0:
+        c_std = coefficient.value * (coefficient.relative_std or 0.0)
+        (gm0, gm0_std), (gm1, gm1_std) = (gm_from_period(t, s, coefficient.value, beam_m, c_std) for t, s in
+                                          ((change.period_before_s, change.period_before_std_s),
+                                           (change.period_after_s, change.period_after_std_s)))
+        words += f", GM {gm0:.2f} ± {gm0_std:.2f} m → {gm1:.2f} ± {gm1_std:.2f} m"
+        inputs.update(gm_before_m=gm0, gm_before_std_m=gm0_std, gm_after_m=gm1, gm_after_std_m=gm1_std)
+    lower = change.period_after_s > change.period_before_s
+    words += ": GM " + ("lower (shifted cargo, water on deck, free surface, icing?)" if lower else "higher")
+    return change.time_s, Check(AlertKind.GM_CHANGE, WARN, words, inputs)
+
+
+def gm_change_level(found: tuple[float, Check] | None, t: float, hold_s: float) -> Check | None:
+    """The latest GM change's check while younger than `hold_s`, then OK."""
+    if found is None:
+        return None
+    time_s, check = found
+    if t - time_s < hold_s:
+        return check
+    return Check(AlertKind.GM_CHANGE, OK, "no GM change within the last window", {})

@@ -1,0 +1,103 @@
+"""The seaway source of T0: the engine's samples into the seaway estimator, its window estimates
+into the GM-change test.
+
+Per IMU sample the engine gives the stamp, roll, pitch and the heave acceleration: the vertical
+component of the specific force in the earth frame less gravity,
+
+    a_heave = (R f)_z - g = -sin θ f_x + sin φ cos θ f_y + cos φ cos θ f_z - g
+
+(f the accelerometer's specific force in the body frame, REP-145: +g upwards at rest; R the
+body-to-earth rotation of roll φ and pitch θ; the yaw does not enter the vertical). The roll
+rate is the finite difference of successive roll angles. Samples are handed to the estimator
+in batches of BATCH, so its numpy work is not paid per sample. Every `seaway.update_period_s`
+of samples the estimator analyses its window (`SeawayEstimator.estimate`); each estimate goes to
+the GM-change test (`GmChangeDetector`), and the last one that gave T0 stays the seaway T0 until
+a newer one replaces it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from roll_monitor.core.config import SeawaySettings
+from roll_monitor.core.estimation.gm_change import GmChange, GmChangeDetector
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
+
+G = 9.80665  # standard gravity, m/s²
+BATCH = 64  # samples per hand-over to the estimator
+MIN_DURATION_FRACTION = 0.6  # an estimate needs this share of the window (18 of 30 min)
+
+
+def heave_acceleration(roll_rad: float, pitch_rad: float, specific_force_body) -> float:
+    """a_heave = (R f)_z - g, m/s² (NaN without an accelerometer)."""
+    if specific_force_body is None:
+        return math.nan
+    fx, fy, fz = specific_force_body
+    cp = math.cos(pitch_rad)
+    return -math.sin(pitch_rad) * fx + math.sin(roll_rad) * cp * fy + math.cos(roll_rad) * cp * fz - G
+
+
+def heave_accelerations(roll_rad: np.ndarray, pitch_rad: np.ndarray, specific_force_body: np.ndarray) -> np.ndarray:
+    """`heave_acceleration` for many samples ((N,) angles, (N, 3) forces; NaN rows stay NaN)."""
+    f = np.asarray(specific_force_body, float)
+    cp = np.cos(pitch_rad)
+    return -np.sin(pitch_rad) * f[:, 0] + np.sin(roll_rad) * cp * f[:, 1] + np.cos(roll_rad) * cp * f[:, 2] - G
+
+
+def estimator_config(settings: SeawaySettings) -> SeawayConfig:
+    return replace(SeawayConfig(), window_s=settings.window_s, update_period_s=settings.update_period_s,
+                   min_duration_s=MIN_DURATION_FRACTION * settings.window_s)
+
+
+class SeawaySource:
+    """`latest`: the last window estimate (with its reason when it gave no T0); `accepted`: the
+    last one that gave T0; `changes`: GM changes found since the caller last took them."""
+
+    def __init__(self, settings: SeawaySettings):
+        self.latest: SeawayEstimate | None = None
+        self.accepted: SeawayEstimate | None = None
+        self.changes: list[GmChange] = []
+        self._pending: list[tuple[float, float, float, float]] = []
+        self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
+        self.configure(settings)
+
+    def configure(self, settings: SeawaySettings) -> None:
+        """New settings; a new window or cadence starts a new estimator (history lost, said by `latest`)."""
+        config = estimator_config(settings)
+        if getattr(self, "_estimator", None) is None or self._estimator.config != config:
+            self._estimator = SeawayEstimator(config)
+            self._detector = GmChangeDetector()
+        self.settings = settings
+
+    def restart(self) -> None:
+        """The clock re-anchored: the window's stamps belong to the old timeline."""
+        self._pending.clear()
+        self._last = None
+        self._estimator = SeawayEstimator(self._estimator.config)
+
+    def add(self, t: float, roll: float, pitch: float, heave: float) -> bool:
+        """One sample; True when a new window estimate was made (see `latest`, `changes`)."""
+        if not self.settings.enabled:
+            return False
+        last = self._last
+        rate = (roll - last[1]) / (t - last[0]) if last is not None and t > last[0] else math.nan
+        self._last = (t, roll)
+        self._pending.append((t, roll, rate, pitch, heave))
+        return len(self._pending) >= BATCH and self._hand_over()
+
+    def _hand_over(self) -> bool:
+        t, roll, rate, pitch, heave = np.array(self._pending, float).T
+        self._pending.clear()
+        self._estimator.add(t, roll, rate, pitch, heave)
+        if not self._estimator.due():
+            return False
+        estimate = self._estimator.estimate()
+        self.latest = estimate
+        if estimate.natural_period_s is not None:
+            self.accepted = estimate
+        change = self._detector.update(estimate)
+        if change is not None:
+            self.changes.append(change)
+        return True
