@@ -16,8 +16,17 @@
       draught_m: 0.0
       # IMO rolling coefficient C in T0 = 2 C B / sqrt(GM). Best from the ship's own rolling test or
       # stability booklet. 0 = estimate it with the A.749 formula C = 0.373 + 0.023 B/d - 0.043
-      # L/100 (rough: can be 30 % off).
+      # L/100 (rough: -31 % on the KVLCC2 tanker; see formula_coefficient_relative_std).
       rolling_coefficient: 0.0
+      # 1-sigma uncertainty of a GIVEN rolling_coefficient, as a fraction of C; it goes into the ± of
+      # GM (sigma_GM/GM = sqrt((2 sigma_T0/T0)^2 + (2 sigma_C/C)^2)). 0.09: C changes with the
+      # loading; IMO A.749(18) observes f = 2C of 0.88 (ballast) to 0.73 (loaded) on the same
+      # coasters. Lower it only for a C measured on this ship in this loading condition.
+      rolling_coefficient_relative_std: 0.09
+      # 1-sigma uncertainty of the A.749 FORMULA's C (used when rolling_coefficient is 0), as a
+      # fraction of C: no scatter is published with the formula; -31 % on KVLCC2, -8.5 % on a
+      # cruise ship. GM from the formula is then only good to about ±50 %: give C or gm_reference_m.
+      formula_coefficient_relative_std: 0.25
       # GM from the loading computer for this condition, m (free-surface corrected). Calibrates C
       # once from the measured roll period and gives a first T0 before any is measured; 0 = none.
       gm_reference_m: 0.0

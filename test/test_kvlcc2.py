@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from roll_monitor.cli import main
+from roll_monitor.core.config import SPECS
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
 BAG, PARAMS = BAGS / "kvlcc2_decay_21337.mcap", BAGS / "kvlcc2_decay_21337.params.yaml"
@@ -42,7 +43,8 @@ def test_formula_coefficient_without_given_c(tmp_path):
     code, result = analyze(tmp_path, str(BAG), "--params", str(params))
     assert code == 0 and result["rolling_coefficient_source"] == "formula"
     assert result["rolling_coefficient"] == pytest.approx(0.373 + 0.023 * 58 / 20.8 - 0.043 * 320 / 68 / 100, abs=1e-5)
-    assert result["gm_std_m"] / result["gm_m"] == pytest.approx(0.2, rel=0.01)  # the formula's 10 % in C
+    formula_std = SPECS["ship.formula_coefficient_relative_std"].default
+    assert result["gm_std_m"] / result["gm_m"] == pytest.approx(2 * formula_std, rel=0.01)  # 2 σC/C
 
 
 def test_bad_arguments_exit_2(tmp_path, capsys):

@@ -35,12 +35,14 @@ def test_weiss_factor_for_coasters():
 
 
 def test_gm_uncertainty_propagation():
-    """σGM/GM = 2 σT0/T0 with C given; the formula's C adds its own 10 %."""
-    given = RollingCoefficient(ShipConfig(beam_m=30.0, rolling_coefficient=0.4))
+    """σGM/GM = √((2σT0/T0)² + (2σC/C)²): a given C carries ship.rolling_coefficient_relative_std,
+    the formula's C ship.formula_coefficient_relative_std (see test_gm_uncertainty.py)."""
+    given = RollingCoefficient(ShipConfig(beam_m=30.0, rolling_coefficient=0.4, rolling_coefficient_relative_std=0.0))
     s = given.stability(12.0, 0.12)
-    assert s.gm_std_m / s.gm_m == pytest.approx(0.02)
-    assert s.rolling_coefficient_source == "given"
-    formula = RollingCoefficient(ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0))
+    assert s.gm_std_m / s.gm_m == pytest.approx(0.02)  # an exact C: only the period's 2 σT0/T0
+    assert s.rolling_coefficient_source == "given" and s.gm_basis == "measured"
+    formula = RollingCoefficient(ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0,
+                                            formula_coefficient_relative_std=0.10))
     s = formula.stability(12.0, 0.12)
     assert s.rolling_coefficient_source == "formula"
     assert s.gm_std_m / s.gm_m == pytest.approx(math.hypot(0.02, 0.20))
@@ -54,8 +56,11 @@ def test_calibration_from_reference_gm():
     assert c.stability(15.0, 0.03).gm_m == pytest.approx(1.5)
     assert not c.calibrate(16.0, 0.03)  # once only
     assert c.stability(16.5, 0.03).gm_m == pytest.approx(1.5 * (15.0 / 16.5) ** 2)
+    assert c.stability(16.5, 0.03).gm_basis == "calibrated_reference"
 
 
 def test_no_beam_no_gm():
     snap = RollMonitor().snapshot()
     assert snap.stability.gm_m is None and snap.stability.gm_std_m is None
+    assert snap.stability.particulars_missing and "ship.beam_m is 0" in snap.stability.no_gm_reason
+    assert snap.stability.gm_basis == "none"

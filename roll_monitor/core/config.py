@@ -109,6 +109,15 @@ class ShipConfig(Section):
     draught_m: float = param(0.0, "Mean draught d, m (0 = unknown).", 0.0, 40.0)
     rolling_coefficient: float = param(
         0.0, "IMO rolling coefficient C in T0 = 2CB/sqrt(GM) (0 = IMO A.749 formula from B, d, L).", 0.0, 2.0)
+    rolling_coefficient_relative_std: float = param(
+        0.09, "1-sigma uncertainty of a given ship.rolling_coefficient, as a fraction of C. 0.09: C ~ k/B "
+        "changes with the loading; IMO A.749(18) Annex 3 observes f = 2C of 0.88 (ballast) to 0.73 "
+        "(loaded) on the same coasters, +-9 % about their mean (docs/method.md, Uncertainty of GM).",
+        0.0, 1.0)
+    formula_coefficient_relative_std: float = param(
+        0.25, "1-sigma uncertainty of the A.749 formula C (used when ship.rolling_coefficient is 0), as a "
+        "fraction of C. 0.25: no scatter is published with the formula; it is -31 % on the KVLCC2 tanker, "
+        "-8.5 % on a cruise ship (RMS 0.23, rounded up; docs/method.md).", 0.0, 1.0)
     gm_reference_m: float = param(
         0.0, "GM from the loading computer, m; calibrates C once and gives the prior T0 (0 = none).", 0.0, 100.0)
     gm_minimum_m: float = param(0.15, "GM below which low_gm is raised, m (IS Code minimum 0.15 m).", 0.0, 100.0)

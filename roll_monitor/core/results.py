@@ -21,12 +21,23 @@ class Damping:
 
 @dataclass(frozen=True)
 class Stability:
-    """GM by the rolling-period test, GM = (2 C B / T0)^2 (IMO A.749(18))."""
+    """GM by the rolling-period test, GM = (2 C B / T0)^2 (IMO A.749(18)).
+
+    gm_std_m carries the uncertainty of T0 and of C: σGM/GM = √((2σT0/T0)² + (2σC/C)²).
+    gm_basis "calibrated_reference": C came from ship.gm_reference_m, so GM is that reference
+    carried forward by the measured period, GM_ref (T0_cal/T0)², not a measurement of its own.
+    """
 
     gm_m: float | None
     gm_std_m: float | None
     rolling_coefficient: float | None
     rolling_coefficient_source: str  # "given", "calibrated", "formula" or "none"
+    rolling_coefficient_relative_std: float | None = None  # σC/C
+    gm_basis: str = "none"  # "measured", "calibrated_reference" or "none"
+    no_gm_reason: str | None = None  # why gm_m is None
+    particulars_missing: bool = False  # no GM is possible with the ship's particulars as given
+    reference_gm_m: float | None = None  # calibrated_reference: GM_ref ...
+    reference_period_s: float | None = None  # ... and the measured T0 it was calibrated at
 
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3

@@ -162,8 +162,25 @@ def headline(name: str, result: dict) -> str:
     d = "n/a" if damping is None else f"{damping['D']:.4f} at {damping['at_amplitude_deg']:.1f}°"
     return (f"{name}    T0 = {_pm(result['natural_period_s'], result['natural_period_std_s'], 's')} "
             f"({SOURCE_LABELS.get(result['period_source'], result['period_source'])})    D = {d}    "
-            f"GM = {_pm(result['gm_m'], result['gm_std_m'], 'm')}    "
-            f"C = {_fmt(result['rolling_coefficient'], 3)} ({result['rolling_coefficient_source']})")
+            f"GM = {_pm(result['gm_m'], result['gm_std_m'], 'm')} ({_basis_word(result.get('gm_basis'))})    "
+            f"C = {_fmt(result['rolling_coefficient'], 3)}{_relative(result.get('rolling_coefficient_relative_std'))} "
+            f"({result['rolling_coefficient_source']})")
+
+
+def _basis_word(basis: str | None) -> str:
+    return {"measured": "measured", "calibrated_reference": "calibrated reference"}.get(basis, "no GM")
+
+
+def _relative(relative_std: float | None) -> str:
+    return "" if relative_std is None else f" ± {100 * relative_std:.1f} %"
+
+
+def gm_basis_label(basis: str | None, reference_gm_m: float | None, reference_period_s: float | None) -> str:
+    """What the GM is: measured (from T0 and C), or the calibrated reference carried forward."""
+    if basis == "calibrated_reference":
+        return (f"calibrated reference, not a measurement: GM_ref {_fmt(reference_gm_m, 2)} m "
+                f"× (T0_cal {_fmt(reference_period_s, 2)} s / T0)²")
+    return "measured" if basis == "measured" else "no GM"
 
 
 def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict, parameters: dict) -> ReportData:
@@ -202,7 +219,11 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
         bands=risk_bands(ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None),
-        coefficient_label=f"C = {_fmt(stability.rolling_coefficient, 3)} ({stability.rolling_coefficient_source})",
+        coefficient_label=(f"C = {_fmt(stability.rolling_coefficient, 3)}"
+                           f"{_relative(stability.rolling_coefficient_relative_std)} "
+                           f"({stability.rolling_coefficient_source}); GM "
+                           + gm_basis_label(stability.gm_basis, stability.reference_gm_m,
+                                            stability.reference_period_s)),
         events=report_events(outcome, history),
     )
 

@@ -97,8 +97,18 @@ def deg(rad):
     return None if rad is None else math.degrees(rad)
 
 
+def gm_text(s) -> str:
+    """'GM 1.27 ± 0.32 m' and, for a calibrated C, what it is: the reference carried forward."""
+    shown = f"GM {s.gm_m:.2f}" + (f" ± {s.gm_std_m:.2f} m" if s.gm_std_m is not None else " m (± n/a)")
+    if s.gm_basis == "calibrated_reference":
+        shown += (f" (calibrated reference, not a measurement: GM_ref {s.reference_gm_m:.2f} m "
+                  f"at T0 {s.reference_period_s:.2f} s)")
+    return shown
+
+
 def stability_part(snap) -> Part:
-    """T0, D, GM and their uncertainties (GM = (2CB/T0)^2, IMO A.749(18))."""
+    """T0, D, GM and their uncertainties (GM = (2CB/T0)^2, IMO A.749(18); σGM from σT0 and σC).
+    WARN when the ship's particulars allow no GM at all (ship.beam_m 0, no C)."""
     d, s = snap.damping, snap.stability
     values = {
         "natural_period_s": snap.natural_period_s,
@@ -113,8 +123,13 @@ def stability_part(snap) -> Part:
         "damping_at_amplitude_deg": deg(d.at_amplitude_rad) if d else None,
         "gm_m": s.gm_m,
         "gm_std_m": s.gm_std_m,
+        "gm_basis": s.gm_basis,
+        "gm_reference_m": s.reference_gm_m,
+        "gm_reference_period_s": s.reference_period_s,
         "rolling_coefficient": s.rolling_coefficient,
+        "rolling_coefficient_relative_std": s.rolling_coefficient_relative_std,
         "rolling_coefficient_source": s.rolling_coefficient_source,
+        "no_gm_reason": s.no_gm_reason,
     }
     if snap.natural_period_s is None:
         message = f"collecting roll cycles ({snap.cycles_used} used so far)"
@@ -123,11 +138,14 @@ def stability_part(snap) -> Part:
         if d:
             message += f", D {d.D:.3f} at {math.degrees(d.at_amplitude_rad):.1f} deg"
         if s.gm_m is not None:
-            message += f", GM {s.gm_m:.2f} m"
+            message += ", " + gm_text(s)
         elif snap.period_source == "prior":
             message += " (prior from ship.gm_reference_m), GM n/a until T0 is measured"
         else:
-            message += ", GM n/a (needs ship.beam_m, and C or B, d, L)"
+            message += f", GM n/a ({s.no_gm_reason})"
+    if s.particulars_missing:
+        return Part("stability", WARN, f"{message}; {s.no_gm_reason}" if snap.natural_period_s is None
+                    else message, values)
     return Part("stability", OK, message, values)
 
 

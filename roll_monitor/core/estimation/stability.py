@@ -1,13 +1,17 @@
 """Metacentric height from the natural roll period: the rolling-period test.
 
-IMO A.749(18) / 2008 IS Code Part B 2.7 (Weiss 1953 in the seeds' form GM = (f B / T0)², f = 2C):
+IMO A.749(18) / 2008 IS Code Part B 2.7 (after Weiss 1953: GM = (f B / T0)², f = 2C):
 
     T0 = 2 C B / √GM   →   GM = (2 C B / T0)²
     C  = 0.373 + 0.023 (B/d) − 0.043 (L/100)          (B beam, d mean draught, L waterline length, m)
 
-Since GM ∝ T0⁻² C², relative errors add as σGM/GM = √((2 σT0/T0)² + (2 σC/C)²).
-C from the formula is a statistical estimate; C calibrated once from a loading-computer GM,
-C = T0 √GM_ref / (2 B), carries only the period's error at calibration.
+Since GM ∝ T0⁻² C², relative errors add as σGM/GM = √((2 σT0/T0)² + (2 σC/C)²) (independent
+errors, first order). σC/C is a parameter: ship.rolling_coefficient_relative_std for a given C,
+ship.formula_coefficient_relative_std for the formula's (their defaults and sources: docs/method.md,
+"Uncertainty of GM"). C calibrated once from a loading-computer GM, C = T0_cal √GM_ref / (2 B),
+makes GM = GM_ref (T0_cal / T0)²: a calibrated reference, not a measurement; its σ is that of the
+change against the calibration, from both periods, σGM/GM = 2 √((σT0/T0)² + (σT0_cal/T0_cal)²)
+(the reference's own error is not in it).
 """
 from __future__ import annotations
 
@@ -15,10 +19,6 @@ import math
 
 from roll_monitor.core.config import ShipConfig
 from roll_monitor.core.results import Stability
-
-# The A.749 formula's scatter is not published with it; 10 % (1σ) is our stated assumption.
-# Some hulls are far off (KVLCC2: formula 0.30, true 0.43): calibrate or give C where possible.
-FORMULA_C_RELATIVE_STD = 0.10
 
 
 def imo_rolling_coefficient(beam_m: float, draught_m: float, length_m: float) -> float:
@@ -42,20 +42,23 @@ def coefficient_from_gm(natural_period_s: float, gm_m: float, beam_m: float) -> 
 
 
 class RollingCoefficient:
-    """Which C to use: given > calibrated once from ship.gm_reference_m > the A.749 formula."""
+    """Which C to use: given > calibrated once from ship.gm_reference_m > the A.749 formula,
+    with its relative 1σ uncertainty."""
 
     def __init__(self, ship: ShipConfig):
         self.beam = ship.beam_m
         self.gm_reference = ship.gm_reference_m
         given = ship.rolling_coefficient
         self.value, self.relative_std, self.source = None, None, "none"
+        self.calibration_period_s = None
         if given > 0:
-            self.value, self.relative_std, self.source = given, 0.0, "given"
+            self.value, self.source = given, "given"
+            self.relative_std = ship.rolling_coefficient_relative_std
         elif self.beam > 0 and ship.draught_m > 0 and ship.length_m > 0:
             self.value = imo_rolling_coefficient(self.beam, ship.draught_m, ship.length_m)
-            self.relative_std, self.source = FORMULA_C_RELATIVE_STD, "formula"
+            self.relative_std, self.source = ship.formula_coefficient_relative_std, "formula"
             if self.value <= 0:
-                self.value, self.source = None, "none"
+                self.value, self.relative_std, self.source = None, None, "none"
 
     def calibrate(self, natural_period_s: float, natural_period_std_s: float) -> bool:
         """Calibrate C from the reference GM with the first measured T0 (unless C was given)."""
@@ -64,6 +67,7 @@ class RollingCoefficient:
         self.value = coefficient_from_gm(natural_period_s, self.gm_reference, self.beam)
         self.relative_std = natural_period_std_s / natural_period_s
         self.source = "calibrated"
+        self.calibration_period_s = natural_period_s
         return True
 
     def prior_period(self) -> float | None:
@@ -72,14 +76,32 @@ class RollingCoefficient:
             return None
         return period_from_gm(self.gm_reference, self.beam, self.value)
 
+    def _no_gm_reason(self) -> tuple[str, bool]:
+        """Why no GM with no measured T0 or particulars: (reason, particulars_missing)."""
+        if self.beam <= 0:
+            return "ship.beam_m is 0 (unknown): no GM possible without the beam", True
+        if self.value is None and self.gm_reference <= 0:
+            return ("no rolling coefficient C: give ship.rolling_coefficient, or ship.draught_m and "
+                    "ship.length_m (A.749 formula), or ship.gm_reference_m"), True
+        if self.prior_period() is not None:
+            return "T0 not measured yet (the prior T0 from ship.gm_reference_m gives no GM)", False
+        return "T0 not measured yet", False
+
     def stability(self, natural_period_s: float | None, natural_period_std_s: float | None) -> Stability:
+        calibrated = self.source == "calibrated"
+        common = {"rolling_coefficient": self.value, "rolling_coefficient_source": self.source,
+                  "rolling_coefficient_relative_std": self.relative_std,
+                  "reference_gm_m": self.gm_reference if calibrated else None,
+                  "reference_period_s": self.calibration_period_s if calibrated else None}
         if natural_period_s is None or self.value is None or self.beam <= 0:
-            return Stability(None, None, self.value, self.source)
+            reason, missing = self._no_gm_reason()
+            return Stability(None, None, no_gm_reason=reason, particulars_missing=missing, **common)
         gm = gm_from_period(natural_period_s, self.beam, self.value)
+        basis = "calibrated_reference" if calibrated else "measured"
         if natural_period_std_s is None:  # σT0 unknown: so is σGM
-            return Stability(gm, None, self.value, self.source)
+            return Stability(gm, None, gm_basis=basis, **common)
         gm_std = gm * math.hypot(2 * natural_period_std_s / natural_period_s, 2 * self.relative_std)
-        return Stability(gm, gm_std, self.value, self.source)
+        return Stability(gm, gm_std, gm_basis=basis, **common)
 
 
 def prior_natural_period(ship: ShipConfig) -> float | None:
