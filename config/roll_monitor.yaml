@@ -34,6 +34,20 @@
       gm_minimum_m: 0.15
       # Service speed, kn: the advisory never proposes more than this.
       max_speed_kn: 20.0
+    imu:
+      # How the IMU is mounted: the IMU frame's roll, pitch and yaw in the ship's body frame
+      # (REP-103: x forward, y port, z up), deg, intrinsic Z-Y-X (restart). 0, 0, 0 = aligned.
+      # An IMU turned 90 deg about its vertical (its x axis to port): mount_yaw_deg 90; upside
+      # down: mount_roll_deg 180. Applied to orientation, rates and accelerations.
+      mount_roll_deg: 0.0
+      mount_pitch_deg: 0.0
+      mount_yaw_deg: 0.0
+      # At start-up the mean accelerometer reading over this many seconds is checked against the
+      # mounting: gravity must point along the ship's up axis, s.
+      gravity_check_s: 60.0
+      # Gravity further than this from the up axis (after the mounting): the inputs status warns
+      # that the mounting disagrees, deg.
+      gravity_tolerance_deg: 15.0
     estimation:
       # Full roll cycles needed before the natural period T0 is reported (IMO: at least 5).
       min_cycles: 5

@@ -28,6 +28,7 @@ class AlertKind(str, Enum):
     GM_LOSS = "gm_loss"
     ROLL_LIMIT = "roll_limit"
     ENCOUNTER_CHECK = "encounter_check"  # Te from the wave input against Te from pitch
+    MOUNTING_CHECK = "mounting_check"  # gravity in the body frame against imu.mount_*
     INPUT = "input"  # one-off notices: rejected samples, gaps, clock resets, C calibrated
 
     @property

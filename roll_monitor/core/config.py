@@ -1,6 +1,6 @@
 """Typed configuration: one frozen dataclass per engine component, and the parameter table from them.
 
-Each component (ship, estimation, limits, waves, inputs, resonance, onset, advisory) has a frozen
+Each component (ship, imu, estimation, limits, waves, inputs, resonance, onset, advisory) has a frozen
 dataclass whose fields carry their unit in the name (`_m`, `_s`, `_deg`, `_kn`; SI views such as
 `reference_amplitude_rad` are properties) and, in the field metadata, the description and range.
 The flat parameter table (`SPECS`: names `section.field`, defaults, descriptions, ranges) is
@@ -122,6 +122,32 @@ class ShipConfig(Section):
         0.0, "GM from the loading computer, m; calibrates C once and gives the prior T0 (0 = none).", 0.0, 100.0)
     gm_minimum_m: float = param(0.15, "GM below which low_gm is raised, m (IS Code minimum 0.15 m).", 0.0, 100.0)
     max_speed_kn: float = param(20.0, "Service speed limit for the advisory, kn.", 0.0, 60.0)
+
+
+@dataclass(frozen=True)
+class ImuConfig(Section):
+    """The IMU's mounting on the ship (roll_monitor.core.estimation.mounting) and its check against
+    gravity at start-up."""
+
+    SECTION: ClassVar[str] = "imu"
+    mount_roll_deg: float = param(
+        0.0, "Roll of the IMU frame in the ship's body frame (REP-103 FLU), deg: intrinsic Z-Y-X with "
+        "mount_pitch_deg and mount_yaw_deg; 180 = mounted upside down.", -180.0, 180.0, True)
+    mount_pitch_deg: float = param(0.0, "Pitch of the IMU frame in the ship's body frame, deg.", -90.0, 90.0, True)
+    mount_yaw_deg: float = param(
+        0.0, "Yaw of the IMU frame in the ship's body frame, deg (90 = the IMU's x axis points to port).",
+        -180.0, 180.0, True)
+    gravity_check_s: float = param(
+        60.0, "The mean specific force over the first this many seconds of accelerometer data is checked "
+        "against the mounting, s (several roll periods: the ship's own accelerations average out).",
+        0.1, 3600.0)
+    gravity_tolerance_deg: float = param(
+        15.0, "Mean gravity further than this from the body's up axis (after the mounting) means the "
+        "mounting is wrong: inputs WARN, deg (a permanent heel or trim beyond it too).", 1.0, 90.0)
+
+    @property
+    def gravity_tolerance_rad(self) -> float:
+        return math.radians(self.gravity_tolerance_deg)
 
 
 @dataclass(frozen=True)
@@ -274,7 +300,7 @@ class AdvisoryConfig(Section):
         0.0, 10.0)
 
 
-COMPONENTS = (ShipConfig, EstimationConfig, LimitsConfig, WavesConfig, InputsConfig,
+COMPONENTS = (ShipConfig, ImuConfig, EstimationConfig, LimitsConfig, WavesConfig, InputsConfig,
               ResonanceConfig, OnsetConfig, AdvisoryConfig)
 SPECS: dict[str, ParamSpec] = {name: spec for component in COMPONENTS for name, spec in component.specs().items()}
 # Params-file sections that belong to the ROS node (roll_monitor.ros.node_config), not to the engine.
@@ -289,6 +315,7 @@ class EngineConfig:
     """Every component's config: what RollMonitor runs with."""
 
     ship: ShipConfig = ShipConfig()
+    imu: ImuConfig = ImuConfig()
     estimation: EstimationConfig = EstimationConfig()
     limits: LimitsConfig = LimitsConfig()
     waves: WavesConfig = WavesConfig()

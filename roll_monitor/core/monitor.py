@@ -25,6 +25,7 @@ from roll_monitor.core.estimation.attitude import (NORMALISED, REJECTED, GyroRol
                                                    quaternion_to_rpy, quaternions_to_rpy)
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.decay import DecayResult
+from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
 from roll_monitor.core.estimation.pitch import PitchEncounter
 from roll_monitor.core.estimation.stability import RollingCoefficient
@@ -63,6 +64,7 @@ class RollMonitor:
         self._t0_reference = None  # first measured T0: the baseline for gm_loss
         self._calibrated_from = None  # (T0, σT0) that C was calibrated from
         self._advice_cache: tuple | None = None  # (advisory.State, Advice): the grid runs on a change only
+        self._mounting, self._gravity = Mounting(), None  # the IMU's mounting and its check (_apply_config)
         c = self.config = EngineConfig.from_flat(self.parameters)
         self._period = NaturalPeriodEstimator(c.estimation)
         self._encounter_source = EncounterSource(self._inputs, self._pitch_te, c.waves, c.inputs)
@@ -93,6 +95,11 @@ class RollMonitor:
         self._coupling.configure(c.onset)
         self._advisory_settings = advisory.Settings(c.advisory, c.resonance, c.ship)
         self._advice_cache = None
+        mounting = mounting_from_deg(c.imu.mount_roll_deg, c.imu.mount_pitch_deg, c.imu.mount_yaw_deg)
+        check = (c.imu.gravity_check_s, c.imu.gravity_tolerance_rad)
+        if self._gravity is None or mounting != self._mounting or check != (self._gravity.duration_s,
+                                                                             self._gravity.tolerance_rad):
+            self._mounting, self._gravity = mounting, GravityCheck(*check)  # a new mounting is checked afresh
 
     @property
     def health(self) -> InputHealth:
@@ -107,7 +114,55 @@ class RollMonitor:
         self._gyro_filter.reset()
 
     def add_imu(self, t_s, orientation_xyzw=None, angular_velocity=None, linear_acceleration=None) -> bool:
-        """One sensor_msgs/Imu sample; orientation None = use gyro + gravity. False if rejected."""
+        """One sensor_msgs/Imu sample in the IMU's frame (imu.mount_* turn it into the body frame);
+        orientation None = use gyro + gravity. False if rejected."""
+        mounting = self._mounting
+        if not mounting.aligned:
+            if orientation_xyzw is not None and len(orientation_xyzw) == 4:
+                orientation_xyzw = self._to_body(mounting.orientation_to_body, orientation_xyzw)
+            angular_velocity = self._to_body(mounting.vectors_to_body, angular_velocity)
+            linear_acceleration = self._to_body(mounting.vectors_to_body, linear_acceleration)
+        accepted = self._add_imu_body(t_s, orientation_xyzw, angular_velocity, linear_acceleration)
+        if accepted and not self._gravity.done and linear_acceleration is not None:
+            self._check_gravity(t_s, linear_acceleration)
+        return accepted
+
+    @staticmethod
+    def _to_body(rotate, values):
+        """`values` (a vector or quaternion) through `rotate`; what is not numbers stays as it came
+        (and is rejected and counted as such)."""
+        if values is None or len(values) not in (3, 4):
+            return values
+        try:
+            return tuple(rotate(np.asarray(values, dtype=float)).tolist())
+        except (TypeError, ValueError):
+            return values
+
+    def _check_gravity(self, t_s, linear_acceleration) -> None:
+        """Feed the start-up gravity check; once it concludes, latch mounting_check (WARN: the mean
+        specific force is further than imu.gravity_tolerance_deg from the body's up axis)."""
+        try:
+            concluded = self._gravity.add(t_s, linear_acceleration)
+        except (TypeError, ValueError):  # not numbers: the sample was rejected anyway
+            return
+        if not concluded or self._gravity.misalignment_rad is None:
+            return
+        angle_deg = math.degrees(self._gravity.misalignment_rad)
+        imu = self.config.imu
+        mounting = (f"imu.mount_roll_deg {imu.mount_roll_deg:g}, imu.mount_pitch_deg {imu.mount_pitch_deg:g}, "
+                    f"imu.mount_yaw_deg {imu.mount_yaw_deg:g}")
+        if self._gravity.disagrees:
+            level, message = WARN, (f"IMU mounting disagrees with gravity: mean specific force {angle_deg:.0f} deg "
+                                    f"from the body's up axis ({mounting}; tolerance "
+                                    f"{imu.gravity_tolerance_deg:g} deg): roll and pitch are not the ship's. "
+                                    "Set imu.mount_* (REP-103) or check the IMU reports +g up at rest (REP-145)")
+        else:
+            level, message = OK, f"IMU mounting agrees with gravity within {angle_deg:.1f} deg ({mounting})"
+        self._latch(t_s, checks.Check(AlertKind.MOUNTING_CHECK, level, message,
+                                      {"gravity_misalignment_deg": round(angle_deg, 3)}))
+
+    def _add_imu_body(self, t_s, orientation_xyzw=None, angular_velocity=None, linear_acceleration=None) -> bool:
+        """`add_imu` in the body frame."""
         gate = self._inputs
         if orientation_xyzw is not None:
             status, rpy = quaternion_to_rpy(*orientation_xyzw)
@@ -136,23 +191,28 @@ class RollMonitor:
         sample takes the same path as `add_imu`; a False in has_angular_velocity or
         has_linear_acceleration is add_imu's None. Returns the number accepted."""
         t_s = np.asarray(t_s, float)
-        q = np.asarray(orientation_xyzw, float)
+        q = self._mounting.orientation_to_body(np.asarray(orientation_xyzw, float))
         has = np.asarray(has_orientation, bool)
         with np.errstate(all="ignore"):
             rpy, status = quaternions_to_rpy(q)
         clean = has & (status == 0) & np.isfinite(t_s) & np.all(np.isfinite(rpy), axis=1)
         accepted = 0
-        gyro, accel = np.asarray(angular_velocity, float), np.asarray(linear_acceleration, float)
+        gyro = self._mounting.vectors_to_body(np.asarray(angular_velocity, float))
+        accel = self._mounting.vectors_to_body(np.asarray(linear_acceleration, float))
+        gravity = self._gravity
         for i, (t, ok, angles) in enumerate(zip(t_s.tolist(), clean.tolist(), rpy.tolist())):
+            given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
             if ok and self._inputs.takes_fast(t):
-                accepted += self._add(t, *angles)
+                took = self._add(t, *angles)
             elif not has[i]:
                 given_gyro = has_angular_velocity is None or has_angular_velocity[i]
-                given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
-                accepted += self.add_imu(t, None, tuple(gyro[i]) if given_gyro else None,
-                                         tuple(accel[i]) if given_accel else None)
+                took = self._add_imu_body(t, None, tuple(gyro[i]) if given_gyro else None,
+                                          tuple(accel[i]) if given_accel else None)
             else:  # anything doubtful takes the per-sample path, which counts and reports it
-                accepted += self.add_imu(t, tuple(q[i].tolist()))
+                took = self._add_imu_body(t, tuple(q[i].tolist()))
+            accepted += took
+            if took and given_accel and not gravity.done:
+                self._check_gravity(t, accel[i])
         return accepted
 
     def add_attitude(self, t_s, roll_rad, pitch_rad, yaw_rad) -> bool:

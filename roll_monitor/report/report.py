@@ -27,7 +27,8 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from roll_monitor.core.alerts import AlertKind  # noqa: E402
-from roll_monitor.core.config import ResonanceConfig  # noqa: E402
+from roll_monitor.core.config import ImuConfig, ResonanceConfig  # noqa: E402
+from roll_monitor.core.estimation.mounting import Mounting, mounting_from_deg  # noqa: E402
 from roll_monitor.core.estimation.attitude import gravity_roll_pitch, quaternion_to_rpy, quaternions_to_rpy  # noqa: E402
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN  # noqa: E402
 
@@ -97,17 +98,19 @@ class Recorder:
                 self.damping_points = engine.damping_points()
 
 
-def roll_trace(imu: dict) -> np.ndarray:
-    """Roll (rad) of each IMU row of `bag.read_imu_arrays`: from the quaternion where there is one
-    (the engine's ZYX convention), else from gravity, φ = atan2(f_y, f_z); NaN for rejected rows."""
-    angles, status = quaternions_to_rpy(imu["orientation"])
+def roll_trace(imu: dict, mounting: Mounting = Mounting()) -> np.ndarray:
+    """Roll (rad) of each IMU row of `bag.read_imu_arrays`, in the body frame (`mounting`, as the
+    engine applies imu.mount_*): from the quaternion where there is one (the engine's ZYX
+    convention), else from gravity, φ = atan2(f_y, f_z); NaN for rejected rows."""
+    orientation = mounting.orientation_to_body(imu["orientation"])
+    angles, status = quaternions_to_rpy(orientation)
     roll = angles[:, 0].copy()
     for i in np.flatnonzero(status != 0):  # non-unit or bad quaternions: the engine's own checks
-        _, rpy = quaternion_to_rpy(*imu["orientation"][i])
+        _, rpy = quaternion_to_rpy(*orientation[i])
         roll[i] = rpy[0] if rpy is not None else math.nan
     no_q = ~imu["has_orientation"]
     if no_q.any():
-        acc = imu["linear_acceleration"][no_q]
+        acc = mounting.vectors_to_body(imu["linear_acceleration"][no_q])
         roll[no_q] = [gravity_roll_pitch(*a)[0] for a in acc]
     return roll
 
@@ -175,6 +178,11 @@ def _relative(relative_std: float | None) -> str:
     return "" if relative_std is None else f" ± {100 * relative_std:.1f} %"
 
 
+def _mounting(parameters: dict) -> Mounting:
+    imu = ImuConfig.from_flat(parameters)
+    return mounting_from_deg(imu.mount_roll_deg, imu.mount_pitch_deg, imu.mount_yaw_deg)
+
+
 def gm_basis_label(basis: str | None, reference_gm_m: float | None, reference_period_s: float | None) -> str:
     """What the GM is: measured (from T0 and C), or the calibrated reference carried forward."""
     if basis == "calibrated_reference":
@@ -202,7 +210,7 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
     return ReportData(
         headline=headline(name, result),
         roll_t_s=imu["t_s"] - start,
-        roll_deg=np.degrees(roll_trace(imu)),
+        roll_deg=np.degrees(roll_trace(imu, _mounting(parameters))),
         crossing_t_s=times - start,
         crossing_deg=np.degrees([crossings[t] for t in times]),
         extreme_t_s=np.array([hc.t_extreme for hc in cycles]) - start,

@@ -83,3 +83,45 @@ def gravity_misalignment_rad(mean_specific_force_body: np.ndarray) -> float | No
     if not math.isfinite(norm) or norm < 1.0:
         return None
     return math.acos(max(-1.0, min(1.0, f[2] / norm)))
+
+
+class GravityCheck:
+    """The start-up check of the mounting: the mean specific force (body frame) over the first
+    `duration_s` of accelerometer data, then `gravity_misalignment_rad` of it, once.
+
+    `add` takes one sample or many (t (n,), f (n, 3)); samples that are not finite are left out.
+    """
+
+    def __init__(self, duration_s: float, tolerance_rad: float):
+        self.duration_s, self.tolerance_rad = duration_s, tolerance_rad
+        self.done = False
+        self.misalignment_rad: float | None = None
+        self._start: float | None = None
+        self._sum = np.zeros(3)
+        self._count = 0
+
+    def add(self, t_s, specific_force) -> bool:
+        """Feed samples; True when this call concluded the check (a sample beyond the window)."""
+        if self.done:
+            return False
+        t = np.atleast_1d(np.asarray(t_s, dtype=float))
+        f = np.atleast_2d(np.asarray(specific_force, dtype=float))
+        finite = np.isfinite(t) & np.all(np.isfinite(f), axis=1)
+        if not finite.any():
+            return False
+        t, f = t[finite], f[finite]
+        if self._start is None:
+            self._start = float(t[0])
+        end = self._start + self.duration_s
+        inside = (t >= self._start) & (t <= end)
+        self._sum += f[inside].sum(axis=0)
+        self._count += int(inside.sum())
+        if not (t > end).any():
+            return False
+        self.done = True
+        self.misalignment_rad = gravity_misalignment_rad(self._sum / self._count) if self._count else None
+        return True
+
+    @property
+    def disagrees(self) -> bool:
+        return self.misalignment_rad is not None and self.misalignment_rad > self.tolerance_rad
