@@ -326,3 +326,33 @@ def apply_notices(part: Part, notices: dict, now_s: float, hold_s: float) -> Non
     for kind, (received_s, alert) in notices.items():
         if now_s - received_s <= hold_s:
             _raise_alert(part, AlertKind(kind), int(alert.level), alert.message)
+
+
+# --- what the node was never given (start-up and after inputs.timeout_s) ---------------------
+NO_PARAMETERS = "no parameters given"
+
+
+def startup_warnings(values: dict, overrides) -> list[str]:
+    """Log lines for a node that runs on silent defaults: no engine parameter given at all (no
+    params file, no -p), and ship.beam_m 0 (no GM possible). `values` are the effective flat
+    parameters, `overrides` the names given to the node."""
+    warnings = []
+    if not any(name.split(".", 1)[0] not in ("node", "topics") and name in values for name in overrides):
+        warnings.append(f"{NO_PARAMETERS} (no --ros-args --params-file FILE): every parameter is its default, "
+                        "the ship's particulars are unknown")
+    if values.get("ship.beam_m", 0.0) <= 0:
+        warnings.append("ship.beam_m is 0 (unknown): no GM possible; set the ship's particulars")
+    return warnings
+
+
+def never_received(inputs: dict, names, now_s: float, started_s: float | None, after_s: float,
+                   topics: dict) -> dict[str, str]:
+    """name -> message for each input in `names` not received once in the `after_s`
+    (inputs.timeout_s) since the node started."""
+    if started_s is None or now_s - started_s <= after_s:
+        return {}
+    consequence = {"speed": "the advisory and Te from the waves need it",
+                   "heading": "the IMU yaw stands in for it (the advisory needs a true heading)"}
+    return {name: f"no {name} received on {topics.get(name, name)} since start ({now_s - started_s:.0f} s): "
+                  f"{consequence.get(name, 'not used')}"
+            for name in names if inputs[name].count == 0}

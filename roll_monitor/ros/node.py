@@ -123,6 +123,11 @@ class RollMonitorNode(Node):
         ship = ", ".join(f"{n.split('.')[1]} {values[n]:g}" for n in
                          ("ship.beam_m", "ship.length_m", "ship.draught_m", "ship.rolling_coefficient"))
         self.get_logger().info(f"inputs: {', '.join(self.resolve_topic_name(t) for t in topic.values())}; {ship}")
+        self._topics = {name: self.resolve_topic_name(t) for name, t in topic.items()}
+        self._never_received_logged: set[str] = set()
+        self._startup_warnings = ros_convert.startup_warnings(values, getattr(self, "_parameter_overrides", {}))
+        for line in self._startup_warnings:
+            self.get_logger().warn(line)
 
     # rclpy gives every publisher and subscription default QoS-event handlers (a log line on
     # incompatible QoS or type). Each is a waitable that the executor polls on every IMU message,
@@ -258,6 +263,7 @@ class RollMonitorNode(Node):
         self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
         ros_convert.apply_levels(parts, snap.alert_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
+        self._no_silent_defaults(parts, now, settings["inputs.timeout_s"])
         self._log_inputs_change(parts["inputs"])
 
         hardware_id = settings["node.hardware_id"] or self._frame_id or params.NODE_NAME
@@ -271,6 +277,20 @@ class RollMonitorNode(Node):
             value = field(snap)
             if value is not None and math.isfinite(value):
                 self._estimates[name].publish(Float64(data=float(value)))
+
+    def _no_silent_defaults(self, parts, now: float, timeout_s: float) -> None:
+        """The statuses say what the node was never given: parameters (stability: the particulars
+        GM needs), speed or heading within inputs.timeout_s of the start (inputs; each logged once,
+        when first found)."""
+        for line in self._startup_warnings:
+            if line.startswith(ros_convert.NO_PARAMETERS):
+                parts["stability"].raise_to(WARN, line)
+        for name, line in ros_convert.never_received(self.inputs, ("speed", "heading"), now, self._started_s,
+                                                     timeout_s, self._topics).items():
+            parts["inputs"].raise_to(WARN, line)
+            if name not in self._never_received_logged:
+                self._never_received_logged.add(name)
+                self.get_logger().warn(f"inputs: {line}")
 
     def _log_events(self, events, now: float) -> None:
         for alert in events:
@@ -315,6 +335,24 @@ described by `ros2 param describe /roll_monitor NAME`. Exit codes: 0 stopped, 2 
 parameters or arguments (the log line says which)."""
 
 
+# ROS arguments that rclpy ignores, silently, outside a --ros-args section.
+ROS_ONLY_ARGUMENTS = ("--params-file", "-p", "--param", "-r", "--remap")
+
+
+def outside_ros_args(args: list[str]) -> list[str]:
+    """The ROS-only arguments of `args` (argv without the program) that stand outside every
+    `--ros-args ... [--]` section, where ROS would ignore them."""
+    found, inside = [], False
+    for arg in args:
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--" and inside:
+            inside = False
+        elif not inside and arg.split("=", 1)[0] in ROS_ONLY_ARGUMENTS:
+            found.append(arg)
+    return found
+
+
 def main(argv=None) -> int:
     """Console script `roll_monitor_node`: spin until SIGINT; exit 0, or 2 on bad parameters."""
     args = sys.argv if argv is None else argv
@@ -322,6 +360,11 @@ def main(argv=None) -> int:
     if "-h" in before_ros_args or "--help" in before_ros_args:
         print(USAGE)
         return 0
+    ignored = outside_ros_args(args[1:])
+    if ignored:
+        print(f"roll_monitor_node: {' '.join(ignored)} outside --ros-args would be ignored by ROS (the node "
+              "would run on the defaults); write: roll_monitor_node --ros-args --params-file FILE", file=sys.stderr)
+        return 2
     try:
         rclpy.init(args=args)
     except RCLError as error:  # e.g. a params file that is missing or not YAML
