@@ -24,7 +24,8 @@ def analyze(capsys, *arguments):
     with pytest.raises(SystemExit) as stop:
         main(["analyze", *map(str, arguments), "--quiet"])
     err = capsys.readouterr().err
-    return stop.value.code, [line for line in err.splitlines() if line]
+    # without --params, analyze names the params it uses first (tested in test_gm_uncertainty.py)
+    return stop.value.code, [line for line in err.splitlines() if line and ": no --params" not in line]
 
 
 def analyze_json(capsys, tmp_path, *arguments):

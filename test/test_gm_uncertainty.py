@@ -142,3 +142,28 @@ def test_no_beam_warns_on_the_stability_status():
     part = stability_part(RollMonitor().snapshot())
     assert part.level == 1 and "ship.beam_m is 0" in part.message
     assert part.values["gm_basis"] == "none" and "ship.beam_m" in part.values["no_gm_reason"]
+
+
+def test_analyze_without_params_uses_the_file_beside_the_bag_or_says_gm_needs_the_particulars(tmp_path, capsys):
+    """No --params: <bag>.params.yaml beside the bag is used, and stderr says so; without one,
+    stderr says GM needs the ship's particulars and the JSON says why there is no GM."""
+    bag = tmp_path / "coaster.mcap"
+    bag.write_bytes((BAGS / "harbour_decay.mcap").read_bytes())
+    out = tmp_path / "out.json"
+    for beside in (False, True):
+        if beside:
+            (tmp_path / "coaster.params.yaml").write_text((BAGS / "harbour_decay.params.yaml").read_text())
+        with pytest.raises(SystemExit) as stop:
+            main(["analyze", str(bag), "--json", str(out), "--quiet"])
+        assert stop.value.code == 0
+        err, result = capsys.readouterr().err, json.loads(out.read_text())
+        if beside:
+            assert f"using {tmp_path / 'coaster.params.yaml'} beside the bag" in err, err
+            truth = params.load_yaml(BAGS / "harbour_decay.params.yaml")
+            coefficient = imo_rolling_coefficient(truth["ship.beam_m"], truth["ship.draught_m"], truth["ship.length_m"])
+            assert result["gm_m"] == pytest.approx(gm_from_period(result["natural_period_s"], truth["ship.beam_m"],
+                                                                  coefficient), rel=1e-5)
+        else:
+            assert "GM needs the ship's particulars" in err, err
+            assert result["gm_m"] is None and "ship.beam_m is 0" in result["no_gm_reason"]
+            assert result["natural_period_s"] == pytest.approx(8.0, rel=0.01)  # T0 needs no particulars

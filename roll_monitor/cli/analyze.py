@@ -33,7 +33,8 @@ def add_parser(subparsers):
         epilog="Exit codes: 0 ok, 1 nothing usable was read, 2 bad arguments or parameters.")
     parser.add_argument("bags", nargs="+", metavar="BAG", help="MCAP file(s) or folder(s) of them")
     parser.add_argument("--params", metavar="FILE", help="ROS 2 params YAML (roll_monitor: ros__parameters:) "
-                        "with the ship's particulars; the node's own config/roll_monitor.yaml works")
+                        "with the ship's particulars; the node's own config/roll_monitor.yaml works "
+                        "(default: <bag>.params.yaml beside each bag, when there is one)")
     parser.add_argument("--json", metavar="OUT", help="write the result as JSON (one file; with several bags "
                         "and no --merge, a list)")
     parser.add_argument("--merge", action="store_true", help="treat the bags as one voyage split over files")
@@ -166,6 +167,28 @@ def _unwritable(path: str) -> str | None:
     return None
 
 
+def _topics(node_settings: dict, args) -> dict:
+    """Input topics: the params file's topics.*, then the --*-topic options."""
+    topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
+    topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
+    return topics
+
+
+def _params_beside_the_bag(bag: Path, args):
+    """Without --params: (parameters, topics) from <bag>.params.yaml beside the bag, when there is one
+    (as `demo` does), else the defaults; says which on stderr. Raises ParameterError for a bad file."""
+    beside = bag.with_name(bag.stem + ".params.yaml")
+    if beside.is_file():
+        print(f"roll-monitor analyze: {bag.name}: no --params: using {beside} beside the bag", file=sys.stderr)
+        parameters, node_settings = params.load_file(beside, NODE_SPECS)
+    else:
+        print(f"roll-monitor analyze: {bag.name}: no --params and no {beside.name} beside the bag: GM needs the "
+              "ship's particulars (ship.beam_m, and ship.rolling_coefficient or B, d, L); running on the defaults",
+              file=sys.stderr)
+        parameters, node_settings = params.defaults(), params.validate({}, specs=NODE_SPECS)
+    return parameters, _topics(node_settings, args)
+
+
 def run(args) -> int:
     try:
         parameters, node_settings = (params.load_file(args.params, NODE_SPECS) if args.params
@@ -179,12 +202,17 @@ def run(args) -> int:
         if problem:
             print(f"roll-monitor analyze: {what} not written: {path}: {problem}", file=sys.stderr)
             return EXIT_BAD_ARGUMENTS
-    topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
-    topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
+    topics = _topics(node_settings, args)
     voyages = [files] if args.merge else [[f] for f in files]
     results, usable, report_failed = [], False, False
     for voyage in voyages:
         name = " + ".join(p.name for p in voyage)
+        if not args.params:
+            try:
+                parameters, topics = _params_beside_the_bag(voyage[0], args)
+            except params.ParameterError as error:
+                print(f"roll-monitor analyze: {error}", file=sys.stderr)
+                return EXIT_BAD_ARGUMENTS
         progress = _Progress(name, args.quiet)
         try:
             outcome, engine, recorder = _replay(voyage, parameters, topics, progress, bool(args.report))
