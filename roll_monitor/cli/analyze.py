@@ -82,7 +82,9 @@ def summary(name: str, result: dict) -> str:
         ("  GM                      n/a  (T0 is the prior from ship.gm_reference_m: no measured GM)"
          if result["gm_m"] is None and result["period_source"] == "prior" else
          f"  GM                      {_fmt(result['gm_m'], 'm')} ± {_fmt(result['gm_std_m'], 'm')}"
-         f"  (C = {_fmt(result['rolling_coefficient'], '', 3).strip()}, {result['rolling_coefficient_source']})"),
+         f"  (C = {_fmt(result['rolling_coefficient'], '', 3).strip()}, {result['rolling_coefficient_source']}"
+         + ("; a calibrated reference, not a measurement)" if result.get("gm_basis") == "calibrated_reference"
+            else ")")),
         f"  encounter period Te     {_fmt(result['encounter_period_s'], 's')}  ({result['encounter_source']})",
     ]
     warnings = [e for e in result["events"] if e["level"] != "OK"]

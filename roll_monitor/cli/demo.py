@@ -80,7 +80,11 @@ def key_numbers(latest: dict[str, Status]) -> str:
     t0, te = value("stability", "natural_period_s"), value("resonance", "encounter_period_s")
     source = latest["stability"].values.get("period_source") if "stability" in latest else None
     ratio = te / t0 if te is not None and t0 else None
-    fields = [shown("T0", t0, " s") + (f" ({source})" if source else ""), shown("GM", value("stability", "gm_m"), " m"),
+    gm, gm_std = value("stability", "gm_m"), value("stability", "gm_std_m")
+    gm_field = shown("GM", gm, " m") if gm is None or gm_std is None else f"GM {gm:.2f} ± {gm_std:.2f} m"
+    if gm is not None and latest["stability"].values.get("gm_basis") == "calibrated_reference":
+        gm_field += " (calibrated reference)"
+    fields = [shown("T0", t0, " s") + (f" ({source})" if source else ""), gm_field,
               shown("Te", te, " s"), shown("Te/T0", ratio), shown("roll", value("roll", "roll_amplitude_deg"), " deg", 1)]
     return "  ".join(fields) + "  advice: " + advice(latest.get("advisory"))
 
