@@ -149,3 +149,14 @@ def test_the_gravity_check_averages_only_its_window_and_skips_bad_samples():
     assert check.add([1.0, 2.0], [[0.0, G, 0.0], [0.0, G, 0.0]])  # the 2.0 s sample closes it, outside
     assert check.misalignment_rad == pytest.approx(math.acos(1 / math.sqrt(2)))  # mean of (0,0,g), (0,g,0): 45 deg
     assert not check.add([3.0], [[0.0, 0.0, G]])  # once only
+
+
+def test_an_accelerometer_that_reads_no_gravity_is_said_not_to_check_the_mounting():
+    """Zeros in linear_acceleration (not marked absent, REP-145): the check cannot tell; a one-off
+    input notice says the mounting was not checked, and mounting_check stays OK."""
+    monitor = engine()
+    for ti in np.arange(0.0, 11.0, 1.0 / RATE_HZ):
+        monitor.add_imu(float(ti), (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    notices = [e for e in monitor.pop_events() if e.kind is AlertKind.INPUT]
+    assert len(notices) == 1 and "IMU mounting not checked" in notices[0].message and notices[0].level == WARN
+    assert monitor.snapshot().alert_levels[AlertKind.MOUNTING_CHECK] == OK

@@ -145,7 +145,12 @@ class RollMonitor:
             concluded = self._gravity.add(t_s, linear_acceleration)
         except (TypeError, ValueError):  # not numbers: the sample was rejected anyway
             return
-        if not concluded or self._gravity.misalignment_rad is None:
+        if not concluded:
+            return
+        if self._gravity.misalignment_rad is None:
+            self._notice(t_s, f"IMU mounting not checked: the mean accelerometer reading over the first "
+                         f"{self.config.imu.gravity_check_s:g} s shows no gravity (below 1 m/s²; REP-145 marks an "
+                         "absent linear_acceleration with covariance -1)")
             return
         angle_deg = math.degrees(self._gravity.misalignment_rad)
         imu = self.config.imu
