@@ -16,8 +16,17 @@
       draught_m: 0.0
       # IMO rolling coefficient C in T0 = 2 C B / sqrt(GM). Best from the ship's own rolling test or
       # stability booklet. 0 = estimate it with the A.749 formula C = 0.373 + 0.023 B/d - 0.043
-      # L/100 (rough: can be 30 % off).
+      # L/100 (rough: -31 % on the KVLCC2 tanker; see formula_coefficient_relative_std).
       rolling_coefficient: 0.0
+      # 1-sigma uncertainty of a GIVEN rolling_coefficient, as a fraction of C; it goes into the ± of
+      # GM (sigma_GM/GM = sqrt((2 sigma_T0/T0)^2 + (2 sigma_C/C)^2)). 0.09: C changes with the
+      # loading; IMO A.749(18) observes f = 2C of 0.88 (ballast) to 0.73 (loaded) on the same
+      # coasters. Lower it only for a C measured on this ship in this loading condition.
+      rolling_coefficient_relative_std: 0.09
+      # 1-sigma uncertainty of the A.749 FORMULA's C (used when rolling_coefficient is 0), as a
+      # fraction of C: no scatter is published with the formula; -31 % on KVLCC2, -8.5 % on a
+      # cruise ship. GM from the formula is then only good to about ±50 %: give C or gm_reference_m.
+      formula_coefficient_relative_std: 0.25
       # GM from the loading computer for this condition, m (free-surface corrected). Calibrates C
       # once from the measured roll period and gives a first T0 before any is measured; 0 = none.
       gm_reference_m: 0.0
@@ -25,6 +34,20 @@
       gm_minimum_m: 0.15
       # Service speed, kn: the advisory never proposes more than this.
       max_speed_kn: 20.0
+    imu:
+      # How the IMU is mounted: the IMU frame's roll, pitch and yaw in the ship's body frame
+      # (REP-103: x forward, y port, z up), deg, intrinsic Z-Y-X (restart). 0, 0, 0 = aligned.
+      # An IMU turned 90 deg about its vertical (its x axis to port): mount_yaw_deg 90; upside
+      # down: mount_roll_deg 180. Applied to orientation, rates and accelerations.
+      mount_roll_deg: 0.0
+      mount_pitch_deg: 0.0
+      mount_yaw_deg: 0.0
+      # At start-up the mean accelerometer reading over this many seconds is checked against the
+      # mounting: gravity must point along the ship's up axis, s.
+      gravity_check_s: 60.0
+      # Gravity further than this from the up axis (after the mounting): the inputs status warns
+      # that the mounting disagrees, deg.
+      gravity_tolerance_deg: 15.0
     estimation:
       # Full roll cycles needed before the natural period T0 is reported (IMO: at least 5).
       min_cycles: 5

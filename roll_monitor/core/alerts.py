@@ -29,6 +29,7 @@ class AlertKind(str, Enum):
     GM_CHANGE = "gm_change"  # a change of T0 between seaway windows (a sequential test on their σ)
     ROLL_LIMIT = "roll_limit"
     ENCOUNTER_CHECK = "encounter_check"  # Te from the wave input against Te from pitch
+    MOUNTING_CHECK = "mounting_check"  # gravity in the body frame against imu.mount_*
     INPUT = "input"  # one-off notices: rejected samples, gaps, clock resets, C calibrated
 
     @property

@@ -98,8 +98,18 @@ def deg(rad):
     return None if rad is None else math.degrees(rad)
 
 
+def gm_text(s) -> str:
+    """'GM 1.27 ± 0.32 m' and, for a calibrated C, what it is: the reference carried forward."""
+    shown = f"GM {s.gm_m:.2f}" + (f" ± {s.gm_std_m:.2f} m" if s.gm_std_m is not None else " m (± n/a)")
+    if s.gm_basis == "calibrated_reference":
+        shown += (f" (calibrated reference, not a measurement: GM_ref {s.reference_gm_m:.2f} m "
+                  f"at T0 {s.reference_period_s:.2f} s)")
+    return shown
+
+
 def stability_part(snap) -> Part:
-    """T0, D, GM and their uncertainties (GM = (2CB/T0)^2, IMO A.749(18))."""
+    """T0, D, GM and their uncertainties (GM = (2CB/T0)^2, IMO A.749(18); σGM from σT0 and σC).
+    WARN when the ship's particulars allow no GM at all (ship.beam_m 0, no C)."""
     d, s = snap.damping, snap.stability
     values = {
         "natural_period_s": snap.natural_period_s,
@@ -114,13 +124,18 @@ def stability_part(snap) -> Part:
         "damping_at_amplitude_deg": deg(d.at_amplitude_rad) if d else None,
         "gm_m": s.gm_m,
         "gm_std_m": s.gm_std_m,
+        "gm_basis": s.gm_basis,
+        "gm_reference_m": s.reference_gm_m,
+        "gm_reference_period_s": s.reference_period_s,
         "rolling_coefficient": s.rolling_coefficient,
+        "rolling_coefficient_relative_std": s.rolling_coefficient_relative_std,
         "rolling_coefficient_source": s.rolling_coefficient_source,
         "no_estimate_reason": snap.no_estimate_reason,
         "seaway_natural_period_s": snap.seaway.natural_period_s if snap.seaway else None,
         "seaway_natural_period_std_s": snap.seaway.natural_period_std_s if snap.seaway else None,
         "seaway_method": snap.seaway.method if snap.seaway else None,
         "seaway_no_estimate_reason": snap.seaway.no_estimate_reason if snap.seaway else None,
+        "no_gm_reason": s.no_gm_reason,
     }
     if snap.natural_period_s is None:
         message = f"no T0: {snap.no_estimate_reason}" if snap.no_estimate_reason else \
@@ -132,11 +147,14 @@ def stability_part(snap) -> Part:
         if d:
             message += f", D {d.D:.3f} at {math.degrees(d.at_amplitude_rad):.1f} deg"
         if s.gm_m is not None:
-            message += f", GM {s.gm_m:.2f} m"
+            message += ", " + gm_text(s)
         elif snap.period_source == "prior":
             message += " (prior from ship.gm_reference_m), GM n/a until T0 is measured"
         else:
-            message += ", GM n/a (needs ship.beam_m, and C or B, d, L)"
+            message += f", GM n/a ({s.no_gm_reason})"
+    if s.particulars_missing:
+        return Part("stability", WARN, f"{message}; {s.no_gm_reason}" if snap.natural_period_s is None
+                    else message, values)
     return Part("stability", OK, message, values)
 
 
@@ -317,3 +335,33 @@ def apply_notices(part: Part, notices: dict, now_s: float, hold_s: float) -> Non
     for kind, (received_s, alert) in notices.items():
         if now_s - received_s <= hold_s:
             _raise_alert(part, AlertKind(kind), int(alert.level), alert.message)
+
+
+# --- what the node was never given (start-up and after inputs.timeout_s) ---------------------
+NO_PARAMETERS = "no parameters given"
+
+
+def startup_warnings(values: dict, overrides) -> list[str]:
+    """Log lines for a node that runs on silent defaults: no engine parameter given at all (no
+    params file, no -p), and ship.beam_m 0 (no GM possible). `values` are the effective flat
+    parameters, `overrides` the names given to the node."""
+    warnings = []
+    if not any(name.split(".", 1)[0] not in ("node", "topics") and name in values for name in overrides):
+        warnings.append(f"{NO_PARAMETERS} (no --ros-args --params-file FILE): every parameter is its default, "
+                        "the ship's particulars are unknown")
+    if values.get("ship.beam_m", 0.0) <= 0:
+        warnings.append("ship.beam_m is 0 (unknown): no GM possible; set the ship's particulars")
+    return warnings
+
+
+def never_received(inputs: dict, names, now_s: float, started_s: float | None, after_s: float,
+                   topics: dict) -> dict[str, str]:
+    """name -> message for each input in `names` not received once in the `after_s`
+    (inputs.timeout_s) since the node started."""
+    if started_s is None or now_s - started_s <= after_s:
+        return {}
+    consequence = {"speed": "the advisory and Te from the waves need it",
+                   "heading": "the IMU yaw stands in for it (the advisory needs a true heading)"}
+    return {name: f"no {name} received on {topics.get(name, name)} since start ({now_s - started_s:.0f} s): "
+                  f"{consequence.get(name, 'not used')}"
+            for name in names if inputs[name].count == 0}
