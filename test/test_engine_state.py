@@ -15,7 +15,7 @@ from rollsim import linear_decay
 from roll_monitor.core.alerts import AlertKind
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
-from roll_monitor.core.inputs import REANCHOR_AFTER
+from roll_monitor.core.timebase import TimeBaseConfig
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.results import ERROR, OK
 
@@ -42,7 +42,8 @@ def test_a_clock_reset_neither_freezes_the_risk_level_nor_makes_new_inputs_stale
     waves(engine, 1005.0, 12.8)  # Te = T0/2: principal parametric zone
     engine.advance()  # the input change is checked (snapshot itself changes nothing)
     assert engine.snapshot().alert_levels[AlertKind.PARAMETRIC_RISK] == ERROR
-    calm_roll(engine, 10.0, (REANCHOR_AFTER + 5) / 10.0)  # the clock restarts at 10 s
+    confirm = TimeBaseConfig()  # the time base follows the restart after confirm_samples spanning confirm_s
+    calm_roll(engine, 10.0, max(confirm.confirm_samples / 10.0, confirm.confirm_s) + 0.5)  # the clock restarts at 10 s
     for t in np.arange(20.0, 400.0, 1.0):  # 6 s waves: Te/T0 = 0.23, no risk; hold 3 T0 = 77 s
         calm_roll(engine, float(t), 1.0)
         waves(engine, float(t) + 0.95, 6.0)

@@ -31,6 +31,7 @@ from roll_monitor.io import bag
 from roll_monitor.core import config as params
 from roll_monitor.io import replay
 from roll_monitor.core.monitor import RollMonitor  # registers the risk/onset/advisory parameters
+from roll_monitor.core.timebase import TimeBaseConfig
 
 SCALE = float(os.environ.get("ROLL_MONITOR_FUZZ_SCALE", "1"))
 
@@ -196,8 +197,11 @@ def test_clock_reset_counts_each_sample_once():
     engine.add_attitude(100.0, 0.0, 0.0, 0.0)
     accepted = sum(engine.add_attitude(50.0 + i, 0.0, 0.0, 0.0) for i in range(50))
     health = engine.health
-    assert (accepted, health.samples) == (1, 2)
-    assert health.rejected_time_backwards == 49  # 50 calls: 49 rejected, the 50th re-anchors and is kept
+    # 50 calls 1 s apart: the first confirm_samples - 1 are rejected, the next (spanning more
+    # than confirm_s) re-anchors and is kept, and the rest follow the new timeline.
+    confirm = TimeBaseConfig().confirm_samples
+    assert (accepted, health.samples) == (50 - (confirm - 1), 51 - (confirm - 1))
+    assert health.rejected_time_backwards == confirm - 1 and health.reanchors == 1
 
 
 @examples(30)

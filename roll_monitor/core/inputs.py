@@ -10,11 +10,13 @@ V = sqrt(vx^2 + vy^2), m/s (REP-103 body frame: x forward, y to port).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import asdict
 
 import numpy as np
 
 from roll_monitor.core.results import InputHealth
+from roll_monitor.core.timebase import Stamp, TimeBase, TimeBaseConfig
 
 # The engine's inputs and the ROS topic each comes on by default (relative: in the node's
 # namespace), shared by the node's topics.* parameters and the bag reader.
@@ -61,43 +63,59 @@ def feed_input(engine, name: str, t_s: float, value: float) -> None:
         raise ValueError(f"{name}: not a slow input ({', '.join(k for k in TOPIC_DEFAULTS if k != 'imu')})")
 
 
-MAX_FORWARD_JUMP_S = 86400.0  # a stamp a day ahead of the last is corrupt, not a gap
-REANCHOR_AFTER = 50  # consecutive backward stamps that mean the clock itself was reset
+RATE_WINDOW_S = 1.0  # imu_rate_hz: the accepted stamps of the last second ...
+RATE_WINDOW_SAMPLES = 4096  # ... at most this many (a flood cannot grow the window)
+OFF_TIMELINE_NOTICE_S = 10.0  # a run of stamps off the timeline is noticed at most this often (timeline time)
+IMU_REJECTIONS = ("rejected_nonfinite", "rejected_bad_quaternion", "rejected_time_backwards",
+                  "rejected_duplicate", "rejected_time_jump", "rejected_no_attitude")
 
 
 class InputGate:
     """The engine's time base, input validation and freshness.
 
     Time comes only from the samples' stamps: `last_t` is the latest accepted IMU stamp, `now`
-    the latest stamp on any input (or the node's clock, `advance`). A stamp that is not finite,
-    a day ahead, a duplicate or behind the last is rejected and counted; REANCHOR_AFTER backward
-    stamps in a row are a clock reset, and the gate follows the new time line (`on_reanchor`
-    lets the engine drop what it stamped on the old one). Rejections are reported through
-    `notice` at the 1st, 10th, 100th, ... so a storm of bad samples cannot flood the log.
+    the latest stamp on any input (or the node's clock, `advance`). Which stamps are on the
+    voyage's timeline is `timebase.TimeBase`'s vote: a stamp that is not finite, a duplicate,
+    behind the timeline or too far ahead of it is rejected and counted (with its offset from
+    the timeline, `time_offset_s`); a run of stamps that forms a timeline of its own for
+    `confirm_s` is a clock step, and the gate follows it (`on_reanchor` lets the engine drop
+    what it stamped on the old one; the notice carries the step in its inputs). The voyage's
+    accepted timeline is the stamps with the steps taken out: `stamp - timeline_shift_s`
+    (the first timeline's scale; each new one continues the old one a sample interval later).
+    Rejections are reported through `notice` at the 1st, 10th, 100th, ... of each kind, and
+    at the start of a run of stamps off the timeline, so a storm of bad samples cannot flood
+    the log. `rejected_run` counts the IMU samples rejected since the last one used, by cause.
     Speed, heading and wave values are kept with their stamp and are used only while younger
     than `timeout_s`.
     """
 
-    def __init__(self, notice, on_reanchor):
+    def __init__(self, notice, on_reanchor, timebase: TimeBaseConfig = TimeBaseConfig()):
         self.health = asdict(InputHealth())  # mutable counters; snapshots get a frozen copy
         self.last_t: float | None = None
         self.now: float | None = None
-        self.backwards = 0  # consecutive samples stamped before the last one
         self.values: dict[str, tuple[float, float]] = {}  # name -> (stamp, value), SI
         self.changed = False  # a speed/heading/wave change not yet evaluated
-        self._notice = notice  # (time, message) -> None
+        self._notice = notice  # (time, message, inputs=None) -> None
         self._on_reanchor = on_reanchor
+        self._base = TimeBase(timebase)
+        self._run: dict[str, int] = {}  # rejected_* counter -> IMU samples rejected since the last used one
+        self._off_noticed_at: float | None = None  # timeline time of the last off-timeline run notice
+        self._window: deque[float] = deque(maxlen=RATE_WINDOW_SAMPLES)
 
     def frozen_health(self) -> InputHealth:
-        return InputHealth(**self.health)
+        run = self._run
+        cause = max(run, key=run.get) if run else None
+        return InputHealth(**{**self.health, "rejected_run": sum(run.values()), "rejected_run_cause": cause})
 
     def count(self, **increments) -> None:
         for key, value in increments.items():
             self.health[key] += value
+            if key in IMU_REJECTIONS:
+                self._run[key] = self._run.get(key, 0) + value
 
     def reject(self, counter: str, message: str) -> None:
         """Count a rejected input; report it at the 1st, 10th, 100th, ... time."""
-        self.health[counter] += 1
+        self.count(**{counter: 1})
         count = self.health[counter]
         if math.log10(count).is_integer():
             self._notice(self.last_t, f"{count} {message}")
@@ -107,51 +125,67 @@ class InputGate:
 
     def accept_time(self, t_s) -> bool:
         """True for an IMU stamp the engine takes (see the class docstring for the rest)."""
-        if not isinstance(t_s, (int, float)) or not math.isfinite(t_s):
+        verdict = self._base.accept(t_s)
+        if verdict is Stamp.ACCEPTED:
+            return True
+        if verdict is Stamp.NONFINITE:
             self.reject_nonfinite()
-            return False
-        last = self.last_t
-        if last is not None and t_s - last > MAX_FORWARD_JUMP_S:
-            self.reject("rejected_time_jump", f"sample(s) stamped more than {MAX_FORWARD_JUMP_S:.0f} s ahead rejected")
-            return False
-        if last is not None and t_s <= last:
-            if t_s == last:
-                self.count(rejected_duplicate=1)
-                return False
-            self.backwards += 1
-            if self.backwards < REANCHOR_AFTER:
-                self.count(rejected_time_backwards=1)
-                if self.backwards == 1:
-                    self._notice(last, f"time went backwards by {last - t_s:.3g} s; sample rejected")
-                return False
-            # a clock reset (or one absurd stamp before): follow the new time line from this sample
-            self._notice(t_s, f"{REANCHOR_AFTER} samples in a row behind the last stamp: clock re-anchored")
-            self.last_t = self.now = None
-            self.values.clear()
-            self._on_reanchor()
-        self.backwards = 0
-        return True
+        elif verdict is Stamp.DUPLICATE:
+            self.count(rejected_duplicate=1)
+        elif verdict is Stamp.REANCHORED:
+            self._reanchor(t_s)
+            return True
+        else:
+            offset = self._base.offset_s
+            self.health["time_offset_s"] = offset
+            where = "behind" if verdict is Stamp.BEHIND else "ahead of"
+            if not self._run.get("rejected_time_backwards") and not self._run.get("rejected_time_jump") and (
+                    self._off_noticed_at is None or abs(self.last_t - self._off_noticed_at) >= OFF_TIMELINE_NOTICE_S):
+                self._off_noticed_at = self.last_t
+                self._notice(self.last_t, f"IMU stamp {abs(offset):.3g} s {where} the timeline: rejected "
+                             f"(followed only if such stamps go on for {self._base.config.confirm_s:g} s)")
+            self.reject("rejected_time_backwards" if verdict is Stamp.BEHIND else "rejected_time_jump",
+                        f"IMU stamp(s) off the timeline rejected (last {abs(offset):.3g} s {where} it)")
+        return False
+
+    def _reanchor(self, t_s: float) -> None:
+        """A clock step confirmed: follow the new timeline from this sample on."""
+        health, step = self.health, self._base.step_s
+        rate = health["imu_rate_hz"]
+        health["timeline_shift_s"] += step - (1.0 / rate if rate else 0.0)
+        health["reanchors"] += 1
+        self._notice(t_s, f"IMU clock stepped by {step:.6g} s: timeline re-anchored after "
+                     f"{sum(self._run.values())} samples rejected",
+                     {"clock_step_s": step, "timeline_shift_s": health["timeline_shift_s"]})
+        self.last_t = self.now = None
+        self.values.clear()
+        self._window.clear()
+        self._on_reanchor()
 
     def takes_fast(self, t_s: float) -> bool:
-        """A finite stamp after the last and less than a day ahead: `accept_time`'s fast path
-        (batches), which then only resets the backward count."""
-        last = self.last_t
-        if last is None or last < t_s <= last + MAX_FORWARD_JUMP_S:
-            self.backwards = 0
+        """A finite stamp that continues the timeline: `accept_time`'s fast path (batches)."""
+        if self._base.continues(t_s):
+            self._base.accept(t_s)
             return True
         return False
 
     def sample(self, t: float) -> None:
-        """An accepted IMU sample at `t`: the rate (exponential average), the time base, the count."""
-        health = self.health
-        rate = health["imu_rate_hz"]
-        if self.last_t is not None:
-            instant = 1.0 / (t - self.last_t)
-            rate = instant if rate is None else rate + 0.01 * (instant - rate)
+        """An accepted IMU sample at `t`: the rate (accepted stamps over the last RATE_WINDOW_S),
+        the time base, the count."""
+        health, window = self.health, self._window
+        window.append(t)
+        while t - window[0] > RATE_WINDOW_S:
+            window.popleft()
+        if len(window) > 1 and t > window[0]:
+            health["imu_rate_hz"] = (len(window) - 1) / (t - window[0])
         self.last_t = t
         self.now = t if self.now is None else max(self.now, t)
         health["samples"] += 1
-        health["imu_rate_hz"], health["last_imu_time_s"] = rate, t
+        health["last_imu_time_s"] = t
+        if health["first_imu_time_s"] is None:
+            health["first_imu_time_s"] = t
+        if self._run:
+            self._run = {}
 
     def advance(self, now_s: float | None) -> None:
         """The node's clock: lets inputs go stale without new samples."""

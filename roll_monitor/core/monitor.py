@@ -294,10 +294,10 @@ class RollMonitor:
         return self._advice_cache[1]
 
     # --- alerts ----------------------------------------------------------------
-    def _notice(self, t, message):
-        """A one-off input notice (rejected samples, gaps, clock resets)."""
+    def _notice(self, t, message, inputs=None):
+        """A one-off input notice (rejected samples, gaps, clock steps)."""
         self.events.append(Alert(float(t) if t is not None and math.isfinite(t) else 0.0, AlertKind.INPUT, WARN,
-                                 message, {}))
+                                 message, inputs or {}))
 
     def _latch(self, t, check: checks.Check):
         """Raise an alert when the latched level of the check's kind changes (no hold: it follows)."""
