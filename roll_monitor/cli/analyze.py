@@ -150,6 +150,21 @@ def _write_report(path: Path, name: str, voyage, outcome, result, engine, record
     report.draw(data, path)
 
 
+REJECTED_WARNING_FRACTION = 0.01  # more rejected IMU samples than this is a sensor or clock fault worth a line
+
+
+def _timeline_warning(result: dict) -> str | None:
+    """One line when more than 1 % of the IMU samples were rejected, or the IMU clock stepped."""
+    fraction, steps = result["rejected_fraction"], result["clock_steps"]
+    parts = []
+    if fraction is not None and fraction > REJECTED_WARNING_FRACTION:
+        parts.append(f"{fraction:.1%} of {result['imu_messages']:,} IMU samples unused ({result['rejected_reason']})")
+    if steps:
+        parts.append(f"the IMU clock stepped {steps} time{'s' if steps > 1 else ''} (timeline re-anchored; "
+                     "times are on the accepted timeline)")
+    return "; ".join(parts) or None
+
+
 def _unwritable(path: str) -> str | None:
     """Why a file cannot be written at `path`, or None. Checked before the replay, which can take
     minutes, by creating (and at once removing) a file in its folder; missing folders are created
@@ -196,6 +211,9 @@ def run(args) -> int:
         result = {"bag": [str(p) for p in voyage] if args.merge else str(voyage[0]), **to_json(outcome)}
         for problem in outcome.problems:
             print(f"roll-monitor analyze: {name}: {problem}", file=sys.stderr)
+        timeline_warning = _timeline_warning(result)
+        if timeline_warning:
+            print(f"roll-monitor analyze: {name}: warning: {timeline_warning}", file=sys.stderr)
         if outcome.snapshot.health.samples == 0:
             print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}", file=sys.stderr)
         else:

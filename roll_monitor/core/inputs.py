@@ -70,6 +70,39 @@ IMU_REJECTIONS = ("rejected_nonfinite", "rejected_bad_quaternion", "rejected_tim
                   "rejected_duplicate", "rejected_time_jump", "rejected_no_attitude")
 
 
+REJECTION_CAUSES = {
+    "rejected_nonfinite": "NaN/infinite stamps or values",
+    "rejected_bad_quaternion": "zero or NaN quaternions",
+    "rejected_time_backwards": "stamps {offset} s behind the timeline",
+    "rejected_duplicate": "duplicate stamps",
+    "rejected_time_jump": "stamps {offset} s ahead of the timeline",
+    "rejected_no_attitude": "neither orientation nor gyro + accelerometer",
+}
+
+
+def seconds_text(value_s: float) -> str:
+    """A time offset for people: 0.3, 42, 3,600, 86,400, then 1.7e9."""
+    value_s = abs(value_s)
+    if value_s >= 1e6:
+        mantissa, exponent = f"{value_s:.1e}".split("e")
+        return f"{mantissa}e{int(exponent)}"
+    return f"{value_s:,.0f}" if value_s >= 10 else f"{value_s:.2g}"
+
+
+def rejection_summary(health, run: bool = False) -> str | None:
+    """"2,431 samples rejected: stamps 1.7e9 s behind the timeline": the IMU samples rejected
+    (over the voyage, or with `run` since the last one used) and their main cause."""
+    if run:
+        count, cause = health.rejected_run, health.rejected_run_cause
+    else:
+        counts = {counter: getattr(health, counter) for counter in IMU_REJECTIONS}
+        count, cause = sum(counts.values()), max(counts, key=counts.get)
+    if not count or cause is None:
+        return None
+    offset = seconds_text(health.time_offset_s) if health.time_offset_s is not None else "?"
+    return f"{count:,} samples rejected: " + REJECTION_CAUSES[cause].format(offset=offset)
+
+
 class InputGate:
     """The engine's time base, input validation and freshness.
 

@@ -10,14 +10,15 @@ from dataclasses import dataclass, field
 from roll_monitor.io import bag
 from roll_monitor.io.bag import HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord, read_bag
 from roll_monitor.core.monitor import RollMonitor
-from roll_monitor.core.alerts import Alert
-from roll_monitor.core.inputs import feed_input
+from roll_monitor.core.alerts import Alert, AlertKind
+from roll_monitor.core.inputs import feed_input, rejection_summary
 from roll_monitor.core.results import LEVEL_NAMES, Snapshot
 
 
 @dataclass
 class Replay:
-    """What one replay produced: the final snapshot, every event, and what went wrong."""
+    """What one replay produced: the final snapshot, every event, and what went wrong.
+    `start_s`, `end_s`: the accepted timeline (`accepted_timeline`)."""
 
     snapshot: Snapshot
     events: list[Alert]
@@ -93,7 +94,20 @@ def replay(paths, parameters: dict, topics: dict | None = None, progress=None, e
         events.extend(engine.pop_events())
         if progress is not None:
             progress(path)
-    return Replay(engine.snapshot(), events, voyage.start, voyage.end, voyage.imu, problems)
+    snapshot = engine.snapshot()
+    start, end = accepted_timeline(snapshot.health)
+    if start is None:  # no IMU sample used: the records' own stamps
+        start, end = voyage.start, voyage.end
+    return Replay(snapshot, events, start, end, voyage.imu, problems)
+
+
+def accepted_timeline(health) -> tuple[float | None, float | None]:
+    """(start, end) of the voyage's accepted timeline, stamps on its first timeline's scale:
+    the first and the last IMU sample used, the clock steps the time base followed taken out
+    (`timeline_shift_s`), so that a burst of wrong stamps or a clock step shifts neither."""
+    if health.first_imu_time_s is None:
+        return None, None
+    return health.first_imu_time_s, health.last_imu_time_s - health.timeline_shift_s
 
 
 class _Progress:
@@ -127,6 +141,23 @@ def _json_inputs(inputs: dict) -> dict:
             for key, value in (inputs or {}).items()}
 
 
+def voyage_times(events, start_s: float) -> list[float]:
+    """Each event's time on the voyage's accepted timeline, s from `start_s`: the timeline
+    shift in force when it was raised (the re-anchor notices carry it) taken out."""
+    shift, times = 0.0, []
+    for event in events:
+        shift = event.inputs.get("timeline_shift_s", shift) if event.kind is AlertKind.INPUT else shift
+        times.append(event.time_s - shift - start_s)
+    return times
+
+
+def rejected_fraction(result: Replay) -> float | None:
+    """The fraction of the IMU messages read that the engine did not use."""
+    if not result.imu_messages:
+        return None
+    return max(0, result.imu_messages - result.snapshot.health.samples) / result.imu_messages
+
+
 def to_json(result: Replay) -> dict:
     """The analyze JSON (docs/bags.md): fields with no estimate are null."""
     snap = result.snapshot
@@ -134,6 +165,7 @@ def to_json(result: Replay) -> dict:
     stability = snap.stability
     start = result.start_s or 0.0
     health = snap.health
+    fraction = rejected_fraction(result)
     return {
         "natural_period_s": _rounded(snap.natural_period_s),
         "natural_period_std_s": _rounded(snap.natural_period_std_s),
@@ -155,6 +187,9 @@ def to_json(result: Replay) -> dict:
         "duration_s": _rounded(None if result.end_s is None else result.end_s - start, 3),
         "imu_messages": result.imu_messages,
         "samples_used": health.samples,
+        "rejected_fraction": _rounded(fraction),
+        "rejected_reason": rejection_summary(health) if fraction else None,
+        "clock_steps": health.reanchors,
         "rejected": {
             "nonfinite": health.rejected_nonfinite, "bad_quaternion": health.rejected_bad_quaternion,
             "normalised_quaternion": health.normalised_quaternion, "time_backwards": health.rejected_time_backwards,
@@ -164,8 +199,8 @@ def to_json(result: Replay) -> dict:
         },
         "problems": result.problems,
         "events": [
-            {"time_s": round(e.time_s - start, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
+            {"time_s": round(t, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
              "message": e.message, "inputs": _json_inputs(e.inputs)}
-            for e in result.events
+            for e, t in zip(result.events, voyage_times(result.events, start))
         ],
     }
