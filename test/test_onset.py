@@ -10,7 +10,8 @@ from scipy.signal import lsim
 from roll_monitor.core.config import OnsetConfig, ResonanceConfig
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector, max_lagged_correlation, roll_pitch_coupling
 from roll_monitor.core.risk.resonance import RiskTracker, assess
-from roll_monitor.core.results import ERROR, OK
+from roll_monitor.core.alerts import AlertKind
+from roll_monitor.core.results import ERROR, OK, WARN
 
 V, BANDS = OnsetConfig(), ResonanceConfig()
 T0, D = 10.0, 0.03
@@ -186,6 +187,25 @@ def test_clears_when_growth_stops_and_rejects_bad_input():
     assert detector.update(100.0, 0.1, te, None) is None  # no Te: no onset claim
 
 
+def test_an_onset_over_while_the_roll_limit_stands_keeps_its_level_and_says_why():
+    """A fully developed parametric roll (growth stopped, amplitude at the roll limit) is not a
+    cleared onset: one alert at the onset's level says it continues; it clears once the roll
+    limit does."""
+    detector = OnsetDetector(V)
+    te = 5.0
+    events = [detector.update(i * te, math.radians(0.5) * 1.15 ** i, te, te, "waves") for i in range(8)]
+    assert [e.level for e in events if e] == [ERROR]
+    detector.latches.update(AlertKind.ROLL_LIMIT, 40.0, WARN, lambda _: ("roll amplitude 21 deg", {}))
+    steady = [detector.update((8 + i) * te, math.radians(21.0) * 0.99 ** i, te, te, "waves") for i in range(8)]
+    said = [e for e in steady if e]
+    assert [(e.level, e.kind) for e in said] == [(ERROR, AlertKind.PARAMETRIC_ONSET)]
+    assert said[0].message.startswith("onset over, parametric roll continues") and "roll_limit WARN" in said[0].message
+    assert detector.latches.level(AlertKind.PARAMETRIC_ONSET) == ERROR
+    detector.latches.update(AlertKind.ROLL_LIMIT, 90.0, OK, lambda _: ("roll amplitude 8 deg", {}))
+    calm = [detector.update((16 + i) * te, math.radians(8.0) * 0.9 ** i, te, te, "waves") for i in range(2)]
+    assert [e.level for e in calm if e] == [OK]
+
+
 def test_in_a_mathieu_build_up_the_band_warns_at_small_roll_and_onset_fires_below_10_deg():
     """Damped Mathieu, h = 0.3 at we = 2 w0 (principal zone), from 0.3 deg: the parametric band
     is ERROR from the inputs alone while the roll is still at its initial 0.3 deg, and the onset
@@ -205,3 +225,24 @@ def test_in_a_mathieu_build_up_the_band_warns_at_small_roll_and_onset_fires_belo
     assert (risk.kind, risk.level, onset.level) == ("parametric_risk", ERROR, ERROR)
     assert math.degrees(risk_amplitude) < 0.5 and risk.time_s < onset.time_s
     assert math.degrees(onset_amplitude) < 10.0
+
+
+@pytest.mark.parametrize("stem", ["head_sea_parametric", "quartering_sea_parametric"])
+def test_the_parametric_bags_never_read_as_cleared_in_developed_parametric_roll(stem):
+    """Their truth: fully developed parametric roll at 21-23 deg to the end (max_abs_roll_deg);
+    the onset is over, but the status must not turn OK ("cleared")."""
+    from pathlib import Path
+
+    import yaml
+
+    from roll_monitor.core import config as params
+    from roll_monitor.io.replay import replay
+
+    bags = Path(__file__).resolve().parents[1] / "bags"
+    truth = yaml.safe_load((bags / f"{stem}.truth.yaml").read_text())
+    assert truth["max_abs_roll_deg"] > 20.0
+    outcome = replay([bags / f"{stem}.mcap"], params.load_yaml(str(bags / f"{stem}.params.yaml")))
+    onsets = [e for e in outcome.events if e.kind is AlertKind.PARAMETRIC_ONSET]
+    assert [e.level for e in onsets] == [ERROR, ERROR]
+    assert onsets[1].message.startswith("onset over, parametric roll continues")
+    assert outcome.snapshot.alert_levels[AlertKind.PARAMETRIC_ONSET] == ERROR

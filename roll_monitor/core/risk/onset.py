@@ -27,7 +27,10 @@ The detector fires `parametric_onset` when, over the last N half-cycles
 
 Synchronous build-up (Tr ~ Te) fails 1; irregular roll fails 1 (its periods scatter), 2 (its
 envelope does not grow steadily) or, when pitch is given, 5. After firing it re-arms when the
-amplitude over the window has stopped growing (growth per cycle < 1), emitting an OK alert.
+amplitude over the window has stopped growing (growth per cycle < 1), emitting an OK alert,
+unless the roll it announced stands (`roll_limit` or `parametric_risk` above OK): then the
+level is kept and one alert at that level says "onset over, parametric roll continues"; a
+fully developed parametric roll is not a cleared onset.
 """
 from __future__ import annotations
 
@@ -38,7 +41,10 @@ import numpy as np
 
 from roll_monitor.core.config import OnsetConfig
 from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
-from roll_monitor.core.results import ERROR, OK
+from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK
+
+# While one of these stands, an onset whose growth stopped is over, not cleared.
+ONSET_CONTINUES = (AlertKind.ROLL_LIMIT, AlertKind.PARAMETRIC_RISK)
 
 class OnsetDetector:
     """Feed `update()` once per roll half-cycle; it returns an Alert when onset starts or ends.
@@ -52,6 +58,7 @@ class OnsetDetector:
         self.half_cycles = deque()
         self.latches = latches if latches is not None else AlertLatches()
         self.rejected = 0
+        self._continues_said = False  # "onset over, parametric roll continues" raised for this onset
         self.configure(config)
 
     def configure(self, config: OnsetConfig) -> None:
@@ -101,8 +108,19 @@ class OnsetDetector:
                     f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / encounter_period_s:.2f} Te "
                     f"(Te {encounter_period_s:.1f} s from {encounter_source})"), inputs
 
-        return self.latches.update(AlertKind.PARAMETRIC_ONSET, time_s, ERROR if onset else OK, describe,
-                                   hold_level=ERROR if growth >= 1.0 else OK)
+        was_active = self.active
+        standing = {kind: self.latches.level(kind) for kind in ONSET_CONTINUES if self.latches.level(kind) > OK}
+        alert = self.latches.update(AlertKind.PARAMETRIC_ONSET, time_s, ERROR if onset else OK, describe,
+                                    hold_level=ERROR if growth >= 1.0 or (was_active and standing) else OK)
+        if not self.active:
+            self._continues_said = False
+        elif growth < 1.0 and alert is None and standing and not self._continues_said:
+            self._continues_said = True
+            message, inputs = describe(OK)
+            named = ", ".join(f"{kind.value} {LEVEL_NAMES[level]}" for kind, level in standing.items())
+            return Alert(time_s, AlertKind.PARAMETRIC_ONSET, self.latches.level(AlertKind.PARAMETRIC_ONSET),
+                         f"onset over, parametric roll continues ({message}; {named})", inputs)
+        return alert
 
     @staticmethod
     def _inputs(amplitudes, halves, growth, te, source, pitch_amplitude, coupling):
