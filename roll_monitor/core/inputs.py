@@ -93,7 +93,7 @@ def rejection_summary(health, run: bool = False) -> str | None:
     """"2,431 samples rejected: stamps 1.7e9 s behind the timeline": the IMU samples rejected
     (over the voyage, or with `run` since the last one used) and their main cause."""
     if run:
-        count, cause = health.rejected_run, health.rejected_run_cause
+        count, cause = health.unused_run, health.unused_run_cause
     else:
         counts = {counter: getattr(health, counter) for counter in IMU_REJECTIONS}
         count, cause = sum(counts.values()), max(counts, key=counts.get)
@@ -117,7 +117,7 @@ class InputGate:
     (the first timeline's scale; each new one continues the old one a sample interval later).
     Rejections are reported through `notice` at the 1st, 10th, 100th, ... of each kind, and
     at the start of a run of stamps off the timeline, so a storm of bad samples cannot flood
-    the log. `rejected_run` counts the IMU samples rejected since the last one used, by cause.
+    the log. `unused_run` counts the IMU samples rejected since the last one used, by cause.
     Speed, heading and wave values are kept with their stamp and are used only while younger
     than `timeout_s`.
     """
@@ -138,7 +138,7 @@ class InputGate:
     def frozen_health(self) -> InputHealth:
         run = self._run
         cause = max(run, key=run.get) if run else None
-        return InputHealth(**{**self.health, "rejected_run": sum(run.values()), "rejected_run_cause": cause})
+        return InputHealth(**{**self.health, "unused_run": sum(run.values()), "unused_run_cause": cause})
 
     def count(self, **increments) -> None:
         for key, value in increments.items():
@@ -175,10 +175,10 @@ class InputGate:
             if not self._run.get("rejected_time_backwards") and not self._run.get("rejected_time_jump") and (
                     self._off_noticed_at is None or abs(self.last_t - self._off_noticed_at) >= OFF_TIMELINE_NOTICE_S):
                 self._off_noticed_at = self.last_t
-                self._notice(self.last_t, f"IMU stamp {abs(offset):.3g} s {where} the timeline: rejected "
+                self._notice(self.last_t, f"IMU stamp {seconds_text(offset)} s {where} the timeline: rejected "
                              f"(followed only if such stamps go on for {self._base.config.confirm_s:g} s)")
             self.reject("rejected_time_backwards" if verdict is Stamp.BEHIND else "rejected_time_jump",
-                        f"IMU stamp(s) off the timeline rejected (last {abs(offset):.3g} s {where} it)")
+                        f"IMU stamp(s) off the timeline rejected (last {seconds_text(offset)} s {where} it)")
         return False
 
     def _reanchor(self, t_s: float) -> None:
@@ -187,7 +187,7 @@ class InputGate:
         rate = health["imu_rate_hz"]
         health["timeline_shift_s"] += step - (1.0 / rate if rate else 0.0)
         health["reanchors"] += 1
-        self._notice(t_s, f"IMU clock stepped by {step:.6g} s: timeline re-anchored after "
+        self._notice(t_s, f"IMU clock stepped by {'-' if step < 0 else '+'}{seconds_text(step)} s: timeline re-anchored after "
                      f"{sum(self._run.values())} samples rejected",
                      {"clock_step_s": step, "timeline_shift_s": health["timeline_shift_s"]})
         self.last_t = self.now = None

@@ -50,8 +50,8 @@ class InputHealth:
     reanchors: int = 0  # clock steps followed (a new timeline)
     time_offset_s: float | None = None  # the last stamp rejected off the timeline minus the timeline's last stamp
     timeline_shift_s: float = 0.0  # the voyage's accepted timeline is stamp - timeline_shift_s
-    rejected_run: int = 0  # IMU samples rejected since the last one used ...
-    rejected_run_cause: str | None = None  # ... mostly for this rejected_* counter
+    unused_run: int = 0  # IMU samples rejected since the last one used ...
+    unused_run_cause: str | None = None  # ... mostly for this rejected_* counter
     first_imu_time_s: float | None = None  # the first accepted stamp (first timeline)
     imu_rate_hz: float | None = None
     last_imu_time_s: float | None = None

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from roll_monitor.core.alerts import AlertKind, alert_values
-from roll_monitor.core.inputs import provided, speed_from_twist
+from roll_monitor.core.inputs import provided, rejection_summary, speed_from_twist
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.core.risk.resonance import risk_inputs
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, STALE, WARN, InputHealth
@@ -68,10 +68,14 @@ class Part:
     values: dict
 
     def raise_to(self, level: int, message: str) -> None:
-        """Keep the worst level; at the same (non-OK) level, list every reason."""
+        """Keep the worst level and every reason: a higher level's reason goes first, the
+        lower ones' follow (an OK message, which only says all is well, goes)."""
+        if message in self.message and level <= self.level:
+            return
         if level > self.level:
-            self.level, self.message = level, message
-        elif level == self.level and level > OK and message not in self.message:
+            self.message = message if self.level == OK else f"{message}; {self.message}"
+            self.level = level
+        elif level > OK:
             self.message += "; " + message
 
 
@@ -232,10 +236,16 @@ def rejected_counts(health) -> dict[str, int]:
 
 def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeout_s: float,
                 stale_after_s: float, before: dict, node_counts: dict,
-                imu_stamp_lag_s: float | None, mismatched: list[str] = ()) -> Part:
+                imu_stamp_lag_s: float | None, mismatched: list[str] = (),
+                imu_used_age_s: float | None = None) -> Part:
     """Input rates, ages and rejected-sample counts.
 
-    ERROR: no IMU message for more than imu_timeout_s (or none since start). WARN: samples
+    ERROR: no IMU message for more than imu_timeout_s (or none since start), or messages that
+    arrive but none used by the engine for that long (`imu_used_age_s`, node clock: the
+    receive clock referees the time base; the message names how many were rejected and
+    why, `core.inputs.rejection_summary`). `imu_rate_hz` is the rate of the stamps used
+    over the last second (`core.inputs.InputGate.sample`) while samples are used, else the
+    rate of messages received over the last status period. WARN: samples
     rejected, callbacks failed or the IMU queue found full since the last status (`node_counts`:
     callback_errors, imu_queue_full; `before`: those and the rejected_* counters at the last
     status; the message names what was rejected), or a speed/heading/wave input that was received went silent for more than
@@ -245,9 +255,11 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     publisher on an input topic whose type or QoS cannot reach the node (`mismatched`, one line each).
     """
     imu = inputs["imu"]
-    imu_rate = health.imu_rate_hz if health.imu_rate_hz is not None else imu.rate_hz
-    values = {"imu_rate_hz": imu_rate, "imu_age_s": imu.age(now_s),
-              "imu_stamp_lag_s": imu_stamp_lag_s, "samples": health.samples}
+    used = imu_used_age_s is None or imu_used_age_s <= imu_timeout_s
+    imu_rate = health.imu_rate_hz if health.imu_rate_hz is not None and used else imu.rate_hz
+    values = {"imu_rate_hz": imu_rate, "imu_age_s": imu.age(now_s), "imu_used_age_s": imu_used_age_s,
+              "imu_stamp_lag_s": imu_stamp_lag_s, "samples": health.samples,
+              "time_offset_s": health.time_offset_s, "clock_steps": health.reanchors}
     for counter in (*REJECT_COUNTERS, "normalised_quaternion", "gaps"):
         values[counter] = getattr(health, counter)
     values.update(node_counts)
@@ -286,7 +298,24 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
         part.raise_to(ERROR if waited > imu_timeout_s else WARN, f"no IMU data since start ({waited:.1f} s)")
     elif imu.age(now_s) > imu_timeout_s:
         part.raise_to(ERROR, f"no IMU data for {imu.age(now_s):.1f} s")
+    elif not used:
+        since = "since start" if health.samples == 0 else "for"
+        cause = rejection_summary(health, run=True) or "none accepted"
+        part.raise_to(ERROR, f"no IMU sample used {since} {imu_used_age_s:.1f} s: {cause}")
     return part
+
+
+ESTIMATE_PARTS = ("stability", "roll", "resonance", "advisory")
+
+
+def mark_stale(parts: dict[str, Part], imu_used_age_s: float) -> None:
+    """The estimates of an engine that has used no IMU sample for `imu_used_age_s`: STALE,
+    the last estimate and reasons kept in the message and key values."""
+    for name in ESTIMATE_PARTS:
+        part = parts.get(name)
+        if part is not None:
+            part.level = STALE
+            part.message = f"stale: no IMU sample used for {imu_used_age_s:.1f} s; last: {part.message}"
 
 
 def _raise_alert(part: Part, kind: AlertKind, level: int, message: str) -> None:

@@ -92,6 +92,7 @@ class RollMonitorNode(Node):
         self._notices = {}  # one-off AlertKind -> (receipt time, latest Alert)
         self._frame_id = ""
         self._imu_stamp_lag_s = None
+        self._imu_used_rx_s = None  # receipt time (node clock) of the last IMU sample the engine used
         self._last_stamp_s = 0.0  # latest header stamp (IMU or speed)
         self._started_s = self._now_s() or None  # None: simulated time has not started yet
         self._last_tick_s = self._started_s
@@ -203,7 +204,8 @@ class RollMonitorNode(Node):
         now = self._received("imu")
         self._frame_id = msg.header.frame_id
         self._imu_stamp_lag_s = now - sample["t_s"]
-        self.engine.add_imu(**sample)
+        if self.engine.add_imu(**sample):
+            self._imu_used_rx_s = now
 
     def _on_speed(self, msg: TwistStamped) -> None:
         speed = ros_convert.speed_mps(msg)
@@ -248,16 +250,21 @@ class RollMonitorNode(Node):
         settings = self.settings
 
         node_counts = {"callback_errors": self.callback_errors, "imu_queue_full": self.imu_queue_full}
+        # The receive clock referees the time base: no sample used for node.imu_timeout_s, whatever arrives.
+        imu_used_age = now - (self._imu_used_rx_s if self._imu_used_rx_s is not None else self._started_s)
+        stale = imu_used_age > settings["node.imu_timeout_s"]
         parts = {p.name: p for p in (
             ros_convert.stability_part(snap), ros_convert.roll_part(snap),
             ros_convert.resonance_part(snap), ros_convert.advisory_part(snap),
             ros_convert.inputs_part(snap.health, self.inputs, now, self._started_s,
                                     settings["node.imu_timeout_s"], settings["inputs.timeout_s"],
                                     self._reported, node_counts, self._imu_stamp_lag_s,
-                                    self._mismatched_publishers()))}
+                                    self._mismatched_publishers(), imu_used_age))}
         self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
         ros_convert.apply_levels(parts, snap.alert_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
+        if stale:
+            ros_convert.mark_stale(parts, imu_used_age)
         self._log_inputs_change(parts["inputs"])
 
         hardware_id = settings["node.hardware_id"] or self._frame_id or params.NODE_NAME
@@ -268,7 +275,7 @@ class RollMonitorNode(Node):
         self._risk.publish(statuses["resonance"])
         self._advisory.publish(statuses["advisory"])
         for name, field in ESTIMATE_TOPICS.items():
-            value = field(snap)
+            value = None if stale else field(snap)  # an estimate no sample supports is not republished
             if value is not None and math.isfinite(value):
                 self._estimates[name].publish(Float64(data=float(value)))
 
