@@ -40,6 +40,17 @@ def test_analyze_unwritable_output_exits_2_before_the_replay(capsys, option, pat
     assert captured.err.count("\n") == 1 and path in captured.err and "not written" in captured.err
 
 
+@pytest.mark.parametrize("option", ["--json", "--report"])
+def test_analyze_never_creates_the_folder_of_an_output(capsys, tmp_path, option):
+    """`--json /nonexistent/x.json` made /nonexistent/ at the root: a missing folder is refused."""
+    missing = tmp_path / "nonexistent"
+    path = missing / "deeper" / "x.out"
+    assert exit_code("analyze", BAG, "--params", PARAMS, option, path) == 2
+    line = error_line(capsys)
+    assert "not written" in line and str(path) in line and "no folder" in line, line
+    assert not missing.exists()
+
+
 def test_analyze_json_write_failure_after_the_replay_exits_2(capsys, monkeypatch):
     """A folder that goes away during the replay: OSError at write time is a message, not a traceback."""
     monkeypatch.setattr(analyze, "_unwritable", lambda path: None)

@@ -146,7 +146,6 @@ def _write_report(path: Path, name: str, voyage, outcome, result, engine, record
     parts = [read_imu_arrays(p, topics["imu"], problems) for p in voyage]
     imu = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     data = report.prepare(name, outcome, result, engine.history, recorder.damping_points, imu, parameters)
-    path.parent.mkdir(parents=True, exist_ok=True)
     report.draw(data, path)
 
 
@@ -167,13 +166,15 @@ def _timeline_warning(result: dict) -> str | None:
 
 def _unwritable(path: str) -> str | None:
     """Why a file cannot be written at `path`, or None. Checked before the replay, which can take
-    minutes, by creating (and at once removing) a file in its folder; missing folders are created
-    first, as the write would. A write test, not permission bits: root passes those even on /proc."""
+    minutes, by creating (and at once removing) a file in its folder, which must exist: an output
+    never creates folders (a typo must not make /nonexistent/ at the root). A write test, not
+    permission bits: root passes those even on /proc."""
     if Path(path).is_dir():
         return "it is a folder"
     folder = Path(path).parent
+    if not folder.is_dir():
+        return f"no folder {folder}"
     try:
-        folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as error:
