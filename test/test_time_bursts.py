@@ -12,16 +12,28 @@ from __future__ import annotations
 
 import functools
 import json
+import os
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import Float64, String
 
+from test_node import Harness, decay_roll, imu_msg, statuses, wait_for
 from roll_monitor.cli import main
+from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.core.results import ERROR, OK, STALE, WARN
 from roll_monitor.core.timebase import TimeBaseConfig
 from roll_monitor.io.bag import BagWriter
 from roll_monitor.io.replay import replay, to_json
+from roll_monitor.ros.diagnostics import Part
+from roll_monitor.ros.node import RollMonitorNode
 from roll_monitor.sim.simulate import load_scenario, params_document, simulate
-import yaml
 
 BURST_AT_S = 60.0
 EPOCH_1970_S = 3.2
@@ -68,6 +80,7 @@ def burst_stamps(value_s, duration_s, at_s=BURST_AT_S, for_good=False):
 
 
 def analyze(tmp_path, name, stamps):
+    """(analyze JSON, replay outcome, bag, params file) of the voyage with these IMU stamps."""
     bag, params = write_bag(tmp_path / f"{name}.mcap", stamps)
     parameters = yaml.safe_load(params.read_text())["/**"]["ros__parameters"]
     flat = {f"ship.{k}": v for k, v in parameters["ship"].items()}
@@ -75,15 +88,10 @@ def analyze(tmp_path, name, stamps):
     return to_json(outcome), outcome, bag, params
 
 
-@functools.lru_cache(maxsize=None)
-def clean_result(tmp_dir):
-    from pathlib import Path
-    return analyze(Path(tmp_dir), "clean", voyage().imu_t_s)[0]
-
-
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
-    return clean_result(str(tmp_path_factory.mktemp("clean")))
+    """The analyze JSON of the voyage without a wrong stamp."""
+    return analyze(tmp_path_factory.mktemp("clean"), "clean", voyage().imu_t_s)[0]
 
 
 def assert_same_estimates(result, clean):
@@ -135,17 +143,20 @@ def run_analyze(capsys, bag, params, out):
 
 
 def test_sixty_epoch_stamped_samples_mid_voyage_are_named_and_the_rest_used(tmp_path, clean, capsys):
-    """Before: every later sample rejected as a time jump, T0 from the first minute, exit 0, silent."""
+    """Before: every later sample rejected as a time jump (1,211 of 3,001 used), T0 from the first
+    minute, exit 0, silent."""
     stamps, burst = burst_stamps(EPOCH_1970_S, 60 / RATE)
     assert burst.sum() == 60
     _, _, bag, params = analyze(tmp_path, "epoch60", stamps)
     code, err, result = run_analyze(capsys, bag, params, tmp_path / "out.json")
     assert code == 0
     assert_same_estimates(result, clean)
-    assert result["samples_used"] == result["imu_messages"] - 60
+    # 3 s of them: followed after confirm_s and left again, confirm_s of the good stamps lost
+    assert result["imu_messages"] - result["samples_used"] <= 60
+    assert result["clock_steps"] == 2
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "warning" in lines[0] and "60 samples rejected: stamps 1.7e9 s behind the timeline" \
-        in lines[0], err
+    assert len(lines) == 1 and "warning" in lines[0] and "samples rejected: stamps 1.7e9 s behind the timeline" \
+        in lines[0] and "IMU clock stepped 2 times" in lines[0], err
     assert result["rejected_fraction"] == pytest.approx(60 / result["imu_messages"], abs=1e-6)
     assert result["rejected_fraction"] > 0.01
 
@@ -176,10 +187,6 @@ def test_a_clean_voyage_warns_of_nothing(tmp_path, clean, capsys):
 
 # --- live: a real node over real DDS on localhost (test_node's harness: simulated time) -------------
 
-import math  # noqa: E402
-import os  # noqa: E402
-
-from roll_monitor.core.results import ERROR, OK, STALE, WARN  # noqa: E402
 
 LIVE_DOMAIN = 100 + os.getpid() % 100  # private, apart from test_node's 10..100
 LIVE_VOYAGE_S = 1_765_000_000.0  # the node clock and the good stamps: 2025
@@ -190,11 +197,6 @@ class LiveVoyage:
     (simulated, the receive clock) follows true time, a sample's stamp may be wrong."""
 
     def __init__(self, domain):
-        import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
-        from std_msgs.msg import Float64
-        from test_node import Harness
-
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.harness = Harness(self.context)
@@ -208,8 +210,6 @@ class LiveVoyage:
 
     def run(self, seconds, stamp=None):
         """`seconds` of samples; `stamp(k)` gives the k-th sample's (wrong) stamp, None the true one."""
-        from test_node import decay_roll, imu_msg
-
         for k in range(round(seconds * 50)):
             self.t = round(self.t + 0.02, 6)
             if round((self.t - LIVE_VOYAGE_S) * 50) % 5 == 0:
@@ -219,8 +219,6 @@ class LiveVoyage:
         self.harness.set_clock(self.t)
 
     def statuses_between(self, start_s, end_s):
-        from test_node import statuses
-
         found = []
         for array in list(self.arrays):
             t = array.header.stamp.sec + array.header.stamp.nanosec * 1e-9
@@ -232,8 +230,6 @@ class LiveVoyage:
         return self.harness.status(imu=False)
 
     def close(self):
-        import rclpy
-
         self.harness.close()
         rclpy.try_shutdown(context=self.context)
 
@@ -322,14 +318,6 @@ def test_live_no_sample_used_for_the_timeout_is_error_named_and_the_estimates_go
 def test_live_a_wrong_type_on_the_imu_topic_is_named_when_no_good_imu_arrives():
     """Only a std_msgs/String publisher on /imu/data: the inputs status says both that no IMU
     data came and why (before, only "no IMU data since start")."""
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
-    from std_msgs.msg import String
-    from test_node import statuses, wait_for
-
-    from roll_monitor.ros.node import RollMonitorNode
-
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=LIVE_DOMAIN + 10)
     node = RollMonitorNode(context=context)
@@ -360,16 +348,11 @@ def test_live_a_wrong_type_on_the_imu_topic_is_named_when_no_good_imu_arrives():
         rclpy.try_shutdown(context=context)
 
 
-import re  # noqa: E402
-
-
 # --- status that tells the truth (issue 12, section 3) --------------------------------------------
 
 def test_imu_rate_is_the_rate_of_the_last_second_of_stamps():
     """A 10 kHz flood with 40 us of stamp jitter, then 50 Hz. Before: an exponential average of
     1/dt, which jitter biases (9.4k-59k Hz shown) and which took 8 s to come back to 50 Hz."""
-    from roll_monitor.core.monitor import RollMonitor
-
     engine = RollMonitor()
     rng = np.random.default_rng(1)
     flood = 1000.0 + np.arange(20000) * 1e-4 + rng.uniform(-4e-5, 4e-5, 20000)
@@ -387,8 +370,6 @@ def test_imu_rate_is_the_rate_of_the_last_second_of_stamps():
 
 
 def test_a_status_keeps_every_reason_when_its_level_rises():
-    from roll_monitor.ros.diagnostics import Part
-
     part = Part("inputs", OK, "all inputs fresh", {})
     part.raise_to(WARN, "/imu/data from /x is std_msgs/msg/String, expected sensor_msgs/msg/Imu")
     part.raise_to(ERROR, "no IMU data since start (5.0 s)")

@@ -47,7 +47,7 @@ def test_a_real_clock_step_is_followed_after_the_confirmation(step_s):
     assert all(v is Stamp.ACCEPTED for v in verdicts[1:3000])
 
 
-def test_a_sample_on_the_timeline_discards_the_candidate():
+def test_a_sample_on_the_timeline_for_each_on_the_candidate_discards_it():
     base = TimeBase(TimeBaseConfig(confirm_samples=5, confirm_s=0.0))
     t = VOYAGE_S
     assert base.accept(t) is Stamp.ACCEPTED
@@ -78,3 +78,21 @@ def test_a_small_step_back_loses_only_the_overlap():
 def test_invalid_settings_are_refused():
     with pytest.raises(ValueError):
         TimeBaseConfig(confirm_samples=1)
+
+
+def test_the_majority_of_recent_stamps_wins_over_a_sparse_timeline():
+    """The node started while a broken clock (1 Hz, 1970) was alone; then the good IMU (50 Hz)
+    comes up while the broken one goes on: the good one outnumbers it and becomes the timeline
+    after confirm_s; the sparse one is rejected from then on."""
+    config = TimeBaseConfig()
+    base = TimeBase(config)
+    assert base.accept(EPOCH_1970_S) is Stamp.ACCEPTED
+    verdicts = []
+    for k in range(1, 500):  # 10 s of good stamps, one 1970 stamp a second
+        verdicts.append(base.accept(VOYAGE_S + k / RATE_HZ))
+        if k % 50 == 0:
+            base.accept(EPOCH_1970_S + k / RATE_HZ)
+    first = verdicts.index(Stamp.REANCHORED)
+    assert first + 1 <= config.confirm_s * RATE_HZ + 2
+    assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1:])
+    assert base.accept(EPOCH_1970_S + 11.0) is Stamp.BEHIND
