@@ -790,7 +790,8 @@ def test_console_script_without_a_params_file_says_it_runs_on_defaults():
         assert received, f"no /diagnostics; node exit {process.poll()}"
         status = statuses(received[-1])
         level, message, values = status["roll_monitor: stability"]
-        assert level == DiagnosticStatus.WARN[0] and "ship.beam_m is 0" in message, message
+        # STALE: no IMU sample has been used (docs/timebase.md); the warnings stand in its message
+        assert level in (DiagnosticStatus.WARN[0], DiagnosticStatus.STALE[0]) and "ship.beam_m is 0" in message, message
         assert "no parameters given" in message, message
     finally:
         process.send_signal(signal.SIGINT)

@@ -206,7 +206,7 @@ def test_a_voyage_written_as_a_bag_keeps_roll_heave_and_each_legs_truth(tmp_path
     """The MCAP IMU gives back the roll (from the quaternion) and the heave as |specific force| − g."""
     import yaml
 
-    from roll_monitor.io.bag import read_imu_arrays
+    from roll_monitor.io.mcap_reader import read_imu_arrays
     from roll_monitor.sim.seaway_bag import write_voyage
     from roll_monitor.sim.simulate import G
 
