@@ -25,25 +25,38 @@ MAX_RSS_MB, MAX_SECONDS = 300.0, 10.0
 TIMEOUT_S = 120.0
 
 
+# Linux counts the parent's resident pages at fork in a child's ru_maxrss, so a child of a large
+# process (a whole test run) would look large: a small interpreter starts the child and writes its
+# ru_maxrss (KiB) to the file descriptor given as its first argument.
+_MEASURED = ("import os, sys\n"
+             "fd, command = int(sys.argv[1]), sys.argv[2:]\n"
+             "pid = os.spawnv(os.P_NOWAIT, command[0], command)\n"
+             "_, status, usage = os.wait4(pid, 0)\n"
+             "os.write(fd, str(usage.ru_maxrss).encode())\n"
+             "sys.exit(os.waitstatus_to_exitcode(status))\n")
+
+
 def run_analyze(args: list[str]) -> dict:
     """`roll-monitor analyze ARGS --quiet` in a child process: its exit code, peak RSS (MB, the
-    child's own ru_maxrss from wait4), wall time (s) and stderr."""
-    command = [sys.executable, "-c", "from roll_monitor.cli import main; main()", "analyze", *args, "--quiet"]
+    child's own ru_maxrss, measured by a small parent), wall time (s) and stderr."""
+    read_fd, write_fd = os.pipe()
+    command = [sys.executable, "-c", _MEASURED, str(write_fd), sys.executable, "-c",
+               "from roll_monitor.cli import main; main()", "analyze", *args, "--quiet"]
     with tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=err)
-        while True:
-            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.perf_counter() - start > TIMEOUT_S:
-                child.kill()
-            time.sleep(0.01)
+        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=err, pass_fds=(write_fd,))
+        os.close(write_fd)
+        try:
+            child.wait(timeout=TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
         seconds = time.perf_counter() - start
-        child.returncode = os.waitstatus_to_exitcode(status)
+        with os.fdopen(read_fd, "rb") as report:
+            peak_kib = int(report.read() or 0)
         err.seek(0)
         stderr = err.read().decode(errors="replace")
-    return {"exit": child.returncode, "peak_rss_mb": usage.ru_maxrss / 1024, "seconds": seconds,
+    return {"exit": child.returncode, "peak_rss_mb": peak_kib / 1024, "seconds": seconds,
             "stderr": stderr, "stderr_lines": len(stderr.splitlines()), "traceback": "Traceback" in stderr}
 
 

@@ -16,7 +16,7 @@ class Field(NamedTuple):
 
 
 FIELDS: dict[str, Field] = {
-    # stability: T0 (rolling-period or random-decrement measurement, or the prior), D, GM
+    # stability: T0 (a free decay, a seaway window, the random decrement, or the prior), D, GM
     "t0_s": Field("stability", "natural_period_s", 2),
     "t0_std_s": Field("stability", "natural_period_std_s", 2),
     "t0_source": Field("stability", "period_source", None),
@@ -24,7 +24,8 @@ FIELDS: dict[str, Field] = {
     "damping": Field("stability", "damping_D", 3),
     "gm_m": Field("stability", "gm_m", 2),
     "gm_std_m": Field("stability", "gm_std_m", 2),
-    "coefficient_source": Field("stability", "coefficient_source", None),
+    "coefficient_source": Field("stability", "rolling_coefficient_source", None),
+    "gm_basis": Field("stability", "gm_basis", None),
     # roll
     "roll_deg": Field("roll", "roll_deg", 1),
     "roll_amplitude_deg": Field("roll", "roll_amplitude_deg", 1),

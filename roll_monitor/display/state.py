@@ -21,7 +21,7 @@ TREND_S = 15 * 60.0       # roll trend window, s of status time
 TREND_STEP_S = 1.0        # at most one trend point per second of status time
 PREFIX = "roll_monitor: "
 EVENT = re.compile(r"^([a-z][a-z0-9_]*): ")  # an engine event in a status message ("roll_limit: ...")
-SOURCE_WORDS = {"decay": "roll decay", "random_decrement": "seaway (random decrement)",
+SOURCE_WORDS = {"decay": "roll decay", "seaway": "seaway (frequency response)", "random_decrement": "random decrement",
                 "prior": "prior (ship.gm_reference_m)", "none": "none",
                 "waves": "waves", "pitch": "pitch"}
 
@@ -151,9 +151,14 @@ class BridgeState:
     @staticmethod
     def _why(latest: dict, fields: dict) -> dict:
         """Why T0 or GM is missing: the stability status says it in words."""
-        message = latest["stability"][0].message if "stability" in latest else "no status from the node yet"
-        return {"t0": message if fields["t0_s"] == "n/a" else "",
-                "gm": message if fields["gm_m"] == "n/a" else ""}
+        if "stability" not in latest:
+            message = "no status from the node yet"
+            return {"t0": message if fields["t0_s"] == "n/a" else "", "gm": message if fields["gm_m"] == "n/a" else ""}
+        status = latest["stability"][0]
+        reason = status.values.get("no_estimate_reason")
+        no_gm = status.values.get("no_gm_reason")
+        return {"t0": (reason if reason not in (None, "n/a") else status.message) if fields["t0_s"] == "n/a" else "",
+                "gm": (no_gm if no_gm not in (None, "n/a") else status.message) if fields["gm_m"] == "n/a" else ""}
 
     @staticmethod
     def _inputs(fields: dict, raw: dict, node_stale: bool) -> list[dict]:
