@@ -16,7 +16,8 @@ from roll_monitor.core.inputs import TOPIC_DEFAULTS
 class NodeConfig(Section):
     SECTION: ClassVar[str] = "node"
     imu_timeout_s: float = param(
-        2.0, "No IMU message for longer than this makes the inputs status ERROR, s.", 0.01, 3600.0)
+        2.0, "No IMU sample used for longer than this (none arrived, or all rejected) makes the inputs "
+        "status ERROR and the estimates STALE, s.", 0.01, 3600.0)
     imu_queue_depth: int = param(
         100, "IMU subscription depth (best effort); deeper rides out bursts and pauses.", 1, 10000, True)
     imu_poll_period_s: float = param(
