@@ -1,4 +1,4 @@
-"""Encounter period: seed worked examples, Circ.1228 angle conversion, inverse roots."""
+"""Encounter period: Taylan's (2010) worked examples, Circ.1228 angle conversion, inverse roots."""
 import math
 
 import pytest

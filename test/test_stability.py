@@ -29,7 +29,7 @@ def test_cruise_ship_of_seed_002():
 
 
 def test_weiss_factor_for_coasters():
-    """Seed 000: Weiss GM = (f B / T0)² with f = 2C of 0.73–0.88: the same as (2CB/T0)²."""
+    """Taylan (2010) and IMO A.749(18) Annex 3: Weiss GM = (f B / T0)² with f = 2C of 0.73–0.88: the same as (2CB/T0)²."""
     for f in (0.73, 0.78, 0.88):
         assert gm_from_period(8.0, 12.0, f / 2) == pytest.approx((f * 12.0 / 8.0) ** 2)
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-OUTSIDE = ("../" + "shared", "shared" + "/data", "DESIGN" + ".md", "seed" + " lecture", "seed" + " notes", "seed" + " convention")
+OUTSIDE = ("../" + "shared", "shared" + "/data", "DESIGN" + ".md", "DESIGN" + "'s", "seed" + " lecture", "seed" + " notes",
+           "seed" + " convention", "seed" + "-convention", "seed" + " worked", "not in this" + " repository")
 
 
 def tracked_files() -> list[Path]:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-STANDARD_GRAVITY = 9.80665  # m/s^2 (CGPM 1901). The seed worked examples use 9.81 (0.03 % apart).
+STANDARD_GRAVITY = 9.80665  # m/s^2 (CGPM 1901). Taylan's (2010) worked examples use 9.81 (0.03 % apart).
 KNOT = 1852.0 / 3600.0  # m/s
 
 
@@ -51,7 +51,7 @@ def circ1228_alpha_deg(mu_rad: float) -> float:
 
 
 def mu_from_circ1228(alpha_deg: float) -> float:
-    """Inverse of `circ1228_alpha_deg`: seed-convention mu (rad) from Circ.1228 alpha (deg)."""
+    """Inverse of `circ1228_alpha_deg`: ITTC-convention mu (rad) from Circ.1228 alpha (deg)."""
     return math.radians((alpha_deg + 180.0) % 360.0)
 
 

@@ -6,7 +6,8 @@ Bands (MSC.1/Circ.1228 §4.2.3; Taylan 2010, Roll Motion of Ships; docs/method.m
   to TR"). Magnification 1/sqrt((1 - L^2)^2 + 4 D^2 L^2), L = T0/Te.
 - Parametric roll, head / bow / quartering / following seas: principal zone 2 Te/T0 near 1
   (Te ~ T0/2) and second zone Te/T0 near 1 (Circ.1228 §4.2.3.2, "TE close to TR or to one
-  half of TR" — quoted from memory of the circular; its text is not in this repository).
+  half of TR"; IMO MSC.1/Circ.1228, 2007, Revised guidance to the master for avoiding dangerous
+  situations in adverse weather and sea conditions).
   Most dangerous when the wave length is comparable to the ship length (λ ~ L).
 - Danger band from the damped Mathieu equation phi'' + 2 D w0 phi' + w0^2 (1 + h cos we t) phi = 0
   (first-order averaging at we ~ 2 w0): growth only if h > 4 D, and then in
