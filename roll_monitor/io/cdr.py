@@ -91,6 +91,43 @@ def fast_decode(key: str, data, log_time_s: float):
 _IMU_FIELDS = (("orientation", 0, 4), ("angular_velocity", 13, 3), ("linear_acceleration", 25, 3))
 
 
+def imu_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t_s, the 37 float64 words after the header, ok) of an (n, length) uint8 table of Imu
+    payloads of one length: ok where a row is plain little-endian XCDR1 with a NUL-terminated
+    frame_id and room for the 37 words (the other rows' values are NaN)."""
+    n, length = table.shape
+    t_s = np.full(n, np.nan)
+    values = np.full((n, 37), np.nan)
+    ok = np.zeros(n, bool)
+    if length < 17:
+        return t_s, values, ok
+    string_length = table[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64)
+    start = 4 + (12 + string_length + 7) // 8 * 8
+    layout = ((table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0)
+              & (start + 37 * 8 <= length))
+    for first in np.unique(start[layout]):
+        same = np.flatnonzero(layout & (start == first))
+        same = same[table[same, 15 + string_length[same]] == 0]  # the frame_id's NUL is there
+        fields = table[same]
+        sec = fields[:, 4:8].copy().view("<i4")[:, 0]
+        nsec = fields[:, 8:12].copy().view("<u4")[:, 0]
+        t_s[same] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
+        values[same] = fields[:, first:first + 37 * 8].copy().view("<f8")
+        ok[same] = True
+    return t_s, values, ok
+
+
+def imu_columns(t_s: np.ndarray, values: np.ndarray) -> dict:
+    """The `read_imu_arrays` columns of decoded rows (t_s and the 37 words after the header)."""
+    columns = {"t_s": t_s}
+    for name, at, width in _IMU_FIELDS:
+        given = provided_array(values[:, at + width])  # the field's covariance[0] (REP-145)
+        column = values[:, at:at + width].copy()
+        column[~given] = np.nan
+        columns[name], columns[f"has_{name}"] = column, given
+    return columns
+
+
 def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
     """(the arrays of the decodable messages, which of `batch` they are: bool mask)."""
     n = len(batch)
@@ -103,22 +140,9 @@ def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
     for length, indices in by_length.items():
         if length < 17:
             continue
-        rows_at = np.array(indices)
+        rows = np.array(indices)
         table = np.frombuffer(b"".join(batch[i][2] for i in indices), np.uint8).reshape(len(indices), length)
-        string_length = table[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64)
-        start = 4 + (12 + string_length + 7) // 8 * 8
-        layout = ((table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0)
-                  & (start + 37 * 8 <= length))
-        for first in np.unique(start[layout]):
-            same = np.flatnonzero(layout & (start == first))
-            same = same[table[same, 15 + string_length[same]] == 0]  # the frame_id's NUL is there
-            fields = table[same]
-            sec = fields[:, 4:8].copy().view("<i4")[:, 0]
-            nsec = fields[:, 8:12].copy().view("<u4")[:, 0]
-            rows = rows_at[same]
-            t_s[rows] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
-            values[rows] = fields[:, first:first + 37 * 8].copy().view("<f8")
-            ok[rows] = True
+        t_s[rows], values[rows], ok[rows] = imu_fixed_layout(table)
     for i in np.flatnonzero(~ok):  # other layouts: the per-message path, with its problem lines
         channel, log_time, data = batch[i]
         record = decoding.decode("imu", channel, log_time, data)
@@ -129,14 +153,7 @@ def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
                 values[i, at:at + width] = np.nan if vector is None else vector
                 values[i, at + width] = -1.0 if vector is None else 0.0  # its covariance[0]
             ok[i] = True
-    values, t_s = values[ok], t_s[ok]
-    columns = {"t_s": t_s}
-    for name, at, width in _IMU_FIELDS:
-        given = provided_array(values[:, at + width])  # the field's covariance[0] (REP-145)
-        column = values[:, at:at + width].copy()
-        column[~given] = np.nan
-        columns[name], columns[f"has_{name}"] = column, given
-    return columns, ok
+    return imu_columns(t_s[ok], values[ok]), ok
 
 
 # --- the general path: mcap_ros2's dynamic decoder, behind a size and length check ---------

@@ -18,10 +18,11 @@ from mcap.well_known import MessageEncoding
 
 from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
 from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
+from roll_monitor.io.mcap_index import IndexedReader, NotIndexed
 from roll_monitor.io.mcap_scan import McapScan
-from roll_monitor.io.records import (IMU_TYPE, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError, HeadingRecord, ImuBatch,
-                                     ImuRecord, RawMessage, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
-                                     resolve_topics, stamp_s)
+from roll_monitor.io.records import (IMU_TYPE, MAX_CHANNELS_PER_TOPIC, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError,
+                                     HeadingRecord, ImuBatch, ImuRecord, RawMessage, SpeedRecord, WaveDirectionRecord,
+                                     WavePeriodRecord, resolve_topics, stamp_s)
 
 # What a reader's caller needs: the readers, the records they return, and the one error.
 __all__ = ["IMU_TYPE", "MAX_PROBLEM_LINES", "BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage",
@@ -29,7 +30,6 @@ __all__ = ["IMU_TYPE", "MAX_PROBLEM_LINES", "BagError", "HeadingRecord", "ImuBat
            "read_imu_arrays", "read_raw", "resolve_topics", "summary_counts", "topics_of_type"]
 
 _MAX_DETAILED = 5  # undecodable messages reported one by one per topic, then counted
-MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 
 
 class _Decoding:
@@ -147,15 +147,34 @@ def _records(scan: McapScan, decoding: _Decoding, on_message):
 def read_batches(path, topics: dict | None = None, problems: list | None = None, on_message=None,
                  max_batch: int = 4096) -> Iterator:
     """`read_bag`'s records in the same order and with the same problem lines, but each run of
-    IMU messages comes as ImuBatch (at most `max_batch` long, decoded in bulk by numpy over
-    the concatenated payloads) instead of one ImuRecord per message."""
+    IMU messages comes as ImuBatch (at most `max_batch` long, or one MCAP chunk's, decoded in
+    bulk by numpy) instead of one ImuRecord per message. Chunks are found through the MCAP
+    summary and message index where the file allows it (`mcap_index`), by the scan elsewhere."""
     scan = _open_scan(path, problems)
-    return _batches(scan, _Decoding(scan, topics), on_message, max_batch)
+    return _batches(path, scan, _Decoding(scan, topics), on_message, max_batch)
 
 
-def _batches(scan: McapScan, decoding: _Decoding, on_message, max_batch: int):
+def _indexed(path, scan, decoding: _Decoding) -> IndexedReader | None:
+    if not isinstance(scan, McapScan):
+        return None
+    try:
+        return IndexedReader(path, scan, decoding)
+    except (NotIndexed, OSError):
+        return None
+
+
+def _batches(path, scan, decoding: _Decoding, on_message, max_batch: int):
+    start = None
+    indexed = _indexed(path, scan, decoding)
+    if indexed is not None:
+        for chunk in indexed.chunks():
+            yield from _chunk_batches(chunk, decoding, on_message)
+        if indexed.resume_at is None:
+            decoding.finish()
+            return
+        start = indexed.resume_at  # that chunk and the rest: the scan
     imu, others = [], []  # IMU messages not decoded yet; (IMU messages before it, record)
-    for channel, channel_id, log_time, data in scan.messages():
+    for channel, channel_id, log_time, data in scan.messages() if start is None else scan.messages(start):
         key = decoding.kind(channel, channel_id)
         if key is None:
             continue
@@ -172,6 +191,24 @@ def _batches(scan: McapScan, decoding: _Decoding, on_message, max_batch: int):
             imu, others = [], []
     yield from _in_file_order(imu, others, decoding)
     decoding.finish()
+
+
+def _chunk_batches(chunk, decoding: _Decoding, on_message):
+    """An indexed chunk's records in file order: its Imu rows cut into ImuBatch runs around the others."""
+    if on_message is not None:
+        for _ in range(len(chunk.imu["t_s"]) + len(chunk.others)):
+            on_message()
+    start = 0
+    for rows_before, channel, channel_id, log_time, data in chunk.others:
+        record = decoding.decode(decoding.kind(channel, channel_id), channel, log_time, data)
+        if record is None:
+            continue
+        if rows_before > start:
+            yield ImuBatch(**{name: column[start:rows_before] for name, column in chunk.imu.items()})
+            start = rows_before
+        yield record
+    if len(chunk.imu["t_s"]) > start:
+        yield ImuBatch(**{name: column[start:] for name, column in chunk.imu.items()})
 
 
 def _in_file_order(imu, others, decoding: _Decoding):
@@ -284,8 +321,13 @@ def read_imu_arrays(path, topic: str | None = None, problems: list | None = None
     """
     scan = _open_scan(path, problems)
     decoding = _Decoding(scan, {"imu": topic} if topic else None, only={"imu"})
-    parts, batch = [], []
-    for channel, channel_id, log_time, data in scan.messages():
+    parts, batch, start = [], [], None
+    indexed = _indexed(path, scan, decoding)
+    if indexed is not None:
+        parts.extend(chunk.imu for chunk in indexed.chunks())
+        start = indexed.resume_at
+    messages = scan.messages() if indexed is None else scan.messages(start) if start is not None else ()
+    for channel, channel_id, log_time, data in messages:
         if decoding.kind(channel, channel_id) == "imu":
             batch.append((channel, log_time, data))
             if len(batch) >= _BATCH:

@@ -95,8 +95,8 @@ class McapScan(ProblemLines):
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.chunk_starts: list[int] = []
+        self.chunk_indexes: list[ChunkIndex] = []  # the summary's, in file order
         self._read_summary()
-
 
     def _read_summary(self):
         size = len(self.buf)
@@ -111,7 +111,7 @@ class McapScan(ProblemLines):
         if footer.summary_crc and zlib.crc32(covered) != footer.summary_crc:
             self.problem("summary section CRC mismatch: summary ignored")
             return
-        schemas, channels, chunk_starts = {}, {}, []
+        schemas, channels, chunk_indexes = {}, {}, []
         try:
             for _, opcode, body in records_in(self.buf, footer.summary_start, footer_at):
                 if opcode == Opcode.SCHEMA:
@@ -121,11 +121,13 @@ class McapScan(ProblemLines):
                     channel = _parse_channel(body)
                     channels[channel.id] = channel
                 elif opcode == Opcode.CHUNK_INDEX:
-                    chunk_starts.append(_parse(ChunkIndex, body).chunk_start_offset)
+                    chunk_indexes.append(_parse(ChunkIndex, body))
         except DAMAGE as error:
             self.problem(f"summary section unreadable ({error}): summary ignored")
             return
-        self.schemas, self.channels, self.chunk_starts = schemas, channels, sorted(chunk_starts)
+        self.schemas, self.channels = schemas, channels
+        self.chunk_indexes = sorted(chunk_indexes, key=lambda index: index.chunk_start_offset)
+        self.chunk_starts = [index.chunk_start_offset for index in self.chunk_indexes]
 
     def _register(self, opcode: int, body) -> None:
         if opcode == Opcode.SCHEMA:
@@ -145,9 +147,10 @@ class McapScan(ProblemLines):
                 self._register(opcode, body)
         return bodies
 
-    def messages(self) -> Iterator[tuple[Channel | None, int, int, memoryview]]:
-        """(channel or None if unknown, channel_id, log_time_ns, payload) in file order."""
-        pos, size = len(_MAGIC), len(self.buf)
+    def messages(self, start: int | None = None) -> Iterator[tuple[Channel | None, int, int, memoryview]]:
+        """(channel or None if unknown, channel_id, log_time_ns, payload) in file order, from the
+        record at byte `start` (a chunk the summary knows) or from the first."""
+        pos, size = start or len(_MAGIC), len(self.buf)
         while True:
             try:
                 for pos, opcode, body in records_in(self.buf, pos, size):
@@ -181,11 +184,20 @@ class McapScan(ProblemLines):
 
     def _chunk_messages(self, pos: int, body):
         try:
-            messages = [self._message(m) for m in self._inner(_chunk_records(body))]
+            records = _chunk_records(body)
+            self._release(pos, 9 + len(body))
+            messages = [self._message(m) for m in self._inner(records)]
         except DAMAGE as error:
             self.problem(f"corrupt chunk at byte {pos} ({error}); its messages are skipped")
             return
         yield from messages
+
+    def _release(self, pos: int, length: int):
+        """Drop the mapped file pages of a chunk once it is decompressed: the process's resident
+        memory stays that of one chunk, whatever the file's length (they fault in again if read)."""
+        first = pos // mmap.PAGESIZE * mmap.PAGESIZE
+        if pos + length - first >= mmap.PAGESIZE:
+            self.buf.madvise(mmap.MADV_DONTNEED, first, (pos + length - first) // mmap.PAGESIZE * mmap.PAGESIZE)
 
     def _message(self, body):
         """(channel or None, channel_id, log_time, payload) of a Message record; struct.error if short."""

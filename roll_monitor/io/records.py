@@ -101,6 +101,7 @@ class RawMessage:
 
 
 
+MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 MAX_PROBLEM_LINES = 20  # problem lines of one file; the rest are counted in one more line
 
 
