@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from roll_monitor.core import config as params
 from roll_monitor.io import bag_files
@@ -95,6 +94,8 @@ class _Progress:
     chunk by chunk and `progress(path)` after each file."""
 
     def __init__(self, name: str, quiet: bool):
+        from tqdm import tqdm
+
         self.bar = tqdm(desc=name, unit=" msg", unit_scale=True, leave=False, dynamic_ncols=True,
                         disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
         self._done = self._total = 0  # files finished so far

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 UNIT_TOLERANCE = 1e-6  # |‖q‖ − 1| above this is normalised and counted
 ZERO_NORM = 1e-9  # ‖q‖ below this carries no attitude: rejected
@@ -89,12 +88,20 @@ class GyroRollFilter:
 
     def __init__(self, gyro_density_rad2_s: float = 4e-6, bias_density_rad2_s3: float = 1e-10,
                  accel_roll_density_rad2s: float = 2.5e-3):
-        self.kf = KalmanFilter(dim_x=2, dim_z=1)
-        self.kf.H = np.array([[1.0, 0.0]])
+        self._kf = None  # made at the first update: filterpy (and scipy under it) load only if it runs
         self.q_gyro = gyro_density_rad2_s
         self.q_bias = bias_density_rad2_s3
         self.r_accel = accel_roll_density_rad2s
         self.last_t: float | None = None
+
+    @property
+    def kf(self):
+        if self._kf is None:
+            from filterpy.kalman import KalmanFilter
+
+            self._kf = KalmanFilter(dim_x=2, dim_z=1)
+            self._kf.H = np.array([[1.0, 0.0]])
+        return self._kf
 
     def reset(self):
         """Start again from the next accelerometer roll (a clock reset: old times are meaningless)."""

@@ -20,7 +20,6 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from scipy.signal import butter, find_peaks, sosfiltfilt, welch
 
 from roll_monitor.core.estimation.cycles import CycleDetector
 from roll_monitor.core.estimation.decay import DecayResult, analyse
@@ -83,6 +82,8 @@ class RandomDecrement:
         """(frequency, its standard error) of the roll mode: the highest peak of the Welch
         spectrum (zero-padded ×8), skipping a peak within EXCLUDE_TOLERANCE of the encounter
         frequency (the waves' own forcing); σ = half the half-power width / √segments."""
+        from scipy.signal import find_peaks, welch  # scipy.signal loads only when a signature is computed
+
         nperseg = min(len(x) // 4, 64 * POINTS_PER_HALF_PERIOD)
         f, power = welch(x, fs=1.0 / self.dt, nperseg=nperseg, nfft=8 * nperseg)
         peaks, _ = find_peaks(power)
@@ -116,6 +117,8 @@ class RandomDecrement:
         if mode is None:
             return None
         mode = mode[0]
+        from scipy.signal import butter, sosfiltfilt
+
         nyquist = 0.5 / self.dt
         low, high = BAND[0] * mode / nyquist, min(BAND[1] * mode / nyquist, 0.95)
         x = sosfiltfilt(butter(2, [low, high], btype="bandpass", output="sos"), x)
