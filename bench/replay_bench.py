@@ -4,12 +4,19 @@ Baselines in the same run, on the same file: (a) plain iteration with the `mcap`
 no decoding, (b) a loop that deserialises every message with `rclpy.serialization`.
 Also shown: our tolerant reader alone (per message and in bulk) and the per-record replay
 path, to tell decoding from engine time.
+
+Whole processes (what a user waits for, imports included): `roll-monitor analyze` against a
+process that only iterates the file with `mcap`, on the recording and on one six times as long,
+for time per recording hour (linear?) and peak RSS (independent of the length?). With the
+environment variable REPLAY_BENCH_BEFORE=DIR (a source tree of an earlier commit, e.g. made
+with `git archive COMMIT | tar -x -C DIR`), that tree's analyze runs too, as the "before".
 """
 from __future__ import annotations
 
 import contextlib
 import io
 import os
+import subprocess
 import sys
 import time
 
@@ -22,7 +29,7 @@ def generate(directory: str, seconds: float, rate_hz: float = 50.0) -> tuple[str
     with exactly seconds × rate_hz IMU messages, and its params file."""
     from roll_monitor.sim import simulate
 
-    path = os.path.join(directory, "replay_bench.mcap")
+    path = os.path.join(directory, f"replay_bench_{seconds:.0f}s.mcap")
     if not os.path.exists(path):
         scenario = simulate.apply_overrides(simulate.load_scenario("irregular_seaway"),
                                             [f"duration_s={seconds - 1.0 / rate_hz}", f"sensors.rate_hz={rate_hz}"])
@@ -62,6 +69,85 @@ def analyze(path, params_path, out):
                 raise RuntimeError(f"analyze exited with {stop.code}") from None
 
 
+_PLAIN_MCAP = ("import sys\nfrom mcap.reader import make_reader\n"
+               "with open(sys.argv[1], 'rb') as f:\n    sum(1 for _ in make_reader(f).iter_messages())")
+_ANALYZE = "import sys\nfrom roll_monitor.cli import main\nsys.exit(main(sys.argv[1:]))"
+
+
+# The child's own peak RSS (VmHWM), said on stderr as it exits: rusage's ru_maxrss of a child
+# starts from its parent's size at the fork, which would count this benchmark's own memory.
+_PEAK = ("import atexit, sys\n"
+         "def _peak():\n"
+         "    with open('/proc/self/status') as f:\n"
+         "        sys.stderr.write(next(l for l in f if l.startswith('VmHWM:')))\n"
+         "atexit.register(_peak)\n")
+
+
+def process(code: str, args: list, folder: str, source: str | None = None) -> dict:
+    """Wall time, CPU time (user + system, os.wait4's rusage of that child) and peak RSS of
+    `python -c code args` as a whole process, run in `folder` (not this repository, which `-c`
+    would put first on sys.path); `source` first on PYTHONPATH."""
+    env = dict(os.environ)
+    if source:
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, (source, env.get("PYTHONPATH"))))
+    start = time.perf_counter()
+    child = subprocess.Popen([sys.executable, "-c", _PEAK + code, *args], env=env, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True)
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - start
+    stderr = child.stderr.read()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{code.splitlines()[-1]} {args} exited with {status}: {stderr[-500:]}")
+    peak_kb = int(stderr.rsplit("VmHWM:", 1)[1].split()[0])
+    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_rss_mb": peak_kb / 1024.0}
+
+
+def processes(directory: str, seconds: float, repeat: int) -> dict:
+    """The whole-process runs on the recording (best of `repeat`, taking turns) and on one 6x as long (once)."""
+    before = os.environ.get("REPLAY_BENCH_BEFORE")
+    results = {}
+    for length, turns in ((seconds, repeat), (6 * seconds, 1)):
+        path, params_path = generate(directory, length)
+        out = os.path.join(directory, f"replay_bench_{length:.0f}s.json")
+        analyze_args = ["analyze", path, "--params", params_path, "--json", out, "--quiet"]
+        runs = {"plain_mcap": (_PLAIN_MCAP, [path], None), "analyze": (_ANALYZE, analyze_args, None)}
+        if before:
+            runs["analyze_before"] = (_ANALYZE, analyze_args, before)
+        figures = {name: [] for name in runs}
+        for _ in range(turns):
+            for name, (code, args, source) in runs.items():
+                figures[name].append(process(code, args, directory, source))
+        results[length] = {name: {key: min(run[key] for run in values) for key in values[0]}
+                           for name, values in figures.items()}
+    return results
+
+
+def print_processes(seconds: float, results: dict) -> dict:
+    short, long = results[seconds], results[6 * seconds]
+    print(f"  whole processes (imports included): {seconds / 3600:g} h and {6 * seconds / 3600:g} h recordings")
+    for name in short:
+        s, l = short[name], long[name]
+        print(f"  {name:15s} {s['wall_s']:7.3f} s wall {s['cpu_s']:7.3f} s CPU {s['peak_rss_mb']:6.1f} MB | "
+              f"{6:g}x longer: {l['wall_s']:7.3f} s {l['cpu_s']:7.3f} s CPU {l['peak_rss_mb']:6.1f} MB | "
+              f"time ratio {l['wall_s'] / s['wall_s']:5.2f} (linear: 6), RSS ratio {l['peak_rss_mb'] / s['peak_rss_mb']:5.2f}")
+    a, t = short["analyze"], short["plain_mcap"]
+    over_plain = a["wall_s"] / t["wall_s"]
+    growth = long["analyze"]["peak_rss_mb"] / a["peak_rss_mb"]
+    linear = long["analyze"]["wall_s"] / (6 * a["wall_s"])
+    print(f"  target analyze process faster than the plain mcap process: {over_plain:.2f} x -> "
+          f"{'PASS' if over_plain < 1 else 'FAIL'};  goal 10000 x real time: {seconds / a['wall_s']:.0f} x -> "
+          f"{'PASS' if seconds / a['wall_s'] >= 10000 else 'FAIL'}")
+    print(f"  time per recording hour, 6x / 1x: {linear:.2f} (1 = linear); peak RSS 6x / 1x: {growth:.2f} -> "
+          f"{'PASS' if growth < 1.1 else 'FAIL'} (target < 1.1)")
+    if "analyze_before" in short:
+        b = short["analyze_before"]
+        print(f"  analyze now / before: {a['wall_s'] / b['wall_s']:.2f} x wall, {a['cpu_s'] / b['cpu_s']:.2f} x CPU, "
+              f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; "
+              f"6x longer: {long['analyze']['peak_rss_mb'] / long['analyze_before']['peak_rss_mb']:.2f} x peak RSS")
+    return {"processes": results, "analyze_over_plain_process": over_plain, "rss_growth_6x": growth,
+            "time_per_hour_6x_over_1x": linear}
+
+
 def bench(directory: str, seconds: float, repeat: int) -> dict:
     from roll_monitor.io import mcap_reader as bag
     from roll_monitor.core import config as params
@@ -72,7 +158,7 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
     generated = time.perf_counter() - start
     parameters = params.load_yaml(params_path)
     imu = len(bag.read_imu_arrays(path)["t_s"])
-    out = os.path.join(directory, "replay_bench.json")
+    out = os.path.join(directory, f"replay_bench_{seconds:.0f}s.json")
     runs = {
         "a_plain_mcap": lambda: plain_mcap(path),
         "b_rclpy_deserialise": lambda: rclpy_deserialise(path),
@@ -92,5 +178,6 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
     print(f"  target analyze <= 0.5 x (b): {t / b:.2f} x -> {'PASS' if t <= 0.5 * b else 'FAIL'};  "
           f"goal >= 10000 x real time and faster than (a): {seconds / t:.0f} x, {t / a:.2f} x (a) -> "
           f"{'PASS' if seconds / t >= 10000 and t < a else 'FAIL'}")
+    whole = print_processes(seconds, processes(directory, seconds, repeat))
     return {"seconds": seconds, "imu_messages": imu, "times_s": times, "analyze_over_a": t / a,
-            "analyze_over_b": t / b, "real_time_factor": seconds / t}
+            "analyze_over_b": t / b, "real_time_factor": seconds / t, **whole}
