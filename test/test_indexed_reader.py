@@ -39,7 +39,7 @@ def _comparable(items):
     """The IMU rows concatenated (bytes) and the other records with the number of IMU rows before each."""
     batches = [item for item in items if isinstance(item, records.ImuBatch)]
     rows = {name: np.concatenate([getattr(b, name) for b in batches]).tobytes()
-            for name in asdict(batches[0])} if batches else {}
+            for name in asdict(batches[0]) if name != "attitude"} if batches else {}
     others, seen = [], 0
     for item in items:
         if isinstance(item, records.ImuBatch):

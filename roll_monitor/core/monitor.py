@@ -131,15 +131,17 @@ class RollMonitor:
         return self._add(t_s, roll, pitch_acc, self._yaw)  # no yaw from gyro + gravity: keep the last one, if any
 
     def add_imu_batch(self, t_s, orientation_xyzw, has_orientation, angular_velocity, linear_acceleration,
-                      has_angular_velocity=None, has_linear_acceleration=None) -> int:
+                      has_angular_velocity=None, has_linear_acceleration=None, attitude=None) -> int:
         """Many Imu samples at once (offline replay): the quaternions convert with numpy, then each
         sample takes the same path as `add_imu`; a False in has_angular_velocity or
-        has_linear_acceleration is add_imu's None. Returns the number accepted."""
+        has_linear_acceleration is add_imu's None. `attitude`, if given, is
+        `quaternions_to_rpy(orientation_xyzw)` already computed (a caller converting a longer
+        span at once, row by row the same numbers). Returns the number accepted."""
         t_s = np.asarray(t_s, float)
         q = np.asarray(orientation_xyzw, float)
         has = np.asarray(has_orientation, bool)
         with np.errstate(all="ignore"):
-            rpy, status = quaternions_to_rpy(q)
+            rpy, status = quaternions_to_rpy(q) if attitude is None else attitude
         clean = has & (status == 0) & np.isfinite(t_s) & np.all(np.isfinite(rpy), axis=1)
         accepted = 0
         gyro, accel = np.asarray(angular_velocity, float), np.asarray(linear_acceleration, float)

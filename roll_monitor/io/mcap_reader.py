@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel
 from mcap.well_known import MessageEncoding
 
+from roll_monitor.core.estimation.attitude import quaternions_to_rpy
 from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
 from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
 from roll_monitor.io.mcap_index import IndexedReader, NotIndexed
@@ -198,17 +199,23 @@ def _chunk_batches(chunk, decoding: _Decoding, on_message):
     if on_message is not None:
         for _ in range(len(chunk.imu["t_s"]) + len(chunk.others)):
             on_message()
+    with np.errstate(all="ignore"):  # the engine's conversion, once for the chunk instead of once per run
+        rpy, status = quaternions_to_rpy(chunk.imu["orientation"])
     start = 0
     for rows_before, channel, channel_id, log_time, data in chunk.others:
         record = decoding.decode(decoding.kind(channel, channel_id), channel, log_time, data)
         if record is None:
             continue
         if rows_before > start:
-            yield ImuBatch(**{name: column[start:rows_before] for name, column in chunk.imu.items()})
+            yield _imu_run(chunk.imu, rpy, status, start, rows_before)
             start = rows_before
         yield record
     if len(chunk.imu["t_s"]) > start:
-        yield ImuBatch(**{name: column[start:] for name, column in chunk.imu.items()})
+        yield _imu_run(chunk.imu, rpy, status, start, len(chunk.imu["t_s"]))
+
+
+def _imu_run(columns: dict, rpy, status, a: int, b: int) -> ImuBatch:
+    return ImuBatch(**{name: column[a:b] for name, column in columns.items()}, attitude=(rpy[a:b], status[a:b]))
 
 
 def _in_file_order(imu, others, decoding: _Decoding):

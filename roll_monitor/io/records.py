@@ -89,6 +89,7 @@ class ImuBatch:
     has_angular_velocity: np.ndarray
     linear_acceleration: np.ndarray
     has_linear_acceleration: np.ndarray
+    attitude: tuple | None = None  # (rpy, status) of quaternions_to_rpy(orientation), when converted for a longer span
 
 
 @dataclass(frozen=True)

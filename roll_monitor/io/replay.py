@@ -34,7 +34,8 @@ def feed(engine: RollMonitor, record) -> None:
     inputs through `core.inputs.feed_input`, the mapping the node uses too."""
     if isinstance(record, ImuBatch):
         engine.add_imu_batch(record.t_s, record.orientation, record.has_orientation, record.angular_velocity,
-                             record.linear_acceleration, record.has_angular_velocity, record.has_linear_acceleration)
+                             record.linear_acceleration, record.has_angular_velocity, record.has_linear_acceleration,
+                             attitude=record.attitude)
     elif isinstance(record, ImuRecord):
         engine.add_imu(record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
     elif isinstance(record, SpeedRecord):
