@@ -25,14 +25,18 @@ from dataclasses import dataclass
 
 import numpy as np
 from mcap.opcode import Opcode
+from mcap.records import Schema
 
 from roll_monitor.io.cdr import imu_columns, imu_fixed_layout
-from roll_monitor.io.mcap_scan import DAMAGE, MESSAGE_HEADER, McapScan, _chunk_records, records_in
+from roll_monitor.io.decompress import MAX_CHUNK_BYTES
+from roll_monitor.io.mcap_scan import (DAMAGE, MESSAGE_HEADER, McapScan, _chunk_records, _parse, _parse_channel,
+                                       records_in)
 from roll_monitor.io.records import MAX_CHANNELS_PER_TOPIC, TOPIC_TYPES
 
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel_id, records length
 _PAYLOAD_AT = _RECORD_HEAD.size + MESSAGE_HEADER.size  # a Message record's payload, from its opcode
+_MAX_READ = MAX_CHUNK_BYTES + (1 << 16)  # a chunk record: its compressed records and its header
 
 
 class NotIndexed(Exception):
@@ -76,6 +80,7 @@ class IndexedReader:
                 raise NotIndexed("a chunk without its message index")
         with open(path, "rb") as file:
             self.fd = os.dup(file.fileno())
+            self.size = os.fstat(self.fd).st_size
         try:
             self._walk_data_section()
         except (NotIndexed, *DAMAGE):
@@ -83,6 +88,10 @@ class IndexedReader:
             raise NotIndexed("data section") from None
 
     def _read(self, at: int, length: int) -> bytes:
+        """Bytes [at, at + length) of the file: never more than a chunk's cap at once (a larger
+        record goes to the scan, which reports it), never past the file's end."""
+        if at + length > self.size or length > _MAX_READ:
+            raise NotIndexed("a record larger than a chunk's cap, or past the end")
         data = os.pread(self.fd, length, at)
         if len(data) != length:
             raise NotIndexed("short read")
@@ -112,13 +121,10 @@ class IndexedReader:
             raise NotIndexed("a chunk of the summary is missing")
 
     def _same_as_summary(self, opcode: int, body):
-        """A schema or channel record that the summary holds as it is (the scan would register it)."""
+        """A schema or channel record that the summary holds as it is (registering it changes nothing)."""
+        record = _parse(Schema, body) if opcode == Opcode.SCHEMA else _parse_channel(body)
         held = self.scan.schemas if opcode == Opcode.SCHEMA else self.scan.channels
-        known = dict(held)
-        self.scan._register(opcode, body)
-        if held != known:
-            held.clear()
-            held.update(known)
+        if held.get(record.id) != record:
             raise NotIndexed("a schema or channel the summary does not hold")
 
     def chunks(self):
