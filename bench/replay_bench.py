@@ -91,8 +91,8 @@ def process(code: str, args: list, folder: str, source: str | None = None) -> di
     if source:
         env["PYTHONPATH"] = os.pathsep.join(filter(None, (source, env.get("PYTHONPATH"))))
     start = time.perf_counter()
-    child = subprocess.Popen([sys.executable, "-c", _PEAK + code, *args], env=env, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                             text=True)
+    child = subprocess.Popen([sys.executable, "-c", _PEAK + code, *args], env=env, cwd=folder,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - start
     stderr = child.stderr.read()
@@ -129,21 +129,23 @@ def print_processes(seconds: float, results: dict) -> dict:
         s, l = short[name], long[name]
         print(f"  {name:15s} {s['wall_s']:7.3f} s wall {s['cpu_s']:7.3f} s CPU {s['peak_rss_mb']:6.1f} MB | "
               f"{6:g}x longer: {l['wall_s']:7.3f} s {l['cpu_s']:7.3f} s CPU {l['peak_rss_mb']:6.1f} MB | "
-              f"time ratio {l['wall_s'] / s['wall_s']:5.2f} (linear: 6), RSS ratio {l['peak_rss_mb'] / s['peak_rss_mb']:5.2f}")
+              f"CPU ratio {l['cpu_s'] / s['cpu_s']:5.2f} (linear: 6), "
+              f"RSS ratio {l['peak_rss_mb'] / s['peak_rss_mb']:5.2f}")
     a, t = short["analyze"], short["plain_mcap"]
-    over_plain = a["wall_s"] / t["wall_s"]
+    over_plain = a["cpu_s"] / t["cpu_s"]  # CPU time: the machine may be shared, wall time says less
     growth = long["analyze"]["peak_rss_mb"] / a["peak_rss_mb"]
-    linear = long["analyze"]["wall_s"] / (6 * a["wall_s"])
-    print(f"  target analyze process faster than the plain mcap process: {over_plain:.2f} x -> "
-          f"{'PASS' if over_plain < 1 else 'FAIL'};  goal 10000 x real time: {seconds / a['wall_s']:.0f} x -> "
-          f"{'PASS' if seconds / a['wall_s'] >= 10000 else 'FAIL'}")
-    print(f"  time per recording hour, 6x / 1x: {linear:.2f} (1 = linear); peak RSS 6x / 1x: {growth:.2f} -> "
+    linear = long["analyze"]["cpu_s"] / (6 * a["cpu_s"])
+    print(f"  target analyze process faster than the plain mcap process (CPU): {over_plain:.2f} x -> "
+          f"{'PASS' if over_plain < 1 else 'FAIL'};  goal 10000 x real time: {seconds / a['cpu_s']:.0f} x -> "
+          f"{'PASS' if seconds / a['cpu_s'] >= 10000 else 'FAIL'}")
+    print(f"  CPU per recording hour, 6x / 1x: {linear:.2f} (1 = linear); peak RSS 6x / 1x: {growth:.2f} -> "
           f"{'PASS' if growth < 1.1 else 'FAIL'} (target < 1.1)")
     if "analyze_before" in short:
-        b = short["analyze_before"]
-        print(f"  analyze now / before: {a['wall_s'] / b['wall_s']:.2f} x wall, {a['cpu_s'] / b['cpu_s']:.2f} x CPU, "
-              f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; "
-              f"6x longer: {long['analyze']['peak_rss_mb'] / long['analyze_before']['peak_rss_mb']:.2f} x peak RSS")
+        b, lb = short["analyze_before"], long["analyze_before"]
+        print(f"  analyze now / before: {a['cpu_s'] / b['cpu_s']:.2f} x CPU, {a['wall_s'] / b['wall_s']:.2f} x wall, "
+              f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; 6x longer: "
+              f"{long['analyze']['cpu_s'] / lb['cpu_s']:.2f} x CPU, "
+              f"{long['analyze']['peak_rss_mb'] / lb['peak_rss_mb']:.2f} x peak RSS")
     return {"processes": results, "analyze_over_plain_process": over_plain, "rss_growth_6x": growth,
             "time_per_hour_6x_over_1x": linear}
 
