@@ -124,7 +124,8 @@ def processes(directory: str, seconds: float, repeat: int) -> dict:
 
 def print_processes(seconds: float, results: dict) -> dict:
     short, long = results[seconds], results[6 * seconds]
-    print(f"  whole processes (imports included): {seconds / 3600:g} h and {6 * seconds / 3600:g} h recordings")
+    print(f"  whole processes (imports included): {seconds / 60:g} min and {6 * seconds / 60:g} min recordings "
+          "(scipy.signal, 73 MB, loads at the first random-decrement signature, after 250 roll half periods)")
     for name in short:
         s, l = short[name], long[name]
         print(f"  {name:15s} {s['wall_s']:7.3f} s wall {s['cpu_s']:7.3f} s CPU {s['peak_rss_mb']:6.1f} MB | "

@@ -343,6 +343,3 @@ def read_imu_arrays(path, topic: str | None = None, problems: list | None = None
     parts.append(imu_batch(batch, decoding)[0])
     decoding.finish()
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
-
-
-# sensor_msgs/Imu after the header, in float64 words: (field, first word, width); the
