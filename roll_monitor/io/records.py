@@ -89,6 +89,7 @@ class ImuBatch:
     has_angular_velocity: np.ndarray
     linear_acceleration: np.ndarray
     has_linear_acceleration: np.ndarray
+    attitude: tuple | None = None  # (rpy, status) of quaternions_to_rpy(orientation), when converted for a longer span
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,7 @@ class RawMessage:
 
 
 
+MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage
 MAX_PROBLEM_LINES = 20  # problem lines of one file; the rest are counted in one more line
 
 
