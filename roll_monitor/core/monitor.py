@@ -203,12 +203,13 @@ class RollMonitor:
         sample takes the same path as `add_imu`; a False in has_angular_velocity or
         has_linear_acceleration is add_imu's None. `attitude`, if given, is
         `quaternions_to_rpy(orientation_xyzw)` already computed (a caller converting a longer
-        span at once, row by row the same numbers). Returns the number accepted."""
+        span at once, row by row the same numbers; ignored with an IMU mounting, which turns q). Returns the number accepted."""
         t_s = np.asarray(t_s, float)
         q = self._mounting.orientation_to_body(np.asarray(orientation_xyzw, float))
         has = np.asarray(has_orientation, bool)
         with np.errstate(all="ignore"):
-            rpy, status = quaternions_to_rpy(q) if attitude is None else attitude
+            # a precomputed attitude is of the sensor's orientation: only usable when it is the body's
+            rpy, status = quaternions_to_rpy(q) if attitude is None or not self._mounting.aligned else attitude
         clean = has & (status == 0) & np.isfinite(t_s) & np.all(np.isfinite(rpy), axis=1)
         accepted = 0
         gyro = self._mounting.vectors_to_body(np.asarray(angular_velocity, float))
