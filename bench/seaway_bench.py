@@ -173,6 +173,19 @@ def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
     return _detect(rec, window_s)
 
 
+def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 10):
+    """A steady ship in one steady sea (a new realisation every window): the case where the detector
+    treats the gain-model bias as common to all windows; returns the flags."""
+    ship = Ship(beam_m=24.0, length_m=160.0, zeta=0.03, b2_per_rad=0.15)
+    flags = []
+    for k, (ratio, mu, speed) in enumerate(((0.9, 120.0, 8.0), (1.05, 60.0, 8.0), (1.3, 90.0, 0.0))):
+        waves = (WaveSystem(1.0, ratio * 14.0, 3.3, mu, 2.0),)
+        leg = scale_to_roll(Leg(window_s, 14.0, waves, speed), ship, math.radians(2.0))
+        rec = simulate_voyage([leg] * int(round(hours / 3 * 3600 / window_s)), ship, Sensors(), seed=seed + k)
+        flags += _detect(rec, window_s)
+    return flags
+
+
 def window_estimates(rec, window_s):
     """The shipped estimator on successive, non-overlapping windows of the recording."""
     config = SeawayConfig(window_s=window_s, min_duration_s=window_s - 60)
@@ -243,12 +256,15 @@ def bench(quick: bool = False, verbose: bool = True) -> dict:
     flagged = change_voyages(2 if quick else 5)
     hours = 6.0 if quick else 24.0
     false_flags = steady_voyage(hours)
+    same_sea_flags = steady_same_sea_voyage(hours)
     cpu = cpu_at_100_hz(20.0 if quick else 60.0)
     print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core")
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
+    print(f"  steady ship, {hours:.0f} h in three steady seas (new waves every window): {len(same_sea_flags)} false flags")
     return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
-            "steady_hours": hours, "false_flags": len(false_flags), "cpu_fraction_100hz": cpu}
+            "steady_hours": hours, "false_flags": len(false_flags),
+            "same_sea_false_flags": len(same_sea_flags), "cpu_fraction_100hz": cpu}
 
 
 if __name__ == "__main__":

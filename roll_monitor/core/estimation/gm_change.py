@@ -11,7 +11,18 @@ the one-sided cumulative sum of Page 1954 is its fixed-shift form) is::
 
 with ε a model floor (the estimator's bias from sea to sea), and a change is declared when
 max_j |z_j| ≥ `threshold_z` with the shift S_j / W_j at least `min_relative_change` of T_ref
-(a 10 % GM drop is a 5.4 % rise of T0: T ∝ 1/√GM). Then the reference restarts from the
+(a 10 % GM drop is a 5.4 % rise of T0: T ∝ 1/√GM).
+
+The systematic part of a window's σ (the gain model's and the spectral resolution's error, and the
+sea-to-sea floor ε) is a bias set by the sea as the ship meets it, not by the ship's GM. While the
+sea stays the same it is common to the reference and the new window and cancels in T_i − T_ref;
+only the statistical part (the segment jackknife) is then independent from window to window.
+So when a window's sea signature (the heave and pitch mean encounter periods, within
+`same_sea_period_tolerance`, and the pitch/heave amplitude ratio, within `same_sea_ratio_tolerance`
+in ln) matches every reference window's, σ_i'² = σr_i² + σr_ref² + (ε_same T_ref)², with σr the
+statistical σ and ε_same = `same_sea_floor`; otherwise the full σ and ε above. The GLR statistic
+itself is unchanged (Basseville & Nikiforov 1993 §2.4, with the noise variance of each term).
+Then the reference restarts from the
 post-change estimates. Only estimates whose windows do not overlap the previous accepted one
 are used, so the terms are independent. This is the scheme Santiago Caamaño et al. (2019,
 Ocean Engineering 189) use for stability changes: natural-frequency estimates fed to a
@@ -56,6 +67,9 @@ class GmChangeDetector:
     min_relative_change: float = 0.025
     model_floor: float = 0.01  # ε: relative bias of one window's T0 from sea to sea
     max_history: int = 8  # change onsets searched over the last this many windows
+    same_sea_floor: float = 0.005  # ε_same: what is left of the bias between windows in one sea
+    same_sea_period_tolerance: float = 0.05  # mean encounter periods within this fraction: the same sea
+    same_sea_ratio_tolerance: float = 0.15  # ln(σ pitch / σ heave) within this: the same heading
     _reference: list = field(default_factory=list)
     _after: list = field(default_factory=list)
     _last_end: float | None = None
@@ -68,17 +82,21 @@ class GmChangeDetector:
         if self._last_end is not None and estimate.window_start_s < self._last_end:
             return None
         self._last_end = estimate.window_end_s
+        random_std = getattr(estimate, "natural_period_random_std_s", None)
+        window = _Window(t0, std, std if random_std is None else min(max(random_std, 1e-4 * t0), std),
+                         getattr(estimate, "sea_signature", None) if random_std is not None else None)
         if len(self._reference) < self.reference_windows:
-            self._reference.append((t0, std))
+            self._reference.append(window)
             return None
-        self._after = (self._after + [(t0, std)])[-self.max_history:]
-        ref, ref_std = _weighted_mean(self._reference)
+        self._after = (self._after + [window])[-self.max_history:]
+        ref, ref_std = _weighted_mean([(w.period, w.std) for w in self._reference])
+        _, ref_random_std = _weighted_mean([(w.period, w.random_std) for w in self._reference])
+        variances = [self._variance(w, ref, ref_std, ref_random_std) for w in self._after]
         best_z, best_j = 0.0, None
         for j in range(len(self._after)):
             s = w = 0.0
-            for value, sigma in self._after[j:]:
-                var = sigma ** 2 + ref_std ** 2 + (self.model_floor * ref) ** 2
-                s += (value - ref) / var
+            for window, var in zip(self._after[j:], variances[j:]):
+                s += (window.period - ref) / var
                 w += 1 / var
             z = s / math.sqrt(w)
             if abs(z) > abs(best_z) and abs(s / w) >= self.min_relative_change * ref:
@@ -88,11 +106,32 @@ class GmChangeDetector:
                 # no sign of change: fold the oldest post-reference window into the reference
                 self._reference.append(self._after.pop(0))
             return None
-        after, after_std = _weighted_mean(self._after[best_j:])
+        after, after_std = _weighted_mean([(w.period, w.std) for w in self._after[best_j:]])
         change = GmChange(estimate.window_end_s, ref, ref_std, after, after_std, best_z)
         self._reference = self._after[best_j:]
         self._after = []
         return change
+
+    def _variance(self, window, ref, ref_std, ref_random_std):
+        if all(self._same_sea(window.signature, r.signature) for r in self._reference):
+            return window.random_std ** 2 + ref_random_std ** 2 + (self.same_sea_floor * ref) ** 2
+        return window.std ** 2 + ref_std ** 2 + (self.model_floor * ref) ** 2
+
+    def _same_sea(self, a, b) -> bool:
+        if a is None or b is None:
+            return False
+        pairs = [(x, y) for x, y in zip(a[:2], b[:2]) if math.isfinite(x) and math.isfinite(y)]
+        if not pairs or any(abs(x / y - 1) > self.same_sea_period_tolerance for x, y in pairs):
+            return False
+        return not (math.isfinite(a[2]) and math.isfinite(b[2]) and abs(a[2] - b[2]) > self.same_sea_ratio_tolerance)
+
+
+@dataclass(frozen=True)
+class _Window:
+    period: float
+    std: float
+    random_std: float
+    signature: tuple | None
 
 
 def _weighted_mean(pairs):

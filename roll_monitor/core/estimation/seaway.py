@@ -25,7 +25,7 @@ The estimator never reads a clock: time is the samples' stamps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -66,6 +66,12 @@ class SeawayEstimate:
     roll_std_rad: float | None
     coherence: float | None  # mean γ² over the fitted band (frequency-response methods)
     no_estimate_reason: str | None
+    # the statistical part of σ(T0) alone (segment jackknife / scaled fit covariance), without the
+    # resolution floor and gain-model terms, which are biases that stay put while the sea does
+    natural_period_random_std_s: float | None = None
+    # what the sea looks like to the ship, independent of its roll: (mean encounter period of the
+    # heave acceleration s, of pitch s, ln(σ pitch / σ heave)); NaN where a channel is absent
+    sea_signature: tuple | None = None
 
 
 class SeawayEstimator:
@@ -180,7 +186,8 @@ class SeawayEstimator:
         nperseg = 2 * int(roll.size // (cfg.segments + 1))
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
-        return _decide(seg, proxies, omega_range, cfg, start, end, roll_std)
+        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std)
+        return replace(result, sea_signature=_signature(seg, proxies, omega_range))
 
 
 def _fill(x: np.ndarray) -> np.ndarray:
@@ -192,6 +199,14 @@ def _fill(x: np.ndarray) -> np.ndarray:
     out = x.copy()
     out[bad] = np.interp(np.flatnonzero(bad), good, x[good])
     return out
+
+
+def _signature(seg, proxies, omega_range) -> tuple:
+    periods = tuple(seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None
+                    for name in ("heave", "pitch"))
+    ratio = (math.log(np.std(proxies["pitch"]) / np.std(proxies["heave"]))
+             if "heave" in proxies and "pitch" in proxies else None)
+    return tuple(math.nan if v is None else float(v) for v in (*periods, ratio))
 
 
 def _none(reason, start, end, roll_std=None, method="none", coherence=None) -> SeawayEstimate:
@@ -266,11 +281,13 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
     t0 = sum(w * c.period_s for w, c in zip(weights, group)) / sum(weights)
     spread = max(abs(c.period_s - t0) for c in group)
     std = max(min(c.period_s * c.relative_std for c in group), spread)  # same data: not independent
+    random_std = max(min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread)
     fit = best.fit
     damping = damping_std = None
     if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
         damping, damping_std = fit.zeta, fit.std_zeta
-    return SeawayEstimate(t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None)
+    return SeawayEstimate(t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None,
+                          random_std)
 
 
 def _agree(a: _Candidate, b: _Candidate) -> bool:

@@ -60,6 +60,7 @@ class Fit:
     bins_above: int
     coherence: float  # mean γ² over the band (1 on roll alone)
     misfit: float  # reduced χ²
+    std_ln_omega0_random: float = 0.0  # the statistical part alone (jackknife / scaled covariance)
 
 
 def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) -> Segments:
@@ -186,12 +187,13 @@ def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
     richer = _solve(_frf_residuals, best.x, lower, upper, (omega, h1, weight, centre, degree + 1))
+    random = math.sqrt(jack_var[0])
     std_ln_w = math.sqrt(max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2
                          + (richer.x[0] - best.x[0]) ** 2)
     std_zeta = zeta * math.sqrt(max(cov[1, 1], jack_var[1]))
     return Fit(omega0, zeta, std_ln_w, std_zeta, (float(omega[0]), float(omega[-1])),
                int(np.count_nonzero(omega < omega0)), int(np.count_nonzero(omega > omega0)),
-               float(np.mean(coh)), s2)
+               float(np.mean(coh)), s2, random)
 
 
 def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
@@ -229,10 +231,11 @@ def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, floa
     estimates = np.array(estimates)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
+    random = math.sqrt(jack_var[0])
     std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * (omega[1] - omega[0]) / omega0)
     fitted = Fit(omega0, zeta, std_ln_w, zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
                  (float(ob[0]), float(ob[-1])), int(np.count_nonzero(ob < omega0)), int(np.count_nonzero(ob > omega0)),
-                 1.0, s2)
+                 1.0, s2, random)
     return fitted, float(best.x[3])
 
 
@@ -244,3 +247,13 @@ def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
     if not np.any(inside) or not np.any(gxx[inside] > 0):
         return None
     return float(seg.omega[inside][int(np.argmax(gxx[inside]))])
+
+
+def mean_period(seg: Segments, name: str, omega_range) -> float | None:
+    """Mean encounter period 2π m0/m1 of a proxy's Welch spectrum within omega_range (s): the sea's
+    own period as the ship meets it, whatever the ship's roll (DNV-RP-C205 §3.5.5 defines T1 so)."""
+    x = seg.proxies[name]
+    gxx = np.mean(np.abs(x) ** 2, axis=0)
+    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    m0, m1 = float(np.sum(gxx[inside])), float(np.sum(gxx[inside] * seg.omega[inside]))
+    return 2 * math.pi * m0 / m1 if m1 > 0 else None
