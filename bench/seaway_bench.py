@@ -21,6 +21,7 @@ import numpy as np
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.gm_change import GmChangeDetector
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 
 SHIPS = (  # (T0 s, B m, L m)
@@ -66,6 +67,9 @@ def run_case(i: int, config: SeawayConfig):
     est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
     shipped = est.estimate()
     rows = {"shipped": (shipped.natural_period_s, shipped.natural_period_std_s, shipped.no_estimate_reason)}
+    est.set_encounter(leg.speed_kn * KNOT, [math.radians(w.mu_deg) for w in leg.waves])  # as from log + wave input
+    known = est.estimate()
+    rows["shipped_enc"] = (known.natural_period_s, known.natural_period_std_s, known.no_estimate_reason)
     rows.update(raw_fits(est, config))
     return {"label": label, "t0": truth["natural_period_s"], "d_eq": truth["damping_equivalent"], "ratio": ratio,
             "heave": heave, "rows": rows, "damping": (shipped.damping, shipped.damping_std),
@@ -125,7 +129,7 @@ def print_table(results):
     print(f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} "
           f"{'2σ cov':>7s}")
     table = {}
-    for method in ("shipped", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
+    for method in ("shipped", "shipped_enc", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
         for name, subset in subsets.items():
             s = score(results, method, subset)
             table[f"{method}/{name}"] = s
@@ -214,6 +218,11 @@ def _detect(rec, window_s):
     return detect(window_estimates(rec, window_s))
 
 
+def _shown(r, method):
+    t0, std, reason = r["rows"][method]
+    return f"{t0:6.2f} ± {std:4.2f} ({100 * (t0 / r['t0'] - 1):+5.1f} %)" if t0 else f"none: {reason}"
+
+
 def cpu_at_100_hz(minutes: float) -> float:
     """Fraction of one core the estimator takes when fed 100 Hz samples in batches of 10 (as a node's
     drain would), estimating every update_period_s: process time over simulated time."""
@@ -247,9 +256,9 @@ def bench(quick: bool = False, verbose: bool = True) -> dict:
         r = run_case(i, config)
         results.append(r)
         if verbose:
-            t0, std, reason = r["rows"]["shipped"]
-            shown = f"{t0:6.2f} ± {std:4.2f} ({100 * (t0 / r['t0'] - 1):+5.1f} %)" if t0 else f"none: {reason}"
-            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items() if m != "shipped")
+            shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc"))
+            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items()
+                           if not m.startswith("shipped"))
             print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)
     print(f"  ({n_cases} seaways in {time.perf_counter() - start:.0f} s)")
     table = print_table(results)

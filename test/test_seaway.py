@@ -8,7 +8,8 @@ from scipy.integrate import trapezoid
 from scipy.signal import coherence
 
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
+from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import (Leg, Sensors, Ship, WaveSystem, linear_roll_std, scale_to_roll,
                                      simulate_seaway, simulate_voyage)
 from roll_monitor.sim.simulate import jonswap
@@ -75,6 +76,30 @@ def test_the_trap_single_peaked_sea_at_055_t0_without_heave_never_gives_the_wave
         assert abs(est.natural_period_s / t0 - 1) < 0.02
 
 
+def test_encounter_fold_is_the_maximum_of_the_encounter_frequency():
+    """ωe = ω − ω² V cos μ / g peaks at g / (4 V cos μ); directions are taken 30° closer to following."""
+    g = 9.80665
+    omega = np.linspace(0.05, 3.0, 20000)
+    mu = math.radians(75.0)
+    assert fold_omega(6.0, [mu]) == pytest.approx(np.max(omega - omega ** 2 * 6.0 * math.cos(mu - math.radians(30)) / g),
+                                                  rel=1e-4)
+    assert fold_omega(6.0, [math.pi, math.radians(130.0)]) == math.inf  # head and bow seas never fold
+    assert fold_omega(0.0, [0.0]) == math.inf
+
+
+def test_known_encounter_never_reports_the_fold_of_a_quartering_sea_at_speed():
+    """Swell from 45° at 10 kn folds at Te ≈ 12 s: a ship of 8 s cannot be told from the fold."""
+    rec = seaway(8.0, 1.2, 45.0, speed_kn=10.0, seed=4)
+    est = SeawayEstimator()
+    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.set_encounter(10.0 * KNOT, [math.radians(45.0)])
+    result = est.estimate()
+    if result.natural_period_s is None:
+        assert result.no_estimate_reason
+    else:
+        assert abs(result.natural_period_s / 8.0 - 1) < 0.02
+
+
 def test_too_little_history_and_too_little_roll_are_said_in_words():
     rec = seaway(10.0, 1.0, 90.0, minutes=10)
     assert "min of roll" in run(rec).no_estimate_reason
@@ -138,6 +163,36 @@ def test_change_test_is_quiet_on_a_steady_ship_and_flags_a_5_percent_t0_step_wit
     change = next(r for r in results if r is not None)
     assert change.period_before_s == pytest.approx(t0, rel=0.02)
     assert change.period_after_s == pytest.approx(after, rel=0.02)
+
+
+def _in_sea(t0, std, random_std, signature, k, window_s=1800.0):
+    return SeawayEstimate(t0, std, None, None, "frf_heave", k * window_s, (k + 1) * window_s, 0.03, 0.9, None,
+                          random_std, signature)
+
+
+def test_in_one_sea_the_change_test_uses_the_statistical_sigma_and_stays_quiet_on_its_scatter():
+    """Total σ 2 % (mostly gain-model bias), statistical σ 0.5 %: in one sea a 5.4 % step is flagged in
+    the first window after it; scatter at the statistical σ, in one sea or in changing seas (each window
+    biased by 1 % sd, well within its total σ), gives no flag over 200 windows."""
+    rng = np.random.default_rng(5)
+    t0, sea = 12.0, (8.0, 9.0, -3.0)
+    detector = GmChangeDetector()
+    flags = [detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k))
+             for k in range(200)]
+    assert not any(flags)
+    detector = GmChangeDetector()
+    flags = []
+    for k in range(200):
+        other = (sea[0] * (1 + 0.3 * k % 1.0), sea[1], sea[2] + 0.5 * (k % 3))
+        bias = 0.01 * rng.standard_normal()
+        flags.append(detector.update(_in_sea(t0 * (1 + bias + 0.005 * rng.standard_normal()), 0.02 * t0,
+                                             0.005 * t0, other, k)))
+    assert not any(flags)
+    detector = GmChangeDetector()
+    for k in range(3):
+        assert detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k)) is None
+    change = detector.update(_in_sea(t0 / math.sqrt(0.9), 0.02 * t0, 0.005 * t0, sea, 3))
+    assert change is not None and change.period_after_s == pytest.approx(t0 / math.sqrt(0.9), rel=0.01)
 
 
 def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():
@@ -206,7 +261,7 @@ def test_a_voyage_written_as_a_bag_keeps_roll_heave_and_each_legs_truth(tmp_path
     """The MCAP IMU gives back the roll (from the quaternion) and the heave as |specific force| − g."""
     import yaml
 
-    from roll_monitor.io.bag import read_imu_arrays
+    from roll_monitor.io.mcap_reader import read_imu_arrays
     from roll_monitor.sim.seaway_bag import write_voyage
     from roll_monitor.sim.simulate import G
 

@@ -86,7 +86,20 @@ class SeawayEstimator:
         self._open_sum = np.zeros(len(CHANNELS))
         self._open_count = np.zeros(len(CHANNELS))
         self._last_estimate_bin = None
+        self._encounter = None  # (speed m/s, wave directions μ rad) when known
         self.dropped_out_of_order = 0
+
+    def set_encounter(self, speed_m_s=None, wave_directions_rad=()) -> None:
+        """Optional: the speed through the water and the directions μ the wave systems travel relative
+        to the heading (ITTC: 0 following, π head), from the log and the wave input, when known.
+
+        With them the estimator knows where the encounter frequency folds (following and quartering
+        seas at speed) and, where it does not, accepts the heave response without a second method.
+        None (the default, and after set_encounter()) means unknown."""
+        directions = tuple(float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float))
+                           if np.isfinite(mu))
+        known = speed_m_s is not None and math.isfinite(speed_m_s) and directions
+        self._encounter = (abs(float(speed_m_s)), directions) if known else None
 
     # ---------------------------------------------------------------- input
 
@@ -186,7 +199,8 @@ class SeawayEstimator:
         nperseg = 2 * int(roll.size // (cfg.segments + 1))
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
-        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std)
+        fold = None if self._encounter is None else fold_omega(*self._encounter)
+        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold)
         return replace(result, sea_signature=_signature(seg, proxies, omega_range))
 
 
@@ -201,6 +215,19 @@ def _fill(x: np.ndarray) -> np.ndarray:
     return out
 
 
+def fold_omega(speed_m_s: float, wave_directions_rad) -> float:
+    """Lowest encounter frequency at which a wave system folds, rad/s (inf: none folds).
+
+    ωe = ω − ω² V cos μ / g has its maximum ωf = g / (4 V cos μ) at ω = g / (2 V cos μ) when
+    cos μ > 0 (Lloyd, *Seakeeping*, 1989, §4.4): around ωf two wave frequencies meet the ship at
+    one encounter frequency, the heave and roll spectra pile up (dω/dωe → ∞) and nothing of that
+    system reaches above it. cos μ is taken FOLD_SPREAD closer to following, for spreading."""
+    folds = [9.80665 / (4 * speed_m_s * math.cos(max(abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD, 0.0)))
+             for mu in wave_directions_rad
+             if speed_m_s > 0 and abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD < math.pi / 2]
+    return min(folds, default=math.inf)
+
+
 def _signature(seg, proxies, omega_range) -> tuple:
     periods = tuple(seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None
                     for name in ("heave", "pitch"))
@@ -213,6 +240,9 @@ def _none(reason, start, end, roll_std=None, method="none", coherence=None) -> S
     return SeawayEstimate(None, None, None, None, method, start, end, roll_std, coherence, reason)
 
 
+FOLD_SPREAD = math.radians(30.0)  # short-crested waves travel up to this much closer to the heading
+FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND ωf only
+FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
 
@@ -231,10 +261,13 @@ class _Candidate:
         return self.fit.std_ln_omega0
 
 
-def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstimate:
+def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None) -> SeawayEstimate:
     """Run every method; the first (heave, pitch, roll spectrum) that passes every check is kept if
-    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree)."""
+    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when the
+    encounter is known (fold not None) and does not fold near it, the heave response alone."""
     reasons, fitted, trusted = [], [], []
+    if fold is not None and math.isfinite(fold):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
     for name in ("heave", "pitch"):
         if name not in proxies:
@@ -246,7 +279,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         problem = _uncertain(fit, name, cfg)
         if problem is None:
             fitted.append(_Candidate(f"frf_{name}", fit))
-            problem = _frf_problem(fit, name)
+            problem = _frf_problem(fit, name) or _near_fold(fit, fold)
             if name == "pitch" and problem is None:
                 problem = _at_peak(fit, peaks.get("pitch"), "pitch")
             if problem is None:
@@ -260,6 +293,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         problem = _uncertain(fit, "roll spectrum", cfg)
         if problem is None:
             fitted.append(_Candidate("roll_spectrum", fit))
+            problem = _near_fold(fit, fold)
             for name, peak in peaks.items():
                 problem = problem or _at_peak(fit, peak, name)
             if problem is None:
@@ -272,7 +306,8 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         return _none("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
     confirming = [c for c in fitted if c is not best and _agree(best, c)]
-    if not confirming:
+    alone = fold is not None and best.method == "frf_heave"  # known encounter, no fold near: heave suffices
+    if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
         return _none(f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it "
                      f"(others: {others})", start, end, roll_std, best.method, best.fit.coherence)
@@ -299,6 +334,13 @@ def _uncertain(fit, label, cfg) -> str | None:
     if fit.std_ln_omega0 > cfg.max_relative_std:
         return (f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
                 f"{100 * cfg.max_relative_std:.0f} %")
+    return None
+
+
+def _near_fold(fit, fold) -> str | None:
+    if fold is not None and fit.omega0 > FOLD_LIMIT * fold:
+        return (f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s is too close to where the encounter frequency folds "
+                f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance")
     return None
 
 
