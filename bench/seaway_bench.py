@@ -70,6 +70,10 @@ def run_case(i: int, config: SeawayConfig):
     est.set_encounter(leg.speed_kn * KNOT, [math.radians(w.mu_deg) for w in leg.waves])  # as from log + wave input
     known = est.estimate()
     rows["shipped_enc"] = (known.natural_period_s, known.natural_period_std_s, known.no_estimate_reason)
+    est.set_encounter(leg.speed_kn * KNOT)  # a speed log only: the waves taken as following
+    speed_only = est.estimate()
+    rows["shipped_speed"] = (speed_only.natural_period_s, speed_only.natural_period_std_s,
+                             speed_only.no_estimate_reason)
     rows.update(raw_fits(est, config))
     return {"label": label, "t0": truth["natural_period_s"], "d_eq": truth["damping_equivalent"], "ratio": ratio,
             "heave": heave, "rows": rows, "damping": (shipped.damping, shipped.damping_std),
@@ -129,7 +133,7 @@ def print_table(results):
     print(f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} "
           f"{'2σ cov':>7s}")
     table = {}
-    for method in ("shipped", "shipped_enc", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
+    for method in ("shipped", "shipped_enc", "shipped_speed", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
         for name, subset in subsets.items():
             s = score(results, method, subset)
             table[f"{method}/{name}"] = s
@@ -256,7 +260,7 @@ def bench(quick: bool = False, verbose: bool = True) -> dict:
         r = run_case(i, config)
         results.append(r)
         if verbose:
-            shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc"))
+            shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc", "shipped_speed"))
             raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items()
                            if not m.startswith("shipped"))
             print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)

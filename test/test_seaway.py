@@ -85,6 +85,7 @@ def test_encounter_fold_is_the_maximum_of_the_encounter_frequency():
                                                   rel=1e-4)
     assert fold_omega(6.0, [math.pi, math.radians(130.0)]) == math.inf  # head and bow seas never fold
     assert fold_omega(0.0, [0.0]) == math.inf
+    assert fold_omega(6.0, [0.0]) == pytest.approx(g / 24.0)  # following: the lowest fold at that speed
 
 
 def test_known_encounter_never_reports_the_fold_of_a_quartering_sea_at_speed():

@@ -13,6 +13,10 @@ anti-alias filter) covering the last `window_s`, and on `estimate()` analyses it
    (`seaway_fit.spectrum_fit`), accepted only where the sea is seen to be smooth and falling
    through the resonance (the roll peak sits in the waves' high-frequency tail, Tp ≥ T0).
 
+When the speed and the waves' directions are known (`set_encounter`), a resonance near the
+frequency where the encounter folds (following and quartering seas at speed) is refused, and where
+the encounter cannot fold the heave response needs no second method to confirm it.
+
 An estimate is withheld, with its reason in plain words, whenever the data cannot tell the
 resonance from the waves: no coherent excitation on both sides of the fitted resonance, the
 roll peak at the proxy's peak, σ too large, too little or too small roll. T0 = 2π/ω0 with
@@ -95,10 +99,11 @@ class SeawayEstimator:
 
         With them the estimator knows where the encounter frequency folds (following and quartering
         seas at speed) and, where it does not, accepts the heave response without a second method.
-        None (the default, and after set_encounter()) means unknown."""
+        With the speed alone (no directions), the waves are taken as following (cos μ = 1), the
+        lowest fold there can be. speed None (the default, and set_encounter()) means unknown."""
         directions = tuple(float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float))
-                           if np.isfinite(mu))
-        known = speed_m_s is not None and math.isfinite(speed_m_s) and directions
+                           if np.isfinite(mu)) or (0.0,)
+        known = speed_m_s is not None and math.isfinite(speed_m_s)
         self._encounter = (abs(float(speed_m_s)), directions) if known else None
 
     # ---------------------------------------------------------------- input
@@ -219,7 +224,8 @@ def fold_omega(speed_m_s: float, wave_directions_rad) -> float:
     """Lowest encounter frequency at which a wave system folds, rad/s (inf: none folds).
 
     ωe = ω − ω² V cos μ / g has its maximum ωf = g / (4 V cos μ) at ω = g / (2 V cos μ) when
-    cos μ > 0 (Lloyd, *Seakeeping*, 1989, §4.4): around ωf two wave frequencies meet the ship at
+    cos μ > 0 (St. Denis & Pierson 1953, Trans. SNAME 61, the encounter spectrum S(ωe) = S(ω) / |dωe/dω|
+    with dωe/dω = 1 − 2ωV cos μ / g = 0 there): around ωf two wave frequencies meet the ship at
     one encounter frequency, the heave and roll spectra pile up (dω/dωe → ∞) and nothing of that
     system reaches above it. cos μ is taken FOLD_SPREAD closer to following, for spreading."""
     folds = [9.80665 / (4 * speed_m_s * math.cos(max(abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD, 0.0)))

@@ -251,7 +251,7 @@ def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
 
 def mean_period(seg: Segments, name: str, omega_range) -> float | None:
     """Mean encounter period 2π m0/m1 of a proxy's Welch spectrum within omega_range (s): the sea's
-    own period as the ship meets it, whatever the ship's roll (DNV-RP-C205 §3.5.5 defines T1 so)."""
+    own period as the ship meets it, whatever the ship's roll (the mean period T1 of DNV-RP-C205)."""
     x = seg.proxies[name]
     gxx = np.mean(np.abs(x) ** 2, axis=0)
     inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
