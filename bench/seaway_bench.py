@@ -30,9 +30,12 @@ RATIOS = (0.55, 0.7, 0.85, 1.0, 1.2, 1.6)
 SHAPES = ("pm", "jonswap", "swell+wind")
 
 
-def draw_case(i: int):
-    """The i-th seaway of the grid (deterministic)."""
-    rng = np.random.default_rng([2026, i])
+GRID_SEED = 2026
+
+
+def draw_case(i: int, grid_seed: int = GRID_SEED):
+    """The i-th seaway of the grid (deterministic for a grid seed)."""
+    rng = np.random.default_rng([grid_seed, i])
     t0, beam, length = SHIPS[i % len(SHIPS)]
     ratio = RATIOS[(i // len(SHIPS)) % len(RATIOS)] * float(rng.uniform(0.97, 1.03))
     shape = SHAPES[i % len(SHAPES)]
@@ -58,8 +61,8 @@ def draw_case(i: int):
     return leg, ship, sensors, label, ratio, heave
 
 
-def run_case(i: int, config: SeawayConfig):
-    leg, ship, sensors, label, ratio, heave = draw_case(i)
+def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED):
+    leg, ship, sensors, label, ratio, heave = draw_case(i, grid_seed)
     rec = simulate_voyage([leg], ship, sensors, seed=1000 + i)
     truth = rec.legs[0]
     est = SeawayEstimator(SeawayConfig(**{**config.__dict__, "window_s": leg.duration_s,
@@ -246,18 +249,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="16 seaways, 2 change voyages, 6 steady hours")
     parser.add_argument("--verbose", action="store_true", help="print every seaway")
+    parser.add_argument("--grid-seed", type=int, default=GRID_SEED,
+                        help="draw another grid of seaways (an out-of-sample check)")
+    parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 48, 16 with --quick)")
     args = parser.parse_args(argv)
-    bench(args.quick, args.verbose)
+    bench(args.quick, args.verbose, args.grid_seed, args.cases)
     return 0
 
 
-def bench(quick: bool = False, verbose: bool = True) -> dict:
+def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED, n_cases: int | None = None) -> dict:
     config = SeawayConfig()
-    n_cases = 16 if quick else 48
+    n_cases = n_cases or (16 if quick else 48)
     start = time.perf_counter()
     results = []
     for i in range(n_cases):
-        r = run_case(i, config)
+        r = run_case(i, config, grid_seed)
         results.append(r)
         if verbose:
             shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc", "shipped_speed"))

@@ -70,8 +70,8 @@ class SeawayEstimate:
     roll_std_rad: float | None
     coherence: float | None  # mean γ² over the fitted band (frequency-response methods)
     no_estimate_reason: str | None
-    # the statistical part of σ(T0) alone (segment jackknife / scaled fit covariance), without the
-    # resolution floor and gain-model terms, which are biases that stay put while the sea does
+    # the statistical part of σ(T0) alone (delete-one-segment jackknife), without the scaled fit
+    # covariance, the resolution floor and the gain-model term: biases that stay put while the sea does
     natural_period_random_std_s: float | None = None
     # what the sea looks like to the ship, independent of its roll: (mean encounter period of the
     # heave acceleration s, of pitch s, ln(σ pitch / σ heave)); NaN where a channel is absent

@@ -60,7 +60,7 @@ class Fit:
     bins_above: int
     coherence: float  # mean γ² over the band (1 on roll alone)
     misfit: float  # reduced χ²
-    std_ln_omega0_random: float = 0.0  # the statistical part alone (jackknife / scaled covariance)
+    std_ln_omega0_random: float = 0.0  # the statistical part alone: the delete-one-segment jackknife
 
 
 def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) -> Segments:
