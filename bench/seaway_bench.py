@@ -184,16 +184,21 @@ def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
     return _detect(rec, window_s)
 
 
-def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 10):
-    """A steady ship in one steady sea (a new realisation every window): the case where the detector
-    treats the gain-model bias as common to all windows; returns the flags."""
-    ship = Ship(beam_m=24.0, length_m=160.0, zeta=0.03, b2_per_rad=0.15)
+SAME_SEAS = (  # (T0 s, Tp/T0, mu deg, speed kn, gamma, spreading s, roll deg)
+    (10.0, 0.8, 90.0, 0.0, 1.0, 0.0, 1.5), (19.0, 1.1, 150.0, 12.0, 3.3, 6.0, 2.5),
+    (12.0, 1.4, 60.0, 5.0, 7.0, 2.0, 1.0), (16.0, 0.95, 120.0, 10.0, 3.3, 2.0, 3.0))
+
+
+def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 70):
+    """Four steady ships, each in one steady sea for hours/4 (new waves every window): the case where
+    the detector takes the gain-model bias as common to all windows; returns the flags."""
     flags = []
-    for k, (ratio, mu, speed) in enumerate(((0.9, 120.0, 8.0), (1.05, 60.0, 8.0), (1.3, 90.0, 0.0))):
-        waves = (WaveSystem(1.0, ratio * 14.0, 3.3, mu, 2.0),)
-        leg = scale_to_roll(Leg(window_s, 14.0, waves, speed), ship, math.radians(2.0))
-        rec = simulate_voyage([leg] * int(round(hours / 3 * 3600 / window_s)), ship, Sensors(), seed=seed + k)
-        flags += _detect(rec, window_s)
+    for k, (t0, ratio, mu, speed, gamma, spreading, roll_deg) in enumerate(SAME_SEAS):
+        ship = Ship(beam_m=1.8 * t0, length_m=11 * t0, zeta=0.03, b2_per_rad=0.15)
+        waves = (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),)
+        leg = scale_to_roll(Leg(window_s, t0, waves, speed), ship, math.radians(roll_deg))
+        legs = [leg] * int(round(hours / len(SAME_SEAS) * 3600 / window_s))
+        flags += _detect(simulate_voyage(legs, ship, Sensors(), seed=seed + k), window_s)
     return flags
 
 
@@ -280,7 +285,7 @@ def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED,
     print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core")
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
-    print(f"  steady ship, {hours:.0f} h in three steady seas (new waves every window): {len(same_sea_flags)} false flags")
+    print(f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): {len(same_sea_flags)} false flags")
     return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
             "steady_hours": hours, "false_flags": len(false_flags),
             "same_sea_false_flags": len(same_sea_flags), "cpu_fraction_100hz": cpu}

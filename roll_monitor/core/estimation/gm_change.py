@@ -4,25 +4,27 @@ Estimates T_i with standard deviations σ_i are compared with a reference period
 inverse-variance mean of the first `reference_windows` accepted estimates, σ_ref). After each
 new estimate the generalised likelihood ratio for a shift of the mean that began at window j
 (Gaussian errors, known σ; Basseville & Nikiforov, *Detection of Abrupt Changes*, 1993, §2.4;
-the one-sided cumulative sum of Page 1954 is its fixed-shift form) is::
+the one-sided cumulative sum of Page 1954 is its fixed-shift form) reduces to::
 
-    S_j = Σ_{i ≥ j} (T_i − T_ref) / σ_i'²,   W_j = Σ_{i ≥ j} 1 / σ_i'²,   z_j = S_j / √W_j,
-    σ_i'² = σ_i² + σ_ref² + (ε T_ref)²
+    v_i = σ_i² + (ε T_ref)²,   W_j = Σ_{i ≥ j} 1/v_i,   T̄_j = Σ_{i ≥ j} T_i / v_i / W_j,
+    z_j = (T̄_j − T_ref) / √(1/W_j + σ_ref²)
 
-with ε a model floor (the estimator's bias from sea to sea), and a change is declared when
-max_j |z_j| ≥ `threshold_z` with the shift S_j / W_j at least `min_relative_change` of T_ref
-(a 10 % GM drop is a 5.4 % rise of T0: T ∝ 1/√GM).
+with ε a model floor (the estimator's bias from sea to sea). The reference's error is common to
+every later window, so it enters once, not once per window: however many windows follow, a
+reference that is itself off does not grow into a flag. σ_ref is scaled up by the Birge ratio
+√(χ²/(n − 1)) when the reference windows scatter more than their σ say (Birge 1932, Phys. Rev.
+40). A change is declared when max_j |z_j| ≥ `threshold_z` with the shift T̄_j − T_ref at least
+`min_relative_change` of T_ref (a 10 % GM drop is a 5.4 % rise of T0: T ∝ 1/√GM).
 
 The systematic part of a window's σ (the gain model's and the spectral resolution's error, and the
 sea-to-sea floor ε) is a bias set by the sea as the ship meets it, not by the ship's GM. While the
 sea stays the same it is common to the reference and the new window and cancels in T_i − T_ref;
 only the statistical part (the segment jackknife) is then independent from window to window.
-So when a window's sea signature (the heave and pitch mean encounter periods, within
+So when the sea signatures of windows j… (the heave and pitch mean encounter periods, within
 `same_sea_period_tolerance`, and the pitch/heave amplitude ratio, within `same_sea_ratio_tolerance`
-in ln) matches every reference window's, σ_i'² = σr_i² + σr_ref² + (ε_same T_ref)², with σr the
-statistical σ and ε_same = `same_sea_floor`; otherwise the full σ and ε above. The GLR statistic
-itself is unchanged (Basseville & Nikiforov 1993 §2.4, with the noise variance of each term).
-Then the reference restarts from the
+in ln) all match every reference window's, v_i = σr_i² + (ε_same T_ref)² and σ_ref is the
+reference's statistical σ, with σr the statistical σ of a window and ε_same = `same_sea_floor`;
+otherwise the full σ and ε above. After a change is declared, the reference restarts from the
 post-change estimates. Only estimates whose windows do not overlap the previous accepted one
 are used, so the terms are independent. This is the scheme Santiago Caamaño et al. (2019,
 Ocean Engineering 189) use for stability changes: natural-frequency estimates fed to a
@@ -89,17 +91,17 @@ class GmChangeDetector:
             self._reference.append(window)
             return None
         self._after = (self._after + [window])[-self.max_history:]
-        ref, ref_std = _weighted_mean([(w.period, w.std) for w in self._reference])
-        _, ref_random_std = _weighted_mean([(w.period, w.random_std) for w in self._reference])
-        variances = [self._variance(w, ref, ref_std, ref_random_std) for w in self._after]
+        ref, ref_std = _weighted_mean([(w.period, w.std) for w in self._reference], consistent=True)
+        _, ref_random_std = _weighted_mean([(w.period, w.random_std) for w in self._reference], consistent=True)
         best_z, best_j = 0.0, None
         for j in range(len(self._after)):
-            s = w = 0.0
-            for window, var in zip(self._after[j:], variances[j:]):
-                s += (window.period - ref) / var
-                w += 1 / var
-            z = s / math.sqrt(w)
-            if abs(z) > abs(best_z) and abs(s / w) >= self.min_relative_change * ref:
+            tail = self._after[j:]
+            same = all(self._in_reference_sea(w) for w in tail)
+            weights = [1 / ((w.random_std ** 2 + (self.same_sea_floor * ref) ** 2) if same
+                            else (w.std ** 2 + (self.model_floor * ref) ** 2)) for w in tail]
+            mean = sum(w.period * wi for w, wi in zip(tail, weights)) / sum(weights)
+            z = (mean - ref) / math.sqrt(1 / sum(weights) + (ref_random_std if same else ref_std) ** 2)
+            if abs(z) > abs(best_z) and abs(mean - ref) >= self.min_relative_change * ref:
                 best_z, best_j = z, j
         if best_j is None or abs(best_z) < self.threshold_z:
             if len(self._after) > self.max_history // 2 and abs(best_z) < 2.0:
@@ -112,10 +114,8 @@ class GmChangeDetector:
         self._after = []
         return change
 
-    def _variance(self, window, ref, ref_std, ref_random_std):
-        if all(self._same_sea(window.signature, r.signature) for r in self._reference):
-            return window.random_std ** 2 + ref_random_std ** 2 + (self.same_sea_floor * ref) ** 2
-        return window.std ** 2 + ref_std ** 2 + (self.model_floor * ref) ** 2
+    def _in_reference_sea(self, window) -> bool:
+        return all(self._same_sea(window.signature, r.signature) for r in self._reference)
 
     def _same_sea(self, a, b) -> bool:
         if a is None or b is None:
@@ -134,7 +134,14 @@ class _Window:
     signature: tuple | None
 
 
-def _weighted_mean(pairs):
+def _weighted_mean(pairs, consistent=False):
+    """Inverse-variance mean and its σ; with `consistent`, σ is scaled up by the Birge ratio
+    √(χ² / (n − 1)) when the values scatter more than their σ say (Birge 1932, Phys. Rev. 40)."""
     w = [1 / s ** 2 for _, s in pairs]
     total = sum(w)
-    return sum(v * wi for (v, _), wi in zip(pairs, w)) / total, math.sqrt(1 / total)
+    mean = sum(v * wi for (v, _), wi in zip(pairs, w)) / total
+    std = math.sqrt(1 / total)
+    if consistent and len(pairs) > 1:
+        chi2 = sum((v - mean) ** 2 * wi for (v, _), wi in zip(pairs, w))
+        std *= max(1.0, math.sqrt(chi2 / (len(pairs) - 1)))
+    return mean, std
