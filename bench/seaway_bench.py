@@ -282,10 +282,12 @@ def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED,
     false_flags = steady_voyage(hours)
     same_sea_flags = steady_same_sea_voyage(hours)
     cpu = cpu_at_100_hz(20.0 if quick else 60.0)
-    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core")
+    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: "
+          f"{100 * cpu:.2f} % of a core")
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
-    print(f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): {len(same_sea_flags)} false flags")
+    print(f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): "
+          f"{len(same_sea_flags)} false flags")
     return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
             "steady_hours": hours, "false_flags": len(false_flags),
             "same_sea_false_flags": len(same_sea_flags), "cpu_fraction_100hz": cpu}

@@ -81,8 +81,8 @@ def test_encounter_fold_is_the_maximum_of_the_encounter_frequency():
     g = 9.80665
     omega = np.linspace(0.05, 3.0, 20000)
     mu = math.radians(75.0)
-    assert fold_omega(6.0, [mu]) == pytest.approx(np.max(omega - omega ** 2 * 6.0 * math.cos(mu - math.radians(30)) / g),
-                                                  rel=1e-4)
+    peak = np.max(omega - omega ** 2 * 6.0 * math.cos(mu - math.radians(30)) / g)
+    assert fold_omega(6.0, [mu]) == pytest.approx(peak, rel=1e-4)
     assert fold_omega(6.0, [math.pi, math.radians(130.0)]) == math.inf  # head and bow seas never fold
     assert fold_omega(0.0, [0.0]) == math.inf
     assert fold_omega(6.0, [0.0]) == pytest.approx(g / 24.0)  # following: the lowest fold at that speed
@@ -194,6 +194,20 @@ def test_in_one_sea_the_change_test_uses_the_statistical_sigma_and_stays_quiet_o
         assert detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k)) is None
     change = detector.update(_in_sea(t0 / math.sqrt(0.9), 0.02 * t0, 0.005 * t0, sea, 3))
     assert change is not None and change.period_after_s == pytest.approx(t0 / math.sqrt(0.9), rel=0.01)
+
+
+def test_a_reference_that_is_itself_off_does_not_grow_into_a_flag():
+    """Both reference windows read 2.5-3 % short (each within 2.2 σ, σ 1.4 %), then 40 windows at the true
+    T0: the reference's error is common to all of them and enters the statistic once, so it cannot grow
+    with the number of windows (the per-window form flagged this at the fifth window)."""
+    t0 = 16.0
+    detector = GmChangeDetector()
+    values = [0.97 * t0, 0.975 * t0] + [t0] * 40
+    flags = [detector.update(_estimate(v, 0.014 * t0, k)) for k, v in enumerate(values)]
+    assert not any(flags)
+    disagreeing = GmChangeDetector()  # −3 % and +1 %: the Birge ratio widens the reference σ
+    values = [0.97 * t0, 1.01 * t0] + [t0] * 40
+    assert not any(disagreeing.update(_estimate(v, 0.014 * t0, k)) for k, v in enumerate(values))
 
 
 def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():

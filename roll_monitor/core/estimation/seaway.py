@@ -98,11 +98,12 @@ class SeawayEstimator:
         to the heading (ITTC: 0 following, π head), from the log and the wave input, when known.
 
         With them the estimator knows where the encounter frequency folds (following and quartering
-        seas at speed) and, where it does not, accepts the heave response without a second method.
-        With the speed alone (no directions), the waves are taken as following (cos μ = 1), the
-        lowest fold there can be. speed None (the default, and set_encounter()) means unknown."""
+        seas at speed): it refuses a resonance near the fold and, where nothing folds near it,
+        accepts the heave response without a second method. With the speed alone (no directions),
+        it knows only where no fold can be (below g / 4V): there the heave response stands alone,
+        elsewhere the usual rules hold. speed None (the default, and set_encounter()) means unknown."""
         directions = tuple(float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float))
-                           if np.isfinite(mu)) or (0.0,)
+                           if np.isfinite(mu))
         known = speed_m_s is not None and math.isfinite(speed_m_s)
         self._encounter = (abs(float(speed_m_s)), directions) if known else None
 
@@ -204,8 +205,11 @@ class SeawayEstimator:
         nperseg = 2 * int(roll.size // (cfg.segments + 1))
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
-        fold = None if self._encounter is None else fold_omega(*self._encounter)
-        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold)
+        fold, directions_known = None, False
+        if self._encounter is not None:
+            speed, directions = self._encounter
+            fold, directions_known = fold_omega(speed, directions or (0.0,)), bool(directions)
+        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold, directions_known)
         return replace(result, sea_signature=_signature(seg, proxies, omega_range))
 
 
@@ -267,13 +271,17 @@ class _Candidate:
         return self.fit.std_ln_omega0
 
 
-def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None) -> SeawayEstimate:
+def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
+            directions_known=False) -> SeawayEstimate:
     """Run every method; the first (heave, pitch, roll spectrum) that passes every check is kept if
-    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when the
-    encounter is known (fold not None) and does not fold near it, the heave response alone."""
+    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when
+    the lowest possible fold (fold, rad/s; None: unknown) is well above it, the heave response alone.
+    With the waves' directions known, the fold is where it is: fits stay below it and a resonance
+    near it is refused."""
     reasons, fitted, trusted = [], [], []
-    if fold is not None and math.isfinite(fold):
-        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold))
+    fold_refusal = fold if directions_known else None
+    if fold_refusal is not None and math.isfinite(fold_refusal):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold_refusal))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
     for name in ("heave", "pitch"):
         if name not in proxies:
@@ -285,7 +293,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None) -> 
         problem = _uncertain(fit, name, cfg)
         if problem is None:
             fitted.append(_Candidate(f"frf_{name}", fit))
-            problem = _frf_problem(fit, name) or _near_fold(fit, fold)
+            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal)
             if name == "pitch" and problem is None:
                 problem = _at_peak(fit, peaks.get("pitch"), "pitch")
             if problem is None:
@@ -299,7 +307,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None) -> 
         problem = _uncertain(fit, "roll spectrum", cfg)
         if problem is None:
             fitted.append(_Candidate("roll_spectrum", fit))
-            problem = _near_fold(fit, fold)
+            problem = _near_fold(fit, fold_refusal)
             for name, peak in peaks.items():
                 problem = problem or _at_peak(fit, peak, name)
             if problem is None:
@@ -312,7 +320,8 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None) -> 
         return _none("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
     confirming = [c for c in fitted if c is not best and _agree(best, c)]
-    alone = fold is not None and best.method == "frf_heave"  # known encounter, no fold near: heave suffices
+    # no fold can be near the resonance: the heave response stands alone
+    alone = best.method == "frf_heave" and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
         return _none(f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it "
