@@ -21,6 +21,7 @@ import numpy as np
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.gm_change import GmChangeDetector
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 
 SHIPS = (  # (T0 s, B m, L m)
@@ -29,9 +30,12 @@ RATIOS = (0.55, 0.7, 0.85, 1.0, 1.2, 1.6)
 SHAPES = ("pm", "jonswap", "swell+wind")
 
 
-def draw_case(i: int):
-    """The i-th seaway of the grid (deterministic)."""
-    rng = np.random.default_rng([2026, i])
+GRID_SEED = 2026
+
+
+def draw_case(i: int, grid_seed: int = GRID_SEED):
+    """The i-th seaway of the grid (deterministic for a grid seed)."""
+    rng = np.random.default_rng([grid_seed, i])
     t0, beam, length = SHIPS[i % len(SHIPS)]
     ratio = RATIOS[(i // len(SHIPS)) % len(RATIOS)] * float(rng.uniform(0.97, 1.03))
     shape = SHAPES[i % len(SHAPES)]
@@ -57,8 +61,8 @@ def draw_case(i: int):
     return leg, ship, sensors, label, ratio, heave
 
 
-def run_case(i: int, config: SeawayConfig):
-    leg, ship, sensors, label, ratio, heave = draw_case(i)
+def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED):
+    leg, ship, sensors, label, ratio, heave = draw_case(i, grid_seed)
     rec = simulate_voyage([leg], ship, sensors, seed=1000 + i)
     truth = rec.legs[0]
     est = SeawayEstimator(SeawayConfig(**{**config.__dict__, "window_s": leg.duration_s,
@@ -66,6 +70,13 @@ def run_case(i: int, config: SeawayConfig):
     est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
     shipped = est.estimate()
     rows = {"shipped": (shipped.natural_period_s, shipped.natural_period_std_s, shipped.no_estimate_reason)}
+    est.set_encounter(leg.speed_kn * KNOT, [math.radians(w.mu_deg) for w in leg.waves])  # as from log + wave input
+    known = est.estimate()
+    rows["shipped_enc"] = (known.natural_period_s, known.natural_period_std_s, known.no_estimate_reason)
+    est.set_encounter(leg.speed_kn * KNOT)  # a speed log only: the waves taken as following
+    speed_only = est.estimate()
+    rows["shipped_speed"] = (speed_only.natural_period_s, speed_only.natural_period_std_s,
+                             speed_only.no_estimate_reason)
     rows.update(raw_fits(est, config))
     return {"label": label, "t0": truth["natural_period_s"], "d_eq": truth["damping_equivalent"], "ratio": ratio,
             "heave": heave, "rows": rows, "damping": (shipped.damping, shipped.damping_std),
@@ -125,7 +136,7 @@ def print_table(results):
     print(f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} "
           f"{'2σ cov':>7s}")
     table = {}
-    for method in ("shipped", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
+    for method in ("shipped", "shipped_enc", "shipped_speed", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
         for name, subset in subsets.items():
             s = score(results, method, subset)
             table[f"{method}/{name}"] = s
@@ -173,6 +184,24 @@ def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
     return _detect(rec, window_s)
 
 
+SAME_SEAS = (  # (T0 s, Tp/T0, mu deg, speed kn, gamma, spreading s, roll deg)
+    (10.0, 0.8, 90.0, 0.0, 1.0, 0.0, 1.5), (19.0, 1.1, 150.0, 12.0, 3.3, 6.0, 2.5),
+    (12.0, 1.4, 60.0, 5.0, 7.0, 2.0, 1.0), (16.0, 0.95, 120.0, 10.0, 3.3, 2.0, 3.0))
+
+
+def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 70):
+    """Four steady ships, each in one steady sea for hours/4 (new waves every window): the case where
+    the detector takes the gain-model bias as common to all windows; returns the flags."""
+    flags = []
+    for k, (t0, ratio, mu, speed, gamma, spreading, roll_deg) in enumerate(SAME_SEAS):
+        ship = Ship(beam_m=1.8 * t0, length_m=11 * t0, zeta=0.03, b2_per_rad=0.15)
+        waves = (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),)
+        leg = scale_to_roll(Leg(window_s, t0, waves, speed), ship, math.radians(roll_deg))
+        legs = [leg] * int(round(hours / len(SAME_SEAS) * 3600 / window_s))
+        flags += _detect(simulate_voyage(legs, ship, Sensors(), seed=seed + k), window_s)
+    return flags
+
+
 def window_estimates(rec, window_s):
     """The shipped estimator on successive, non-overlapping windows of the recording."""
     config = SeawayConfig(window_s=window_s, min_duration_s=window_s - 60)
@@ -201,6 +230,11 @@ def _detect(rec, window_s):
     return detect(window_estimates(rec, window_s))
 
 
+def _shown(r, method):
+    t0, std, reason = r["rows"][method]
+    return f"{t0:6.2f} ± {std:4.2f} ({100 * (t0 / r['t0'] - 1):+5.1f} %)" if t0 else f"none: {reason}"
+
+
 def cpu_at_100_hz(minutes: float) -> float:
     """Fraction of one core the estimator takes when fed 100 Hz samples in batches of 10 (as a node's
     drain would), estimating every update_period_s: process time over simulated time."""
@@ -220,35 +254,43 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="16 seaways, 2 change voyages, 6 steady hours")
     parser.add_argument("--verbose", action="store_true", help="print every seaway")
+    parser.add_argument("--grid-seed", type=int, default=GRID_SEED,
+                        help="draw another grid of seaways (an out-of-sample check)")
+    parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 48, 16 with --quick)")
     args = parser.parse_args(argv)
-    bench(args.quick, args.verbose)
+    bench(args.quick, args.verbose, args.grid_seed, args.cases)
     return 0
 
 
-def bench(quick: bool = False, verbose: bool = True) -> dict:
+def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED, n_cases: int | None = None) -> dict:
     config = SeawayConfig()
-    n_cases = 16 if quick else 48
+    n_cases = n_cases or (16 if quick else 48)
     start = time.perf_counter()
     results = []
     for i in range(n_cases):
-        r = run_case(i, config)
+        r = run_case(i, config, grid_seed)
         results.append(r)
         if verbose:
-            t0, std, reason = r["rows"]["shipped"]
-            shown = f"{t0:6.2f} ± {std:4.2f} ({100 * (t0 / r['t0'] - 1):+5.1f} %)" if t0 else f"none: {reason}"
-            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items() if m != "shipped")
+            shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc", "shipped_speed"))
+            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items()
+                           if not m.startswith("shipped"))
             print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)
     print(f"  ({n_cases} seaways in {time.perf_counter() - start:.0f} s)")
     table = print_table(results)
     flagged = change_voyages(2 if quick else 5)
     hours = 6.0 if quick else 24.0
     false_flags = steady_voyage(hours)
+    same_sea_flags = steady_same_sea_voyage(hours)
     cpu = cpu_at_100_hz(20.0 if quick else 60.0)
-    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core")
+    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: "
+          f"{100 * cpu:.2f} % of a core")
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
+    print(f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): "
+          f"{len(same_sea_flags)} false flags")
     return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
-            "steady_hours": hours, "false_flags": len(false_flags), "cpu_fraction_100hz": cpu}
+            "steady_hours": hours, "false_flags": len(false_flags),
+            "same_sea_false_flags": len(same_sea_flags), "cpu_fraction_100hz": cpu}
 
 
 if __name__ == "__main__":

@@ -13,6 +13,10 @@ anti-alias filter) covering the last `window_s`, and on `estimate()` analyses it
    (`seaway_fit.spectrum_fit`), accepted only where the sea is seen to be smooth and falling
    through the resonance (the roll peak sits in the waves' high-frequency tail, Tp ≥ T0).
 
+When the speed and the waves' directions are known (`set_encounter`), a resonance near the
+frequency where the encounter folds (following and quartering seas at speed) is refused, and where
+the encounter cannot fold the heave response needs no second method to confirm it.
+
 An estimate is withheld, with its reason in plain words, whenever the data cannot tell the
 resonance from the waves: no coherent excitation on both sides of the fitted resonance, the
 roll peak at the proxy's peak, σ too large, too little or too small roll. T0 = 2π/ω0 with
@@ -25,7 +29,7 @@ The estimator never reads a clock: time is the samples' stamps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -66,6 +70,12 @@ class SeawayEstimate:
     roll_std_rad: float | None
     coherence: float | None  # mean γ² over the fitted band (frequency-response methods)
     no_estimate_reason: str | None
+    # the statistical part of σ(T0) alone (delete-one-segment jackknife), without the scaled fit
+    # covariance, the resolution floor and the gain-model term: biases that stay put while the sea does
+    natural_period_random_std_s: float | None = None
+    # what the sea looks like to the ship, independent of its roll: (mean encounter period of the
+    # heave acceleration s, of pitch s, ln(σ pitch / σ heave)); NaN where a channel is absent
+    sea_signature: tuple | None = None
 
 
 class SeawayEstimator:
@@ -80,7 +90,22 @@ class SeawayEstimator:
         self._open_sum = np.zeros(len(CHANNELS))
         self._open_count = np.zeros(len(CHANNELS))
         self._last_estimate_bin = None
+        self._encounter = None  # (speed m/s, wave directions μ rad) when known
         self.dropped_out_of_order = 0
+
+    def set_encounter(self, speed_m_s=None, wave_directions_rad=()) -> None:
+        """Optional: the speed through the water and the directions μ the wave systems travel relative
+        to the heading (ITTC: 0 following, π head), from the log and the wave input, when known.
+
+        With them the estimator knows where the encounter frequency folds (following and quartering
+        seas at speed): it refuses a resonance near the fold and, where nothing folds near it,
+        accepts the heave response without a second method. With the speed alone (no directions),
+        it knows only where no fold can be (below g / 4V): there the heave response stands alone,
+        elsewhere the usual rules hold. speed None (the default, and set_encounter()) means unknown."""
+        directions = tuple(float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float))
+                           if np.isfinite(mu))
+        known = speed_m_s is not None and math.isfinite(speed_m_s)
+        self._encounter = (abs(float(speed_m_s)), directions) if known else None
 
     # ---------------------------------------------------------------- input
 
@@ -180,7 +205,12 @@ class SeawayEstimator:
         nperseg = 2 * int(roll.size // (cfg.segments + 1))
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
-        return _decide(seg, proxies, omega_range, cfg, start, end, roll_std)
+        fold, directions_known = None, False
+        if self._encounter is not None:
+            speed, directions = self._encounter
+            fold, directions_known = fold_omega(speed, directions or (0.0,)), bool(directions)
+        result = _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold, directions_known)
+        return replace(result, sea_signature=_signature(seg, proxies, omega_range))
 
 
 def _fill(x: np.ndarray) -> np.ndarray:
@@ -194,10 +224,35 @@ def _fill(x: np.ndarray) -> np.ndarray:
     return out
 
 
+def fold_omega(speed_m_s: float, wave_directions_rad) -> float:
+    """Lowest encounter frequency at which a wave system folds, rad/s (inf: none folds).
+
+    ωe = ω − ω² V cos μ / g has its maximum ωf = g / (4 V cos μ) at ω = g / (2 V cos μ) when
+    cos μ > 0 (St. Denis & Pierson 1953, Trans. SNAME 61, the encounter spectrum S(ωe) = S(ω) / |dωe/dω|
+    with dωe/dω = 1 − 2ωV cos μ / g = 0 there): around ωf two wave frequencies meet the ship at
+    one encounter frequency, the heave and roll spectra pile up (dω/dωe → ∞) and nothing of that
+    system reaches above it. cos μ is taken FOLD_SPREAD closer to following, for spreading."""
+    folds = [9.80665 / (4 * speed_m_s * math.cos(max(abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD, 0.0)))
+             for mu in wave_directions_rad
+             if speed_m_s > 0 and abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD < math.pi / 2]
+    return min(folds, default=math.inf)
+
+
+def _signature(seg, proxies, omega_range) -> tuple:
+    periods = tuple(seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None
+                    for name in ("heave", "pitch"))
+    ratio = (math.log(np.std(proxies["pitch"]) / np.std(proxies["heave"]))
+             if "heave" in proxies and "pitch" in proxies else None)
+    return tuple(math.nan if v is None else float(v) for v in (*periods, ratio))
+
+
 def _none(reason, start, end, roll_std=None, method="none", coherence=None) -> SeawayEstimate:
     return SeawayEstimate(None, None, None, None, method, start, end, roll_std, coherence, reason)
 
 
+FOLD_SPREAD = math.radians(30.0)  # short-crested waves travel up to this much closer to the heading
+FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND ωf only
+FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
 
@@ -216,10 +271,17 @@ class _Candidate:
         return self.fit.std_ln_omega0
 
 
-def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstimate:
+def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
+            directions_known=False) -> SeawayEstimate:
     """Run every method; the first (heave, pitch, roll spectrum) that passes every check is kept if
-    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree)."""
+    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when
+    the lowest possible fold (fold, rad/s; None: unknown) is well above it, the heave response alone.
+    With the waves' directions known, the fold is where it is: fits stay below it and a resonance
+    near it is refused."""
     reasons, fitted, trusted = [], [], []
+    fold_refusal = fold if directions_known else None
+    if fold_refusal is not None and math.isfinite(fold_refusal):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold_refusal))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
     for name in ("heave", "pitch"):
         if name not in proxies:
@@ -231,7 +293,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         problem = _uncertain(fit, name, cfg)
         if problem is None:
             fitted.append(_Candidate(f"frf_{name}", fit))
-            problem = _frf_problem(fit, name)
+            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal)
             if name == "pitch" and problem is None:
                 problem = _at_peak(fit, peaks.get("pitch"), "pitch")
             if problem is None:
@@ -245,6 +307,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         problem = _uncertain(fit, "roll spectrum", cfg)
         if problem is None:
             fitted.append(_Candidate("roll_spectrum", fit))
+            problem = _near_fold(fit, fold_refusal)
             for name, peak in peaks.items():
                 problem = problem or _at_peak(fit, peak, name)
             if problem is None:
@@ -257,7 +320,9 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
         return _none("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
     confirming = [c for c in fitted if c is not best and _agree(best, c)]
-    if not confirming:
+    # no fold can be near the resonance: the heave response stands alone
+    alone = best.method == "frf_heave" and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
+    if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
         return _none(f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it "
                      f"(others: {others})", start, end, roll_std, best.method, best.fit.coherence)
@@ -266,11 +331,13 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std) -> SeawayEstim
     t0 = sum(w * c.period_s for w, c in zip(weights, group)) / sum(weights)
     spread = max(abs(c.period_s - t0) for c in group)
     std = max(min(c.period_s * c.relative_std for c in group), spread)  # same data: not independent
+    random_std = max(min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread)
     fit = best.fit
     damping = damping_std = None
     if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
         damping, damping_std = fit.zeta, fit.std_zeta
-    return SeawayEstimate(t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None)
+    return SeawayEstimate(t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None,
+                          random_std)
 
 
 def _agree(a: _Candidate, b: _Candidate) -> bool:
@@ -282,6 +349,13 @@ def _uncertain(fit, label, cfg) -> str | None:
     if fit.std_ln_omega0 > cfg.max_relative_std:
         return (f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
                 f"{100 * cfg.max_relative_std:.0f} %")
+    return None
+
+
+def _near_fold(fit, fold) -> str | None:
+    if fold is not None and fit.omega0 > FOLD_LIMIT * fold:
+        return (f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s is too close to where the encounter frequency folds "
+                f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance")
     return None
 
 
