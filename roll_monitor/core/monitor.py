@@ -67,7 +67,7 @@ class RollMonitor:
         self._mounting, self._gravity = Mounting(), None  # the IMU's mounting and its check (_apply_config)
         c = self.config = EngineConfig.from_flat(self.parameters)
         self._period = NaturalPeriodEstimator(c.estimation)
-        self._seaway = SeawaySource(c.seaway)
+        self._seaway = SeawaySource(c.seaway, lambda: self._inputs.value("speed", self.config.inputs.timeout_s))
         self._decay_time_s = None  # stamp of the latest accepted free decay (the newer source wins)
         self._gm_change = None  # (time, Check) of the latest GM change found at sea
         self._encounter_source = EncounterSource(self._inputs, self._pitch_te, c.waves, c.inputs)

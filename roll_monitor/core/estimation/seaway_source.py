@@ -12,11 +12,14 @@ rate is the finite difference of successive roll angles. Samples are handed to t
 in batches of BATCH, so its numpy work is not paid per sample. Every `seaway.update_period_s`
 of samples the estimator analyses its window (`SeawayEstimator.estimate`); each estimate goes to
 the GM-change test (`GmChangeDetector`), and the last one that gave T0 stays the seaway T0 until
-a newer one replaces it.
+a newer one replaces it. Before each analysis the estimator is told the ship's speed, when fresh:
+below g/(4V) no encounter frequency can fold (St. Denis & Pierson 1953), so the heave response
+may stand there without a second method (`SeawayEstimator.set_encounter`).
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -55,11 +58,13 @@ class SeawaySource:
     """`latest`: the last window estimate (with its reason when it gave no T0); `accepted`: the
     last one that gave T0; `changes`: GM changes found since the caller last took them."""
 
-    def __init__(self, settings: SeawaySettings):
+    def __init__(self, settings: SeawaySettings, speed_m_s: Callable[[], float | None] = lambda: None):
+        """`speed_m_s()`: the ship's speed now, m/s, or None when not known (or stale)."""
+        self._speed_m_s = speed_m_s
         self.latest: SeawayEstimate | None = None
         self.accepted: SeawayEstimate | None = None
         self.changes: list[GmChange] = []
-        self._pending: list[tuple[float, float, float, float]] = []
+        self._pending: list[tuple[float, float, float, float, float]] = []
         self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
         self.configure(settings)
 
@@ -93,6 +98,7 @@ class SeawaySource:
         self._estimator.add(t, roll, rate, pitch, heave)
         if not self._estimator.due():
             return False
+        self._estimator.set_encounter(speed_m_s=self._speed_m_s())
         estimate = self._estimator.estimate()
         self.latest = estimate
         if estimate.natural_period_s is not None:
