@@ -45,7 +45,8 @@ def main(argv=None) -> int:
                   else f"{sha256(path)}  {path.name}")
         return 0
     with tempfile.TemporaryDirectory() as tmp:
-        differ = [p.name for p in make(Path(tmp)) if not (HERE / p.name).is_file() or sha256(p) != sha256(HERE / p.name)]
+        differ = [p.name for p in make(Path(tmp))
+                  if not (HERE / p.name).is_file() or sha256(p) != sha256(HERE / p.name)]
     print("identical" if not differ else "differ: " + ", ".join(differ))
     return 1 if differ else 0
 

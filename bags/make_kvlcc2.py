@@ -50,7 +50,7 @@ def load_csv(path) -> dict:
     if header != COLUMNS:
         raise ValueError(f"{path}: columns {header}, expected {COLUMNS}")
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return dict(zip(COLUMNS, table.T))
+    return dict(zip(COLUMNS, table.T, strict=True))
 
 
 def rep103_angles(phi, theta, psi):

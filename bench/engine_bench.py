@@ -39,7 +39,7 @@ def feed(engine, stamps, quaternions):
     costs = np.empty(len(stamps), np.int64)
     slow = []
     next_slow = stamps[0]
-    for i, (t, q) in enumerate(zip(stamps, quaternions)):
+    for i, (t, q) in enumerate(zip(stamps, quaternions, strict=True)):
         if t >= next_slow:
             next_slow += 1.0
             start = clock()
@@ -84,7 +84,8 @@ def bench(seconds: float, profile: bool = False) -> dict:
     print(f"  set_speed+heading  median {speed_heading['median_us']:6.1f} us  p99 {speed_heading['p99_us']:7.1f} us "
           "(1 Hz each)")
     print(f"  baseline rclpy deserialize Imu: median {base['median_us']:.1f} us -> add_imu median "
-          f"{common.ratio(imu['median_us'], base['median_us']):.1f} x, p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x")
+          f"{common.ratio(imu['median_us'], base['median_us']):.1f} x, "
+          f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x")
     print(f"  target median <= 20 us: {'PASS' if imu['median_us'] <= 20 else 'FAIL'}")
     result = {"samples": len(stamps), "add_imu": imu, "speed_heading": speed_heading, "baseline_deserialize": base}
     if profile:

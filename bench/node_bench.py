@@ -123,7 +123,8 @@ def publish(rate_hz: float, seconds: float, faults: bool, seed: int) -> dict:
     elapsed = time.monotonic() - start
     node.destroy_node()
     rclpy.try_shutdown()
-    return {"sent": sent, "faulty": faulty, "seconds": elapsed, "worst_late_ms": 1000 * worst_late, "worst_late_at_s": worst_at * period}
+    return {"sent": sent, "faulty": faulty, "seconds": elapsed, "worst_late_ms": 1000 * worst_late,
+            "worst_late_at_s": worst_at * period}
 
 
 # --- child: the bare subscriber (baseline) ----------------------------------------------------
@@ -330,7 +331,8 @@ def soak(minutes: float) -> dict:
               "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
               "rejected": {k: values[k] for k in values if k.startswith("rejected_")}}
     print(f"  soak {minutes:g} min @1 kHz: {sent['sent']} sent ({sent['faulty']} faults), node alive: {alive}, "
-          f"samples {result['samples']}, callback errors {result['callback_errors']}, CPU {result['cpu_percent']:.1f} %")
+          f"samples {result['samples']}, callback errors {result['callback_errors']}, "
+          f"CPU {result['cpu_percent']:.1f} %")
     print(f"  RSS over time {result['rss_mb']} MB: growth after the first minute {result['rss_growth_mb']:.2f} MB")
     print(f"  rejected by the engine: {result['rejected']}")
     return result

@@ -1,4 +1,5 @@
-"""roll_monitor benchmarks (`make bench`): replay, engine, node, memory, seaway, hostile files, fleet and an opt-in soak.
+"""roll_monitor benchmarks (`make bench`): replay, engine, node, memory, seaway, hostile files, fleet
+and an opt-in soak.
 
 Each benchmark prints its figures and the ratio to a baseline measured in the same run.
 Generated inputs go to a temporary directory, never into the repository.

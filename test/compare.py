@@ -18,7 +18,7 @@ def assert_same(got, want, where="result"):
             assert_same(got[key], want[key], f"{where}[{key!r}]")
     elif isinstance(want, (list, tuple)):
         assert len(got) == len(want), where
-        for i, (g, w) in enumerate(zip(got, want)):
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
             assert_same(g, w, f"{where}[{i}]")
     else:
         assert got == want, where

@@ -9,7 +9,8 @@ def linear_decay(t, natural_period_s, damping, amplitude_rad):
     """φ(t) = φa e^(−Dω0 t)(cos ωd t + D/√(1−D²) sin ωd t): released from φa at rest."""
     w0 = 2 * math.pi / natural_period_s
     wd = w0 * math.sqrt(1 - damping ** 2)
-    return amplitude_rad * np.exp(-damping * w0 * t) * (np.cos(wd * t) + damping / math.sqrt(1 - damping ** 2) * np.sin(wd * t))
+    return (amplitude_rad * np.exp(-damping * w0 * t)
+            * (np.cos(wd * t) + damping / math.sqrt(1 - damping ** 2) * np.sin(wd * t)))
 
 
 def roll_ode(t_eval, natural_period_s, zeta, b2=0.0, phi0=0.0, moment=None):

@@ -19,8 +19,8 @@ VALUES = Settings(ship=ShipConfig(length_m=300.0, max_speed_kn=22.0))
 def _independent_level(state, heading_deg, speed_kn, margin):
     mu = mu_from_compass(heading_deg, state.waves_from_deg)
     enc = encounter(state.wave_period_s, speed_kn * KNOT, mu)
-    return assess(state.natural_period_s, enc.period_s, VALUES.resonance, ship_length_m=VALUES.ship.length_m, damping=state.damping, mu_rad=mu,
-                  wavelength_m=enc.wavelength_m, margin=margin).level
+    return assess(state.natural_period_s, enc.period_s, VALUES.resonance, ship_length_m=VALUES.ship.length_m,
+                  damping=state.damping, mu_rad=mu, wavelength_m=enc.wavelength_m, margin=margin).level
 
 
 @pytest.mark.parametrize("state", [

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from rollsim import linear_decay
-from roll_monitor.core.estimation.attitude import GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy, rpy_to_quaternion
+from roll_monitor.core.estimation.attitude import (GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy,
+                                                  rpy_to_quaternion)
 from roll_monitor.core.monitor import RollMonitor
 
 
@@ -46,13 +47,13 @@ def test_gyro_fallback_beats_accelerometer_roll():
     ay, az = g * np.sin(roll) + lateral, g * np.cos(roll)
     accel_roll = np.arctan2(ay, az)
     kf = GyroRollFilter()
-    fused = np.array([kf.update(ti, p, a) for ti, p, a in zip(t, rate, accel_roll)])
+    fused = np.array([kf.update(ti, p, a) for ti, p, a in zip(t, rate, accel_roll, strict=True)])
     settled = t > 60
     error_fused = np.sqrt(np.mean((fused - roll)[settled] ** 2))
     error_accel = np.sqrt(np.mean((accel_roll - roll)[settled] ** 2))
     assert error_fused < 0.25 * error_accel
     engine = RollMonitor()
-    for ti, p, y, z in zip(t, rate, ay, az):
+    for ti, p, y, z in zip(t, rate, ay, az, strict=True):
         engine.add_imu(ti, None, (p, 0.0, 0.0), (0.0, y, z))
     assert engine.snapshot().natural_period_s == pytest.approx(12.0, rel=0.01)
 
@@ -66,7 +67,7 @@ def test_bad_samples_never_raise_nor_corrupt():
     roll = linear_decay(t, 4.0, 0.03, math.radians(8))
     engine = RollMonitor({"ship.beam_m": 20.0, "ship.rolling_coefficient": 0.4})
     rng = np.random.default_rng(5)
-    for i, (ti, r) in enumerate(zip(t, roll)):
+    for i, (ti, r) in enumerate(zip(t, roll, strict=True)):
         engine.add_imu(ti, rpy_to_quaternion(r, 0.0, 0.0))
         if i % 7 == 0:
             bad = BAD[rng.integers(len(BAD))]

@@ -107,7 +107,8 @@ def test_empty_bag(capsys, tmp_path):
     bag_writer.BagWriter(path).close()
     code, lines = analyze(capsys, path)
     assert code == 1
-    assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"]
+    assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data "
+                     "(the bag has no sensor_msgs/msg/Imu topic)"]
 
 
 def test_bag_without_imu_topic(capsys, tmp_path):
@@ -118,7 +119,8 @@ def test_bag_without_imu_topic(capsys, tmp_path):
             writer.write_heading(1.7e9 + i, 90.0)
     code, lines, result = analyze_json(capsys, tmp_path, path)
     assert code == 1
-    assert lines == [f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"]
+    assert lines == [f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data "
+                     "(the bag has no sensor_msgs/msg/Imu topic)"]
     assert result["natural_period_s"] is None and result["imu_messages"] == 0
 
 

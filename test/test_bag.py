@@ -68,7 +68,7 @@ def sample(tmp_path_factory):
 
 def _assert_same(got, want):
     assert len(got) == len(want)
-    for g, w in zip(got, want):
+    for g, w in zip(got, want, strict=True):
         assert type(g) is type(w)
         assert g.t_s == pytest.approx(w.t_s, abs=1e-6)
         for field in type(w).__dataclass_fields__:
@@ -135,7 +135,7 @@ def test_rosbags_reads_our_bag(sample):
         got = {}
         for connection, timestamp, raw in reader.messages():
             got.setdefault(connection.topic, []).append((timestamp, reader.deserialize(raw, connection.msgtype)))
-    for (timestamp, m), w in zip(got["/imu/data"], imu):
+    for (timestamp, m), w in zip(got["/imu/data"], imu, strict=True):
         assert m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 == pytest.approx(w.t_s, abs=1e-6)
         assert timestamp == m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
         if w.orientation_xyzw is None:
@@ -159,7 +159,7 @@ def test_rclpy_deserializes_raw_payloads(sample):
         messages = list(make_reader(file).iter_messages(topics=["/imu/data", "/heading"]))
     raw_imu = [m for _, c, m in messages if c.topic == "/imu/data"]
     assert len(raw_imu) == N_IMU
-    for message, w in zip(raw_imu, imu):
+    for message, w in zip(raw_imu, imu, strict=True):
         m = deserialize_message(message.data, Imu)
         assert m.header.frame_id in ("imu_link", "imu")
         assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == message.log_time
@@ -327,7 +327,8 @@ def test_many_undecodable_messages_are_counted_not_listed(tmp_path):
 @pytest.fixture(scope="module")
 def kvlcc2():
     table = np.loadtxt(KVLCC2_CSV, delimiter=",", skiprows=1)
-    return dict(zip(["time", "x", "y", "z", "phi", "theta", "psi"], table.T)), mcap_reader.read_imu_arrays(KVLCC2_BAG)
+    columns = dict(zip(["time", "x", "y", "z", "phi", "theta", "psi"], table.T, strict=True))
+    return columns, mcap_reader.read_imu_arrays(KVLCC2_BAG)
 
 
 def test_kvlcc2_bag_reproduces_the_csv_angles(kvlcc2):

@@ -31,7 +31,7 @@ KVLCC2 = "kvlcc2_decay_21337"
 KVLCC2_TRUTH = {"natural_period_s": 2.54, "damping_at_5_deg": 0.0050, "gm_m": 5.73 / 68}  # data README
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def run(stem: str):
     """(analyze JSON, replay outcome, engine history, truth dict) of one bag, replayed once per session."""
     parameters = params.load_yaml(str(BAGS / f"{stem}.params.yaml"))

@@ -6,6 +6,7 @@ half-cycle logarithmic decrement Λ½ = πζ/√(1−ζ²) gives D = Λ½/√(π
 T0 = Td √(1 − D²) = 2π/ω0.
 """
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -49,7 +50,7 @@ def test_decay_points_of_a_damped_cosine_are_zeta_whatever_the_heel():
     assert len(d) == len(cycles) - 3  # every pair with a neighbour on each side
     assert d == pytest.approx([ZETA] * len(d), rel=0.01)
     amplitudes = [hc.amplitude for hc in cycles]
-    assert phi_m == pytest.approx([(a + b) / 2 for a, b in zip(amplitudes[1:], amplitudes[2:])][:len(d)], rel=1e-3)
+    assert phi_m == pytest.approx([(a + b) / 2 for a, b in pairwise(amplitudes[1:])][:len(d)], rel=1e-3)
     heel = math.radians(2.0)
     heeled = [HalfCycle(hc.t_start, hc.t_end, hc.t_extreme, hc.extreme, heel, hc.sequence) for hc in cycles]
     assert decay_points(heeled)[1] == pytest.approx(d, rel=1e-9)
@@ -71,7 +72,7 @@ def test_fit_half_period_cancels_the_up_down_crossing_offset():
     """Crossings at t_k = t0 + k Td/2 + (−1)^k δ (a slightly wrong mean level): Td/2 exactly."""
     half, delta = 3.7, 0.05
     times = [100.0 + k * half + (-1) ** k * delta for k in range(13)]
-    cycles = [HalfCycle(a, b, 0.5 * (a + b), (-1) ** k * 0.1, 0.0, 0) for k, (a, b) in enumerate(zip(times, times[1:]))]
+    cycles = [HalfCycle(a, b, 0.5 * (a + b), (-1) ** k * 0.1, 0.0, 0) for k, (a, b) in enumerate(pairwise(times))]
     fitted_half, std, used = fit_half_period(cycles, 3.0)
     assert fitted_half == pytest.approx(half, rel=1e-12) and std == pytest.approx(0.0, abs=1e-9) and used == 13
 
@@ -107,7 +108,7 @@ def test_detector_on_a_sampled_heeled_sine_finds_half_periods_amplitude_and_heel
     assert [hc.amplitude for hc in steady] == pytest.approx([amplitude] * len(steady), rel=2e-3)
     assert detector.level == pytest.approx(heel, abs=math.radians(0.05))
     signs = [hc.extreme > 0 for hc in steady]
-    assert all(a != b for a, b in zip(signs, signs[1:]))  # successive half cycles swing to opposite sides
+    assert all(a != b for a, b in pairwise(signs))  # successive half cycles swing to opposite sides
 
 
 def test_detector_restarts_the_sequence_across_a_gap():

@@ -79,7 +79,8 @@ def test_events_in_reads_the_alert_keys_not_the_message_text():
 def test_advice_text():
     assert demo.advice(None) == "n/a"
     assert demo.advice(_advisory(0, "300", "8")) == "hold heading and speed"
-    assert demo.advice(Status("advisory", 2, "no heading...", {"current_heading_deg": "300"})) == "none within the limits"
+    no_heading = Status("advisory", 2, "no heading...", {"current_heading_deg": "300"})
+    assert demo.advice(no_heading) == "none within the limits"
 
 
 def test_missing_params_file_is_a_clear_argument_error(tmp_path, capsys):
@@ -97,7 +98,8 @@ def harbour_bag(tmp_path_factory):
 
     scenario = simulate.apply_overrides(simulate.load_scenario("harbour_decay"),
                                         ["duration_s=110.0", "sensors.rate_hz=10.0"])
-    path, _, params_path = simulate.write_recording(simulate.simulate(scenario), tmp_path_factory.mktemp("demo") / "hd.mcap")
+    path, _, params_path = simulate.write_recording(simulate.simulate(scenario),
+                                                    tmp_path_factory.mktemp("demo") / "hd.mcap")
     return path, params_path
 
 

@@ -225,7 +225,8 @@ READ_PAGE = """() => {
   const boxes = text('.box, .level, [data-field], #warnings').map((n) => {
     const r = n.getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; });
   return {stamp: document.body.dataset.stamp, stale: document.body.dataset.stale, fields, levels, inputs, ages, boxes,
-          t0_source: document.getElementById('t0src').textContent, advice: document.getElementById('advice').textContent,
+          t0_source: document.getElementById('t0src').textContent,
+          advice: document.getElementById('advice').textContent,
           trend: Number(document.getElementById('rollpath')?.dataset.points || 0),
           warnings: text('#warnlist li').map((n) => n.textContent)};
 }"""

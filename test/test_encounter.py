@@ -3,7 +3,9 @@ import math
 
 import pytest
 
-from roll_monitor.core.risk.encounter import KNOT, circ1228_alpha_deg, encounter, encounter_periods_disagree, mu_from_circ1228, mu_from_compass, wave_periods_from_encounter, wavelength
+from roll_monitor.core.risk.encounter import (KNOT, circ1228_alpha_deg, encounter, encounter_periods_disagree,
+                                              mu_from_circ1228, mu_from_compass, wave_periods_from_encounter,
+                                              wavelength)
 
 
 def test_seed_example_20kn_mu60_tw12():

@@ -12,7 +12,7 @@ EPOCH = 1_700_000_000.0
 
 def feed(engine, t, roll, pitch=None):
     pitch = np.zeros_like(roll) if pitch is None else pitch
-    for ti, r, p in zip(t, roll, pitch):
+    for ti, r, p in zip(t, roll, pitch, strict=True):
         engine.add_attitude(EPOCH + float(ti), float(r), float(p), 0.0)
     return engine.snapshot()
 
@@ -89,7 +89,8 @@ def test_gap_restarts_sequence_and_estimate_survives():
 def test_steady_forced_roll_is_not_taken_for_a_decay():
     """Constant-amplitude roll at the wave period says nothing about T0: no decay estimate."""
     t = np.arange(0.0, 400.0, 0.1)
-    snap = feed(RollMonitor({"estimation.random_decrement": False}), t, math.radians(5) * np.sin(2 * math.pi * t / 12.0))
+    roll = math.radians(5) * np.sin(2 * math.pi * t / 12.0)
+    snap = feed(RollMonitor({"estimation.random_decrement": False}), t, roll)
     assert snap.natural_period_s is None
     assert snap.period_source == "none"
 

@@ -54,7 +54,7 @@ def test_a_clock_reset_neither_freezes_the_risk_level_nor_makes_new_inputs_stale
 
 def decay(engine, start_s, natural_period_s, cycles=14, rate_hz=20.0):
     t = np.arange(0.0, cycles * natural_period_s, 1.0 / rate_hz)
-    for ti, r in zip(t, linear_decay(t, natural_period_s, 0.03, math.radians(8))):
+    for ti, r in zip(t, linear_decay(t, natural_period_s, 0.03, math.radians(8)), strict=True):
         engine.add_attitude(start_s + float(ti), float(r), 0.0, 0.0)
     return start_s + float(t[-1])
 
@@ -147,7 +147,8 @@ def test_the_period_fit_keeps_the_crossing_offset_right_across_a_gap():
     for sequence, (start, first_up, count) in enumerate(((0.0, True, 9), (203.0 * half, False, 9))):
         for k in range(count):
             (t0, up), (t1, _) = crossing(k, first_up), crossing(k + 1, first_up)
-            cycles.append(HalfCycle(start + t0, start + t1, start + 0.5 * (t0 + t1), 0.1 if up else -0.1, 0.0, sequence))
+            cycles.append(HalfCycle(start + t0, start + t1, start + 0.5 * (t0 + t1), 0.1 if up else -0.1, 0.0,
+                                    sequence))
     td_half, std, used = fit_half_period(cycles)
     assert td_half == pytest.approx(half, abs=1e-9) and std < 1e-9 and used == 20
 

@@ -192,8 +192,8 @@ def test_loading_computer_gm_and_warnings(fleet, dask_run):
         gm_reference = CARGO_SHIP_GM_REFERENCE if i < 2 else true["gm_m"]  # the ship's file, then the voyage's own
         assert row["gm_reference_m"] == pytest.approx(gm_reference)
         # T0 = 2 C B / sqrt(GM): the reference period scales as 1/sqrt(GM_ref) from the true T0 at the true GM
-        assert row["reference_period_s"] == pytest.approx(true["natural_period_s"] * math.sqrt(true["gm_m"] / gm_reference),
-                                                          rel=1e-4)
+        reference_period_s = true["natural_period_s"] * math.sqrt(true["gm_m"] / gm_reference)
+        assert row["reference_period_s"] == pytest.approx(reference_period_s, rel=1e-4)
         assert row["synchronous_warning"] and not row["parametric_warning"]
     for i in range(2):  # v2 is the damaged one
         row = rows[f"boxship/v{i}"]
@@ -245,7 +245,8 @@ def test_rerun_skips_done_voyages_and_adds_new_ones(fleet, dask_run, tmp_path):
     summary = run.run_fleet(root, out, execute, log=lambda line: None)
     assert (summary.found, summary.skipped, seen) == (9, 9, [])
     shutil.copy(root / "coaster" / "v0.mcap", root / "coaster" / "v0_copy.mcap")  # same content, new name
-    sim.write_recording(sim.simulate(_scenario("harbour_decay", 100.0, 5, "ship.gm_m=1.2")), root / "coaster" / "v9.mcap")
+    sim.write_recording(sim.simulate(_scenario("harbour_decay", 100.0, 5, "ship.gm_m=1.2")),
+                        root / "coaster" / "v9.mcap")
     (root / "coaster" / "v9.params.yaml").unlink()
     summary = run.run_fleet(root, out, execute, log=lambda line: None)
     assert seen == ["coaster/v9"] and summary.skipped == 10
@@ -253,8 +254,8 @@ def test_rerun_skips_done_voyages_and_adds_new_ones(fleet, dask_run, tmp_path):
     rows = _rows(after)
     assert sorted(rows) == sorted([*_rows(before), "coaster/v9"])
     assert after["voyages"].filter(table.pc.not_equal(after["voyages"]["voyage"], "v9")).equals(before["voyages"])
-    assert rows["coaster/v9"]["natural_period_s"] == pytest.approx(_truth(root / "coaster" / "v9.mcap")["natural_period_s"],
-                                                                   rel=0.005)
+    true_period_s = _truth(root / "coaster" / "v9.mcap")["natural_period_s"]
+    assert rows["coaster/v9"]["natural_period_s"] == pytest.approx(true_period_s, rel=0.005)
 
 
 def test_cli_on_an_existing_cluster_records_failures_and_exit_codes(fleet, client, tmp_path, capsys):
@@ -354,8 +355,8 @@ def test_report_lists_the_warned_voyages_and_draws(dask_run, tmp_path):
     assert ships["coaster"].warned == [] and ships["coaster"].not_plotted == []
     assert ships["boxship"].not_plotted == ([] if damaged == tasks.PARTIAL else ["v2: no data"])
     assert np.allclose(ships["coaster"].gm_m, COASTER_GM, rtol=0.02)
-    assert [t.timestamp() for t in ships["coaster"].start] == pytest.approx([1.7e9 + i * VOYAGE_SPACING_S for i in range(3)],
-                                                                          abs=1.0)
+    starts_s = [1.7e9 + i * VOYAGE_SPACING_S for i in range(3)]
+    assert [t.timestamp() for t in ships["coaster"].start] == pytest.approx(starts_s, abs=1.0)
     [page] = report.write(tables["voyages"], tmp_path / "fleet.png")
     import matplotlib.image
 

@@ -474,7 +474,8 @@ def test_a_publisher_the_node_cannot_hear_is_named_on_diagnostics(ros):
         ros.probe.destroy_publisher(best_effort)
         wrong_node.destroy_node()
         rclpy.try_shutdown(context=other)
-    wait_for(lambda: "incompatible" not in ros.status()["roll_monitor: inputs"][1], "the warning to clear", timeout=20.0)
+    wait_for(lambda: "incompatible" not in ros.status()["roll_monitor: inputs"][1], "the warning to clear",
+             timeout=20.0)
 
 
 def test_imu_without_orientation_falls_back_to_gyro_and_gravity(ros):
@@ -638,7 +639,8 @@ class ExtraNode:
         self.imu = ros.probe.create_publisher(Imu, f"/{namespace}/imu/data", qos_profile_sensor_data)
         self.speed = ros.probe.create_publisher(TwistStamped, f"/{namespace}/speed", 10)
         self.seen = []
-        self.listener = ros.probe.create_subscription(DiagnosticArray, f"/{namespace}/diagnostics", self.seen.append, 10)
+        self.listener = ros.probe.create_subscription(DiagnosticArray, f"/{namespace}/diagnostics",
+                                                      self.seen.append, 10)
         self.executor = SingleThreadedExecutor(context=ros.node.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -664,7 +666,10 @@ class ExtraNode:
         self.executor.shutdown()
         self.thread.join(timeout=5.0)
         for entity in (self.listener, self.imu, self.speed):
-            (self.ros.probe.destroy_subscription if entity is self.listener else self.ros.probe.destroy_publisher)(entity)
+            if entity is self.listener:
+                self.ros.probe.destroy_subscription(entity)
+            else:
+                self.ros.probe.destroy_publisher(entity)
         self.node.destroy_node()
 
 
@@ -729,7 +734,8 @@ def test_an_imu_on_its_side_without_its_mounting_is_named_on_the_inputs_status(r
     try:
         publish_turned_decay(sideways, (90.0, 0.0, 0.0))
         level, message, values = sideways.status_where(
-            lambda s: "mounting disagrees" in s["roll_monitor: inputs"][1], "the mounting warning")["roll_monitor: inputs"]
+            lambda s: "mounting disagrees" in s["roll_monitor: inputs"][1],
+            "the mounting warning")["roll_monitor: inputs"]
         assert level >= DiagnosticStatus.WARN[0], message
         assert re.search(r"mean specific force 9[01] deg from the body's up axis", message), message
         assert values["alert_mounting_check_level"] == "WARN"

@@ -87,7 +87,7 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
     assert len(got["imu"]) == N_IMU and len(got["heading"]) == N_IMU // 10
 
     want = [r for r in mcap_reader.read_bag(small_bag) if isinstance(r, records.ImuRecord)]
-    for (_, m), w in zip(got["imu"], want):
+    for (_, m), w in zip(got["imu"], want, strict=True):
         assert m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 == pytest.approx(w.t_s, abs=1e-6)
         assert (m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w) == w.orientation_xyzw
         assert (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z) == w.angular_velocity

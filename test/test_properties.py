@@ -88,7 +88,8 @@ def streams(draw):
             dt *= value
         t += dt
         elapsed = t - T_EPOCH
-        roll = amplitude * math.exp(-damping * 2 * math.pi / period_s * max(elapsed, 0.0)) * math.cos(2 * math.pi * elapsed / period_s)
+        roll = (amplitude * math.exp(-damping * 2 * math.pi / period_s * max(elapsed, 0.0))
+                * math.cos(2 * math.pi * elapsed / period_s))
         pitch = 0.3 * amplitude * math.sin(4 * math.pi * elapsed / period_s)
         q = [math.sin(roll / 2) * math.cos(pitch / 2), math.cos(roll / 2) * math.sin(pitch / 2),
              -math.sin(roll / 2) * math.sin(pitch / 2), math.cos(roll / 2) * math.cos(pitch / 2)]
@@ -323,7 +324,8 @@ def small_bag(tmp_path_factory):
 @examples(25)
 @given(st.lists(st.tuples(st.floats(0.0, 1.0), st.binary(min_size=1, max_size=16)), min_size=1, max_size=6),
        st.floats(0.05, 1.0))
-@example(hits=[(0.25399408260704665, b"\x00\x00\x00\x00\x00\x00\x00\x80")], keep=1.0)  # a length of 2**63 (found at scale 10)
+# a length of 2**63 (found at scale 10)
+@example(hits=[(0.25399408260704665, b"\x00\x00\x00\x00\x00\x00\x00\x80")], keep=1.0)
 def test_damaged_files_never_raise_and_batched_equals_per_record(small_bag, tmp_path_factory, hits, keep):
     data = bytearray(small_bag.read_bytes())
     for where, extra in hits:
@@ -377,7 +379,8 @@ changes = st.dictionaries(st.one_of(st.sampled_from(NAMES), st.sampled_from(NAME
 
 def expected_outcome(base, values):
     """(True, result) or (False, names that may be blamed)."""
-    bad = [name for name, value in values.items() if name not in params.SPECS or not acceptable(params.SPECS[name], value)]
+    bad = [name for name, value in values.items()
+           if name not in params.SPECS or not acceptable(params.SPECS[name], value)]
     if bad:
         return False, bad
     result = {**base, **{k: float(v) if type(params.SPECS[k].default) is float else v for k, v in values.items()}}
@@ -404,7 +407,8 @@ def test_validate_rejects_with_the_name_or_applies_exactly(values):
 def warmed_engine_calls():
     t = np.arange(2000) / 20.0
     roll = 0.08 * np.exp(-0.02 * t) * np.cos(2 * np.pi * t / 7.0)
-    return [(T_EPOCH + ti, (math.sin(r / 2), 0.0, 0.0, math.cos(r / 2))) for ti, r in zip(t.tolist(), roll.tolist())]
+    return [(T_EPOCH + ti, (math.sin(r / 2), 0.0, 0.0, math.cos(r / 2)))
+            for ti, r in zip(t.tolist(), roll.tolist(), strict=True)]
 
 
 @examples(60)

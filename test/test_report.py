@@ -39,7 +39,7 @@ def assert_report_png(path: Path):
     assert image[..., :3].std() > 0.05
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def prepared(stem: str):
     """(ReportData, outcome, engine, parameters) of one bag, as analyze --report builds them."""
     parameters = params.load_yaml(str(BAGS / f"{stem}.params.yaml"))
@@ -116,14 +116,16 @@ def test_bands_are_the_engines_bands():
     bands = report.risk_bands(values)
     assert bands["parametric principal"][:2] == (0.5, pytest.approx(0.5 * values.parametric_warn_band))
     t0 = 20.0
+
+    def level(kind, ratio):
+        return getattr(resonance.assess(t0, t0 * ratio, values), kind)
+
     for name, (centre, warn, alarm) in bands.items():
         kind = "synchronous_level" if name == "synchronous" else "parametric_level"
         for side in (-1.0, 1.0):
-            def level(ratio):
-                return getattr(resonance.assess(t0, t0 * ratio, values), kind)
-            assert level(centre + side * 0.999 * warn) == WARN, name
-            assert level(centre + side * 1.001 * warn) == 0, name
-            assert level(centre + side * 0.999 * alarm) == 2, name
+            assert level(kind, centre + side * 0.999 * warn) == WARN, name
+            assert level(kind, centre + side * 1.001 * warn) == 0, name
+            assert level(kind, centre + side * 0.999 * alarm) == 2, name
 
 
 def test_event_amplitudes_are_the_roll_then():

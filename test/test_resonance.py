@@ -100,7 +100,7 @@ def test_prior_is_marked_in_the_message():
 def _drift_transitions(te_series, times, mu):
     tracker = RiskTracker(V)
     events = []
-    for t, te in zip(times, te_series):
+    for t, te in zip(times, te_series, strict=True):
         events += tracker.update(t, assess(T0, te, V, mu_rad=mu))
     return events
 

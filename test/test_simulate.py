@@ -38,7 +38,8 @@ def test_linear_decay_matches_closed_form():
     rec = decay(t0, zeta)
     w0 = 2 * math.pi / t0
     wd = w0 * math.sqrt(1 - zeta ** 2)
-    exact = phi0 * np.exp(-zeta * w0 * rec.t) * (np.cos(wd * rec.t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * rec.t))
+    exact = (phi0 * np.exp(-zeta * w0 * rec.t)
+             * (np.cos(wd * rec.t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * rec.t)))
     assert np.max(np.abs(rec.roll - exact)) < 1e-6 * phi0
 
 
@@ -251,7 +252,8 @@ def test_overrides_and_errors():
         simulate.load_scenario("no_such_scenario")
     with pytest.raises(simulate.ScenarioError, match="capsizes"):  # h = 0.8 ≫ 4ζ, linear GZ: unbounded growth
         simulate.simulate(simulate.apply_overrides(
-            simulate.load_scenario("head_sea_parametric"), ["waves.parametric_h=0.8", "ship.c3_per_rad2=0", "ship.b2_per_rad=0"]))
+            simulate.load_scenario("head_sea_parametric"),
+            ["waves.parametric_h=0.8", "ship.c3_per_rad2=0", "ship.b2_per_rad=0"]))
 
 
 def test_fixed_seed_is_deterministic_and_seed_matters():

@@ -4,7 +4,8 @@ import math
 import pytest
 
 from roll_monitor.core.monitor import RollMonitor
-from roll_monitor.core.estimation.stability import RollingCoefficient, coefficient_from_gm, gm_from_period, imo_rolling_coefficient, period_from_gm
+from roll_monitor.core.estimation.stability import (RollingCoefficient, coefficient_from_gm, gm_from_period,
+                                                   imo_rolling_coefficient, period_from_gm)
 from roll_monitor.core.config import ShipConfig
 
 

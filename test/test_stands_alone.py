@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-OUTSIDE = ("../" + "shared", "shared" + "/data", "DESIGN" + ".md", "seed" + " lecture", "seed" + " notes", "seed" + " convention")
+OUTSIDE = ("../" + "shared", "shared" + "/data", "DESIGN" + ".md",
+           "seed" + " lecture", "seed" + " notes", "seed" + " convention")
 
 
 def tracked_files() -> list[Path]:

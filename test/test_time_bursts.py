@@ -41,7 +41,7 @@ DAY_S, HOUR_S = 86400.0, 3600.0
 CONFIRM = TimeBaseConfig()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def voyage():
     return simulate(load_scenario("harbour_decay"))
 
@@ -213,7 +213,8 @@ class LiveVoyage:
             self.t = round(self.t + 0.02, 6)
             if round((self.t - LIVE_VOYAGE_S) * 50) % 5 == 0:
                 self.harness.set_clock(self.t)
-            self.harness.publish_imu(imu_msg(self.t if stamp is None else stamp(k), *decay_roll(self.t - LIVE_VOYAGE_S)))
+            stamp_s = self.t if stamp is None else stamp(k)
+            self.harness.publish_imu(imu_msg(stamp_s, *decay_roll(self.t - LIVE_VOYAGE_S)))
             self.published += 1
         self.harness.set_clock(self.t)
 
@@ -294,7 +295,7 @@ def test_live_no_sample_used_for_the_timeout_is_error_named_and_the_estimates_go
         end = live.t
         stale = [(t, s) for t, s in live.statuses_between(start + 2.5, end + 1e-6)]
         assert stale, "no status 2.5 s into the garbage"
-        for t, status in stale:
+        for _, status in stale:
             level, message, values = status["roll_monitor: inputs"]
             assert level == ERROR and "no IMU sample used for" in message, message
             assert re.search(r"\d[\d,]* samples rejected: stamps (1\.8e9 s behind|3\.8e8 s ahead of) the timeline",

@@ -29,7 +29,8 @@ def test_a_one_second_burst_costs_only_its_own_samples(burst_value_s):
     assert np.array_equal(accepted, ~burst)  # every good sample on both sides kept
     ahead = burst_value_s > VOYAGE_S + 60
     assert {verdicts[i] for i in np.flatnonzero(burst)} == {Stamp.AHEAD if ahead else Stamp.BEHIND}
-    assert base.offset_s == pytest.approx(t[burst][-1] - t[~burst][np.flatnonzero(~burst) < np.flatnonzero(burst)[0]][-1])
+    last_before_burst_s = t[~burst][np.flatnonzero(~burst) < np.flatnonzero(burst)[0]][-1]
+    assert base.offset_s == pytest.approx(t[burst][-1] - last_before_burst_s)
 
 
 @pytest.mark.parametrize("step_s", [-3600.0, -1.7e9, 7200.0, 86400.0 * 365])

@@ -80,7 +80,8 @@ def _state(args, config: EngineConfig) -> State | str:
     if t0 is None:
         t0, source = prior_natural_period(config.ship), "prior"
         if t0 is None:
-            return "give --natural-period, or ship.gm_reference_m with ship.beam_m (and C or draught, length) in --params"
+            return ("give --natural-period, or ship.gm_reference_m with ship.beam_m (and C or draught, length) "
+                    "in --params")
     tw = args.wave_period if args.wave_period is not None else config.waves.period_s
     if not tw > 0:
         return "give a positive --wave-period (or waves.period_s in --params)"

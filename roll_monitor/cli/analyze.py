@@ -64,10 +64,12 @@ def summary(name: str, result: dict) -> str:
     damping = result["damping"]
     lines = [
         f"{name}: {result['imu_messages']} IMU messages over {_fmt(result['duration_s'], 's', 1)}",
-        f"  natural roll period T0  {_fmt(result['natural_period_s'], 's')} ± {_fmt(result['natural_period_std_s'], 's')}"
+        f"  natural roll period T0  {_fmt(result['natural_period_s'], 's')}"
+        f" ± {_fmt(result['natural_period_std_s'], 's')}"
         f"  ({result['period_source']}, {result['cycles_used']} cycles)",
         "  damping D               " + ("n/a" if damping is None else
-                                        f"{damping['D']:.4f} ± {damping['D_std']:.4f} at {damping['at_amplitude_deg']:.1f} deg"
+                                        f"{damping['D']:.4f} ± {damping['D_std']:.4f}"
+                                        f" at {damping['at_amplitude_deg']:.1f} deg"
                                         f"  (D(phi) = {damping['D1']:.4f} + {damping['D2_per_rad']:.4f}·phi[rad])"),
         ("  GM                      n/a  (T0 is the prior from ship.gm_reference_m: no measured GM)"
          if result["gm_m"] is None and result["period_source"] == "prior" else

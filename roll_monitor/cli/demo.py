@@ -85,7 +85,8 @@ def key_numbers(latest: dict[str, Status]) -> str:
     if gm is not None and latest["stability"].values.get("gm_basis") == "calibrated_reference":
         gm_field += " (calibrated reference)"
     fields = [shown("T0", t0, " s") + (f" ({source})" if source else ""), gm_field,
-              shown("Te", te, " s"), shown("Te/T0", ratio), shown("roll", value("roll", "roll_amplitude_deg"), " deg", 1)]
+              shown("Te", te, " s"), shown("Te/T0", ratio),
+              shown("roll", value("roll", "roll_amplitude_deg"), " deg", 1)]
     return "  ".join(fields) + "  advice: " + advice(latest.get("advisory"))
 
 
@@ -333,7 +334,8 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
             if node.poll() is not None or time.monotonic() > deadline:
                 why = (f"exited with code {node.returncode}" if node.poll() is not None else
                        f"not on /diagnostics within {START_TIMEOUT_S:.0f} s")
-                result.error = f"the roll_monitor node failed to start ({why}); its log ({node_log}):\n{_tail(node_log)}"
+                result.error = (f"the roll_monitor node failed to start ({why}); "
+                                f"its log ({node_log}):\n{_tail(node_log)}")
                 return result
             executor.spin_once(timeout_sec=0.05)
         out(f"node up (ROS_DOMAIN_ID {domain_id}); playing {bag_file.name} at {rate:g}x with /clock ...")

@@ -48,17 +48,20 @@ def add_parser(subparsers):
         "display", help="serve the bridge page (live from the node, or replaying a bag)",
         description=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Exit codes: 0 stopped by Ctrl-C or SIGTERM, 1 the node or the port failed, 2 bad arguments.")
-    parser.add_argument("--port", type=port, default=DEFAULT_PORT, help=f"HTTP port (default {DEFAULT_PORT}; 0: any free)")
+    parser.add_argument("--port", type=port, default=DEFAULT_PORT,
+                        help=f"HTTP port (default {DEFAULT_PORT}; 0: any free)")
     parser.add_argument("--bind", type=address, default="127.0.0.1",
                         help="address to serve on (default 127.0.0.1, this computer only)")
     parser.add_argument("--bag", metavar="MCAP", help="replay this bag into a node started here")
-    parser.add_argument("--params", metavar="FILE", help="params YAML for --bag (default: the bag's <name>.params.yaml)")
+    parser.add_argument("--params", metavar="FILE",
+                        help="params YAML for --bag (default: the bag's <name>.params.yaml)")
     parser.add_argument("--rate", type=positive_float, default=demo.DEFAULT_RATE,
                         help=f"--bag playback speed factor (default {demo.DEFAULT_RATE:g})")
     parser.add_argument("--domain-id", type=demo.domain_id,
                         help="ROS_DOMAIN_ID (default: the shell's live; a private one with --bag)")
     parser.add_argument("--stale-after", type=positive_float, default=DEFAULT_STALE_S, metavar="S",
-                        help=f"show a status STALE when the node has said nothing for S s (default {DEFAULT_STALE_S:g})")
+                        help="show a status STALE when the node has said nothing for S s "
+                             f"(default {DEFAULT_STALE_S:g})")
     parser.set_defaults(run=run)
     return parser
 

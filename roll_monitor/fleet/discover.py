@@ -66,7 +66,8 @@ def _visible(path: Path) -> bool:
 
 def _split_order(folder: Path, problems: list[str], root: Path) -> list[Path]:
     """The bags of a split voyage in recording order."""
-    found = sorted((p for p in folder.glob("*.mcap") if p.is_file() and _visible(p)), key=lambda p: _natural_key(p.name))
+    found = sorted((p for p in folder.glob("*.mcap") if p.is_file() and _visible(p)),
+                   key=lambda p: _natural_key(p.name))
     metadata = folder / "metadata.yaml"
     if not metadata.is_file():
         return found
@@ -161,7 +162,8 @@ def fingerprint(voyage: Voyage, known: dict | None = None) -> Voyage:
     for bag in voyage.bags:
         sha = known.get((bag.path, bag.size, bag.mtime_ns)) or file_sha256(voyage.absolute(bag.path))
         bags.append(BagFile(bag.path, bag.size, bag.mtime_ns, sha))
-    params_sha = file_sha256(voyage.absolute(voyage.params_path)) if voyage.params_path else hashlib.sha256().hexdigest()
+    params_sha = (file_sha256(voyage.absolute(voyage.params_path)) if voyage.params_path
+                  else hashlib.sha256().hexdigest())
     digest = hashlib.sha256(HASH_FORMAT)
     for bag in bags:
         digest.update(bytes.fromhex(bag.sha256))

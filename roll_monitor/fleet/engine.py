@@ -69,5 +69,6 @@ def replay_voyage(paths: list[str], params_path: str | None) -> EngineOutput:
         "D": np.array([np.nan if p.damping is None else p.damping.D for p in points], float),
         "period_source": [p.period_source for p in points],
     }
-    reference = RollingCoefficient(config.EngineConfig.from_flat(parameters).ship).prior_period()  # C before any calibration from a measured T0
+    # C before any calibration from a measured T0
+    reference = RollingCoefficient(config.EngineConfig.from_flat(parameters).ship).prior_period()
     return EngineOutput(to_json(outcome), parameters, outcome.start_s, history, reference)

@@ -24,8 +24,8 @@ from pathlib import Path
 SHIPS_PER_PAGE = 8
 MAX_LISTED = 8
 SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#7f7f7f", "none": "#bbbbbb"}
-SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement", "prior": "prior (T0 from GM_ref, not measured)",
-                 "none": "none"}
+SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement",
+                 "prior": "prior (T0 from GM_ref, not measured)", "none": "none"}
 REFERENCE_COLOUR = "#444444"
 SYNCHRONOUS_COLOUR, PARAMETRIC_COLOUR, FAILED_COLOUR = "#ff9f1c", "#d62728", "#7f7f7f"
 
@@ -94,7 +94,7 @@ def _marks(axis, series: ShipSeries):
     top = axis.get_xaxis_transform()
     for flags, marker, colour in ((series.synchronous, "s", SYNCHRONOUS_COLOUR),
                                   (series.parametric, "D", PARAMETRIC_COLOUR)):
-        times = [t for t, flag in zip(series.start, flags) if flag]
+        times = [t for t, flag in zip(series.start, flags, strict=True) if flag]
         if times:
             axis.plot(times, [0.95] * len(times), marker, color=colour, transform=top, ms=6, clip_on=False)
 
@@ -112,7 +112,8 @@ def _estimates(axis, series: ShipSeries, values, errors, reference, label_refere
     _marks(axis, series)
     axis.grid(alpha=0.3)
     axis.ticklabel_format(axis="y", useOffset=False)
-    spread = [v + sign * (e if math.isfinite(e) else 0.0) for v, e in zip(values, errors) for sign in (-1, 1)]
+    spread = [v + sign * (e if math.isfinite(e) else 0.0)
+              for v, e in zip(values, errors, strict=True) for sign in (-1, 1)]
     shown = [v for v in (*spread, *reference) if math.isfinite(v)]
     if shown:  # at least ±10 % around the values: equal values must not fill the panel with noise
         low, high = min(shown), max(shown)
@@ -143,14 +144,14 @@ def draw(ships: list[ShipSeries], path) -> list[Path]:
     pages = [ships[i:i + SHIPS_PER_PAGE] for i in range(0, len(ships), SHIPS_PER_PAGE)] or [[]]
     paths = page_paths(path, len(pages))
     paths[0].parent.mkdir(parents=True, exist_ok=True)
-    for page, target in zip(pages, paths):
+    for page, target in zip(pages, paths, strict=True):
         rows = max(1, len(page))
         figure, axes = plt.subplots(rows, 3, figsize=(15, 2.6 * rows + 0.8), squeeze=False,
                                     gridspec_kw={"width_ratios": [5, 5, 2.4]})
         figure.suptitle("roll-monitor fleet: GM and T0 per voyage against the loading computer's GM", fontsize=11)
         if not page:
             axes[0][0].text(0.5, 0.5, "no voyages in the table", ha="center", transform=axes[0][0].transAxes)
-        for series, (gm_axis, t0_axis, text_axis) in zip(page, axes):
+        for series, (gm_axis, t0_axis, text_axis) in zip(page, axes, strict=False):
             _estimates(gm_axis, series, series.gm_m, series.gm_std_m, series.gm_reference_m, "GM loading computer")
             gm_axis.set_ylabel(f"{series.ship}\nGM (m)")
             _estimates(t0_axis, series, series.natural_period_s, series.natural_period_std_s,
@@ -164,7 +165,7 @@ def draw(ships: list[ShipSeries], path) -> list[Path]:
                     axis.text(0.5, 0.5, "no voyage analysed", ha="center", transform=axis.transAxes, fontsize=8)
         handles, labels = [], []
         for axis in axes[:, :2].flat:
-            for handle, label in zip(*axis.get_legend_handles_labels()):
+            for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
                 if label not in labels:
                     handles.append(handle)
                     labels.append(label)

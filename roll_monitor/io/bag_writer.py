@@ -188,9 +188,9 @@ class BagWriter:
         q.x, q.y, q.z, q.w = (float(v) for v in orientation_xyzw)
         if not has_orientation:
             message.orientation_covariance[0] = -1.0
-        for vector, field, covariance in ((angular_velocity, message.angular_velocity, message.angular_velocity_covariance),
-                                          (linear_acceleration, message.linear_acceleration,
-                                           message.linear_acceleration_covariance)):
+        for vector, field, covariance in (
+                (angular_velocity, message.angular_velocity, message.angular_velocity_covariance),
+                (linear_acceleration, message.linear_acceleration, message.linear_acceleration_covariance)):
             if vector is None:
                 covariance[0] = -1.0
             else:

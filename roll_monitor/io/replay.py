@@ -191,7 +191,8 @@ def to_json(result: Replay) -> dict:
         "seaway": _seaway_json(snap.seaway),
         "damping": None if damping is None else {
             "D": _rounded(damping.D), "D_std": _rounded(damping.D_std), "D1": _rounded(damping.D1),
-            "D2_per_rad": _rounded(damping.D2_per_rad), "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),
+            "D2_per_rad": _rounded(damping.D2_per_rad),
+            "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),
         },
         "gm_m": _rounded(stability.gm_m),
         "gm_std_m": _rounded(stability.gm_std_m),
@@ -224,6 +225,6 @@ def to_json(result: Replay) -> dict:
         "events": [
             {"time_s": round(t, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
              "message": e.message, "inputs": _json_inputs(e.inputs)}
-            for e, t in zip(result.events, voyage_times(result.events, start))
+            for e, t in zip(result.events, voyage_times(result.events, start), strict=True)
         ],
     }

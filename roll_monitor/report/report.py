@@ -16,6 +16,7 @@ Agg). Panels, all against time from the bag start except (b):
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from dataclasses import dataclass, field
 
 import matplotlib
@@ -98,10 +99,13 @@ class Recorder:
                 self.damping_points = engine.damping_points()
 
 
-def roll_trace(imu: dict, mounting: Mounting = Mounting()) -> np.ndarray:
+def roll_trace(imu: dict, mounting: Mounting | None = None) -> np.ndarray:
     """Roll (rad) of each IMU row of `bag.read_imu_arrays`, in the body frame (`mounting`, as the
-    engine applies imu.mount_*): from the quaternion where there is one (the engine's ZYX
-    convention), else from gravity, φ = atan2(f_y, f_z); NaN for rejected rows."""
+    engine applies imu.mount_*; None: sensor aligned with the body): from the quaternion where
+    there is one (the engine's ZYX convention), else from gravity, φ = atan2(f_y, f_z); NaN for
+    rejected rows."""
+    if mounting is None:
+        mounting = Mounting()
     orientation = mounting.orientation_to_body(imu["orientation"])
     angles, status = quaternions_to_rpy(orientation)
     roll = angles[:, 0].copy()
@@ -226,7 +230,8 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_m=_opt(point.gm_m for point in history),
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
-        bands=risk_bands(ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None),
+        bands=risk_bands(ResonanceConfig.from_flat(parameters),
+                         risk.principal_alarm_half_width if risk is not None else None),
         coefficient_label=(f"C = {_fmt(stability.rolling_coefficient, 3)}"
                            f"{_relative(stability.rolling_coefficient_relative_std)} "
                            f"({stability.rolling_coefficient_source}); GM "
@@ -245,7 +250,7 @@ def _envelope(t, y):
     buckets = MAX_PLOT_POINTS // 2
     edges = np.linspace(0, t.size, buckets + 1).astype(int)
     tt, yy = [], []
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in pairwise(edges):
         segment = y[a:b]
         if not np.isfinite(segment).any():
             continue

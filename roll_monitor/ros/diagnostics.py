@@ -275,9 +275,9 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     rate of messages received over the last status period. WARN: samples
     rejected, callbacks failed or the IMU queue found full since the last status (`node_counts`:
     callback_errors, imu_queue_full; `before`: those and the rejected_* counters at the last
-    status; the message names what was rejected), or a speed/heading/wave input that was received went silent for more than
-    stale_after_s (inputs.timeout_s, after which the engine stops using the value too; absent
-    inputs are normal: the engine falls back to IMU yaw / pitch), or IMU stamps that lead the
+    status; the message names what was rejected), or a speed/heading/wave input that was received
+    went silent for more than stale_after_s (inputs.timeout_s, after which the engine stops using
+    the value too; absent inputs are normal: the engine falls back to IMU yaw / pitch), or IMU stamps that lead the
     node clock by more than stale_after_s (the engine ages the other inputs against them), or a
     publisher on an input topic whose type or QoS cannot reach the node (`mismatched`, one line each).
     """

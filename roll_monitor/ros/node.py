@@ -156,7 +156,8 @@ class RollMonitorNode(Node):
                     continue
                 compatibility, reason = qos_check_compatible(info.qos_profile, subscription.qos_profile)
                 if compatibility == QoSCompatibility.ERROR:
-                    found.append(f"{subscription.topic_name} from {info.node_name}: incompatible QoS ({reason.removeprefix('ERROR:').strip(' ;')})")
+                    why = reason.removeprefix("ERROR:").strip(" ;")
+                    found.append(f"{subscription.topic_name} from {info.node_name}: incompatible QoS ({why})")
         return found
 
     # -- inputs ---------------------------------------------------------------------------

@@ -52,7 +52,8 @@ def declare(node, specs: dict[str, ParamSpec]) -> dict:
         try:
             values[name] = node.declare_parameter(name, spec.default, descriptor(spec)).value
         except ParameterException as error:
-            hint = f" (expected {type(spec.default).__name__})" if isinstance(error, InvalidParameterTypeException) else ""
+            wrong_type = isinstance(error, InvalidParameterTypeException)
+            hint = f" (expected {type(spec.default).__name__})" if wrong_type else ""
             raise ParameterError(f"{name}: {str(error).removesuffix(f': {name}')}{hint}") from None
     return values
 

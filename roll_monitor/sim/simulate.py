@@ -257,10 +257,10 @@ def encounter_frequency(omega: np.ndarray | float, speed_mps: float, mu_rad: flo
 
 
 def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float) -> np.ndarray:
-    """JONSWAP spectrum S(ω), m²s/rad (DNV-RP-C205 §3.5.5)::
+    """JONSWAP spectrum S(ω), m²s/rad (DNV-RP-C205 §3.5.5).
 
-        S = A_γ (5/16) Hs² ωp⁴ ω⁻⁵ exp(−(5/4)(ω/ωp)⁻⁴) γ^exp(−(ω−ωp)²/(2σ²ωp²)),
-        A_γ = 1 − 0.287 ln γ, σ = 0.07 (ω ≤ ωp) or 0.09.
+    S = A_γ (5/16) Hs² ωp⁴ ω⁻⁵ exp(−(5/4)(ω/ωp)⁻⁴) γ^exp(−(ω−ωp)²/(2σ²ωp²)),
+    A_γ = 1 − 0.287 ln γ, σ = 0.07 (ω ≤ ωp) or 0.09.
     """
     wp = 2 * math.pi / tp
     sigma = np.where(omega <= wp, 0.07, 0.09)
@@ -627,7 +627,8 @@ def write_recording(rec: Recording, path_mcap) -> list[Path]:
             else:
                 writer.write_wave(stamp, float(rec.wave_period_s[i]), float(rec.wave_from_deg[i]))
     truth_path, params_path = _sidecar(path_mcap, "truth"), _sidecar(path_mcap, "params")
-    header = f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.sim.simulate (scenario {rec.truth['scenario']}).\n"
+    header = (f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.sim.simulate "
+              f"(scenario {rec.truth['scenario']}).\n")
     truth_path.write_text(header + yaml.safe_dump(rec.truth, sort_keys=False, allow_unicode=True, width=1000))
     params_path.write_text(f"# Ship parameters for {path_mcap.name} (what the bridge knows).\n"
                            + yaml.safe_dump(params_document(rec.params), sort_keys=False))
