@@ -23,8 +23,8 @@ Nested keys flatten with dots (`ship.beam_m`), as ROS does.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
-from typing import ClassVar
+from dataclasses import MISSING, Field, dataclass, field, fields
+from typing import Any, ClassVar
 from pathlib import Path
 
 import yaml
@@ -61,7 +61,7 @@ class ParamSpec:
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
             raise ParameterError(
                 f"{self.name}: expected {kind.__name__}, got {type(value).__name__} {value!r}")
-        if kind in (float, int):
+        if kind in (float, int) and isinstance(value, (int, float)):
             if not math.isfinite(value):
                 raise ParameterError(f"{self.name}: must be a finite number, got {value!r}")
             if self.minimum is not None and value < self.minimum:
@@ -83,19 +83,24 @@ class Section:
     """Base of the component configs: `SECTION` names the params-file section of the fields."""
 
     SECTION: ClassVar[str]
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  # every component is a dataclass
 
     @classmethod
     def specs(cls) -> dict[str, ParamSpec]:
         """The table rows of this component, `section.field` -> ParamSpec."""
-        return {f"{cls.SECTION}.{f.name}": ParamSpec(f"{cls.SECTION}.{f.name}", f.default, f.metadata["description"],
-                                                      f.metadata["minimum"], f.metadata["maximum"],
-                                                      f.metadata["read_only"])
-                for f in fields(cls)}  # type: ignore[arg-type]
+        specs = {}
+        for f in fields(cls):
+            if f.default is MISSING:
+                raise TypeError(f"{cls.__name__}.{f.name}: a config field needs a default (see `param`)")
+            name = f"{cls.SECTION}.{f.name}"
+            specs[name] = ParamSpec(name, f.default, f.metadata["description"], f.metadata["minimum"],
+                                    f.metadata["maximum"], f.metadata["read_only"])
+        return specs
 
     @classmethod
     def from_flat(cls, values: dict):
         """This component's config from flat parameters (missing names take the defaults)."""
-        return cls(**{f.name: values[name] for f in fields(cls)  # type: ignore[arg-type]
+        return cls(**{f.name: values[name] for f in fields(cls)
                       if (name := f"{cls.SECTION}.{f.name}") in values})
 
 
@@ -338,9 +343,15 @@ class EngineConfig:
     advisory: AdvisoryConfig = AdvisoryConfig()
 
     @classmethod
-    def from_flat(cls, values: dict) -> "EngineConfig":
+    def from_flat(cls, values: dict) -> EngineConfig:
         """From validated flat parameters (`validate` first: this checks no range)."""
-        return cls(**{f.name: type(f.default).from_flat(values) for f in fields(cls)})
+        sections = {}
+        for f in fields(cls):
+            default = f.default
+            if not isinstance(default, Section):
+                raise TypeError(f"EngineConfig.{f.name}: not a component config")
+            sections[f.name] = type(default).from_flat(values)
+        return cls(**sections)
 
 
 def defaults() -> dict:
@@ -369,7 +380,8 @@ def validate(values: dict, base: dict | None = None, specs: dict[str, ParamSpec]
 
 def split_node_settings(flat: dict) -> tuple[dict, dict]:
     """(engine names, node names) of flat parameters: `node.*` and `topics.*` go to the node."""
-    engine, node = {}, {}
+    engine: dict[str, Any] = {}
+    node: dict[str, Any] = {}
     for name, value in flat.items():
         (node if name.split(".", 1)[0] in NODE_SECTIONS else engine)[name] = value
     return engine, node

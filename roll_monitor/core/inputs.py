@@ -96,7 +96,7 @@ def rejection_summary(health, run: bool = False) -> str | None:
         count, cause = health.unused_run, health.unused_run_cause
     else:
         counts = {counter: getattr(health, counter) for counter in IMU_REJECTIONS}
-        count, cause = sum(counts.values()), max(counts, key=counts.get)
+        count, cause = sum(counts.values()), max(counts, key=counts.__getitem__)
     if not count or cause is None:
         return None
     offset = seconds_text(health.time_offset_s) if health.time_offset_s is not None else "?"
@@ -122,7 +122,7 @@ class InputGate:
     than `timeout_s`.
     """
 
-    def __init__(self, notice, on_reanchor, timebase: TimeBaseConfig = TimeBaseConfig()):
+    def __init__(self, notice, on_reanchor, timebase: TimeBaseConfig | None = None):
         self.health = asdict(InputHealth())  # mutable counters; snapshots get a frozen copy
         self.last_t: float | None = None
         self.now: float | None = None
@@ -130,14 +130,14 @@ class InputGate:
         self.changed = False  # a speed/heading/wave change not yet evaluated
         self._notice = notice  # (time, message, inputs=None) -> None
         self._on_reanchor = on_reanchor
-        self._base = TimeBase(timebase)
+        self._base = TimeBase(TimeBaseConfig() if timebase is None else timebase)
         self._run: dict[str, int] = {}  # rejected_* counter -> IMU samples rejected since the last used one
         self._off_noticed_at: float | None = None  # timeline time of the last off-timeline run notice
         self._window: deque[float] = deque(maxlen=RATE_WINDOW_SAMPLES)
 
     def frozen_health(self) -> InputHealth:
         run = self._run
-        cause = max(run, key=run.get) if run else None
+        cause = max(run, key=run.__getitem__) if run else None
         return InputHealth(**{**self.health, "unused_run": sum(run.values()), "unused_run_cause": cause})
 
     def count(self, **increments) -> None:
@@ -170,11 +170,13 @@ class InputGate:
             return True
         else:
             offset = self._base.offset_s
+            assert offset is not None  # the time base sets it with every BEHIND or AHEAD verdict
             self.health["time_offset_s"] = offset
             where = "behind" if verdict is Stamp.BEHIND else "ahead of"
+            last_t, noticed_at = self.last_t, self._off_noticed_at
             if not self._run.get("rejected_time_backwards") and not self._run.get("rejected_time_jump") and (
-                    self._off_noticed_at is None or abs(self.last_t - self._off_noticed_at) >= OFF_TIMELINE_NOTICE_S):
-                self._off_noticed_at = self.last_t
+                    noticed_at is None or last_t is None or abs(last_t - noticed_at) >= OFF_TIMELINE_NOTICE_S):
+                self._off_noticed_at = last_t
                 self._notice(self.last_t, f"IMU stamp {seconds_text(offset)} s {where} the timeline: rejected "
                              f"(followed only if such stamps go on for {self._base.config.confirm_s:g} s)")
             self.reject("rejected_time_backwards" if verdict is Stamp.BEHIND else "rejected_time_jump",
@@ -184,11 +186,12 @@ class InputGate:
     def _reanchor(self, t_s: float) -> None:
         """A clock step confirmed: follow the new timeline from this sample on."""
         health, step = self.health, self._base.step_s
+        assert step is not None  # the time base sets it with every REANCHORED verdict
         rate = health["imu_rate_hz"]
         health["timeline_shift_s"] += step - (1.0 / rate if rate else 0.0)
         health["reanchors"] += 1
-        self._notice(t_s, f"IMU clock stepped by {'-' if step < 0 else '+'}{seconds_text(step)} s: timeline re-anchored after "
-                     f"{sum(self._run.values())} samples rejected",
+        self._notice(t_s, f"IMU clock stepped by {'-' if step < 0 else '+'}{seconds_text(step)} s: "
+                     f"timeline re-anchored after {sum(self._run.values())} samples rejected",
                      {"clock_step_s": step, "timeline_shift_s": health["timeline_shift_s"]})
         self.last_t = self.now = None
         self.values.clear()

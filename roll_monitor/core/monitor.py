@@ -58,18 +58,21 @@ class RollMonitor:
         self.events: list[Alert] = []
         self._alerts = AlertLatches()  # every latched kind's level
         self._inputs = InputGate(self._notice, self._reanchor)
-        self._roll = self._pitch = self._yaw = None
+        self._roll: float | None = None
+        self._pitch: float | None = None
+        self._yaw: float | None = None
         self._gyro_filter = GyroRollFilter()
         self._pitch_te = PitchEncounter()
-        self._t0_reference = None  # first measured T0: the baseline for gm_loss
-        self._calibrated_from = None  # (T0, σT0) that C was calibrated from
+        self._t0_reference: float | None = None  # first measured T0: the baseline for gm_loss
+        self._calibrated_from: tuple[float, float] | None = None  # (T0, σT0) that C was calibrated from
         self._advice_cache: tuple | None = None  # (advisory.State, Advice): the grid runs on a change only
-        self._mounting, self._gravity = Mounting(), None  # the IMU's mounting and its check (_apply_config)
         c = self.config = EngineConfig.from_flat(self.parameters)
+        # the IMU's mounting and its start-up gravity check (_apply_config renews both when they change)
+        self._mounting, self._gravity = Mounting(), GravityCheck(c.imu.gravity_check_s, c.imu.gravity_tolerance_rad)
         self._period = NaturalPeriodEstimator(c.estimation)
         self._seaway = SeawaySource(c.seaway)
-        self._decay_time_s = None  # stamp of the latest accepted free decay (the newer source wins)
-        self._gm_change = None  # (time, Check) of the latest GM change found at sea
+        self._decay_time_s: float | None = None  # stamp of the latest accepted free decay (the newer source wins)
+        self._gm_change: tuple[float, checks.Check] | None = None  # (time, Check) of the latest GM change at sea
         self._encounter_source = EncounterSource(self._inputs, self._pitch_te, c.waves, c.inputs)
         self._roll_detector = CycleDetector(c.estimation.max_gap_s)
         self._pitch_detector = CycleDetector(c.estimation.max_gap_s)
@@ -101,8 +104,7 @@ class RollMonitor:
         self._advice_cache = None
         mounting = mounting_from_deg(c.imu.mount_roll_deg, c.imu.mount_pitch_deg, c.imu.mount_yaw_deg)
         check = (c.imu.gravity_check_s, c.imu.gravity_tolerance_rad)
-        if self._gravity is None or mounting != self._mounting or check != (self._gravity.duration_s,
-                                                                             self._gravity.tolerance_rad):
+        if mounting != self._mounting or check != (self._gravity.duration_s, self._gravity.tolerance_rad):
             self._mounting, self._gravity = mounting, GravityCheck(*check)  # a new mounting is checked afresh
 
     @property
@@ -176,12 +178,12 @@ class RollMonitor:
         gate = self._inputs
         if orientation_xyzw is not None:
             status, rpy = quaternion_to_rpy(*orientation_xyzw)
-            if status == REJECTED:
+            if status == REJECTED or rpy is None:  # no angles from a rejected quaternion
                 gate.reject("rejected_bad_quaternion", "NaN/infinite/zero quaternion(s) rejected")
                 return False
             if status == NORMALISED:
                 gate.count(normalised_quaternion=1)
-            heave = heave_acceleration(rpy[0], rpy[1], linear_acceleration) if _finite3(linear_acceleration) else math.nan
+            heave = heave_acceleration(*rpy[:2], linear_acceleration) if _finite3(linear_acceleration) else math.nan
             return self.add_attitude(t_s, *rpy, heave_accel_m_s2=heave)
         values = tuple(angular_velocity or ()) + tuple(linear_acceleration or ())
         if len(values) != 6:
@@ -216,10 +218,11 @@ class RollMonitor:
         if has_linear_acceleration is not None:
             heave[~np.asarray(has_linear_acceleration, bool)] = np.nan
         gravity = self._gravity
-        for i, (t, ok, angles, a_heave) in enumerate(zip(t_s.tolist(), clean.tolist(), rpy.tolist(), heave.tolist())):
+        samples = zip(t_s.tolist(), clean.tolist(), rpy.tolist(), heave.tolist(), strict=True)
+        for i, (t, ok, (roll, pitch, yaw), a_heave) in enumerate(samples):
             given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
             if ok and self._inputs.takes_fast(t):
-                took = self._add(t, *angles, a_heave)
+                took = self._add(t, roll, pitch, yaw, a_heave)
             elif not has[i]:
                 given_gyro = has_angular_velocity is None or has_angular_velocity[i]
                 took = self._add_imu_body(t, None, tuple(gyro[i]) if given_gyro else None,
@@ -331,7 +334,7 @@ class RollMonitor:
         """A new seaway window estimate: C calibration and the gm_loss baseline as for any measured
         T0, and each GM change found raises gm_change (WARN for one window length)."""
         estimate = self._seaway.latest
-        if estimate.natural_period_s is not None:
+        if estimate is not None and estimate.natural_period_s is not None and estimate.natural_period_std_s is not None:
             self._set_estimate(estimate.natural_period_s, estimate.natural_period_std_s, t)
         for change in self._seaway.changes:
             self._gm_change = checks.gm_change(change, self._coefficient, self.config.ship.beam_m)
@@ -364,8 +367,8 @@ class RollMonitor:
         t0, _, source = self._natural_period()
         te, te_source, mu = self._encounter_source.encounter()
         period, _ = self._encounter_source.waves()
-        damping = self._damping(source)
-        damping = damping.D if damping is not None else None
+        damping_of_source = self._damping(source)
+        damping = damping_of_source.D if damping_of_source is not None else None
         wavelength = encounter.wavelength(period) if period is not None else None
         return resonance.assess(t0, te, self.config.resonance, ship_length_m=self.config.ship.length_m,
                                 damping=damping, mu_rad=mu, wavelength_m=wavelength,
@@ -375,10 +378,10 @@ class RollMonitor:
         period, waves_from = self._encounter_source.waves()
         heading = self._encounter_source.heading_deg()
         speed = self._encounter_source.value("speed")
-        if None in (risk.natural_period_s, period, waves_from, heading, speed):
+        t0 = risk.natural_period_s
+        if t0 is None or period is None or waves_from is None or heading is None or speed is None:
             return None
-        state = advisory.State(risk.natural_period_s, speed, heading, period, waves_from,
-                               risk.damping, risk.natural_period_source)
+        state = advisory.State(t0, speed, heading, period, waves_from, risk.damping, risk.natural_period_source)
         if self._advice_cache is None or self._advice_cache[0] != state:
             self._advice_cache = (state, advisory.advise(state, self._advisory_settings))
         return self._advice_cache[1]
@@ -417,8 +420,9 @@ class RollMonitor:
         """T0, σT0 and its source: the newer of the latest free decay and the latest seaway window
         estimate, else the random decrement, else the prior from ship.gm_reference_m."""
         estimate, seaway = self._period.estimate, self._seaway.accepted
-        decay = estimate if self._period.source == "decay" else None
-        if seaway is not None and (decay is None or seaway.window_end_s > self._decay_time_s):
+        decay_s = self._decay_time_s if estimate is not None and self._period.source == "decay" else None
+        seaway_s = seaway.window_end_s if seaway is not None else None
+        if seaway is not None and (decay_s is None or (seaway_s is not None and seaway_s > decay_s)):
             return seaway.natural_period_s, seaway.natural_period_std_s, "seaway"
         if estimate is not None:
             return estimate.natural_period_s, estimate.natural_period_std_s, self._period.source
@@ -439,9 +443,10 @@ class RollMonitor:
         level it saw (no amplitude dependence is identified: D1 = D, D2 = 0), at the amplitude √2 σφ."""
         if source == "seaway":
             seaway = self._seaway.accepted
-            if seaway.damping is None:
+            if seaway is None or seaway.damping is None or seaway.damping_std is None or seaway.roll_std_rad is None:
                 return None
-            return Damping(seaway.damping, seaway.damping_std, seaway.damping, 0.0, math.sqrt(2.0) * seaway.roll_std_rad, 0)
+            return Damping(seaway.damping, seaway.damping_std, seaway.damping, 0.0,
+                           math.sqrt(2.0) * seaway.roll_std_rad, 0)
         estimate = self._period.estimate
         return estimate.damping if estimate is not None and source in ("decay", "random_decrement") else None
 

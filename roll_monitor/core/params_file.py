@@ -65,11 +65,13 @@ class _Place:
 def _check_events(text: str) -> None:
     place = _Place()
     for event in yaml.parse(text, Loader=yaml.SafeLoader):
-        where = f"line {event.start_mark.line + 1}"
+        mark = event.start_mark  # the parser marks every event; a missing mark names no line
+        where = f"line {mark.line + 1}" if mark is not None else "a YAML event"
         if isinstance(event, yaml.AliasEvent):
             raise ParamsFileError(f"{where}: YAML alias *{event.anchor}: aliases are not accepted in a params file")
-        if getattr(event, "anchor", None):
-            raise ParamsFileError(f"{where}: YAML anchor &{event.anchor}: anchors are not accepted in a params file")
+        anchor = getattr(event, "anchor", None)
+        if anchor:
+            raise ParamsFileError(f"{where}: YAML anchor &{anchor}: anchors are not accepted in a params file")
         if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
             place.stack.append([isinstance(event, yaml.MappingStartEvent), None, True])
             if len(place.stack) > MAX_DEPTH:

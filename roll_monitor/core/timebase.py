@@ -64,8 +64,9 @@ class TimeBase:
         self.last_s: float | None = None  # last accepted stamp
         self.offset_s: float | None = None  # last rejected stamp minus the timeline's last stamp
         self.step_s: float | None = None  # at REANCHORED: the new timeline's first stamp minus the old one's last
-        self._candidate_first: float | None = None
-        self._candidate_last: float | None = None
+        # The candidate timeline's first and last stamps, meaningful while _candidate_count > 0.
+        self._candidate_first = 0.0
+        self._candidate_last = 0.0
         self._candidate_count = 0
         self._timeline_since = 0  # samples accepted on the timeline since the candidate started
 

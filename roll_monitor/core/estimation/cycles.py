@@ -78,7 +78,7 @@ def level_from_extremes(extremes) -> float | None:
     weights = {2: (1, 1), 3: (1, 2, 1), 4: (1, 3, 3, 1)}.get(len(extremes))
     if weights is None:
         return None
-    return sum(w * e for w, e in zip(weights, extremes)) / sum(weights)
+    return sum(w * e for w, e in zip(weights, extremes, strict=True)) / sum(weights)
 
 
 class CycleDetector:
@@ -87,21 +87,24 @@ class CycleDetector:
     def __init__(self, max_gap_s: float = 0.0):
         self.max_gap_s = max_gap_s
         self.sequence = 0
-        self.noise_abs = None  # EMA of |chord deviation|
-        self.dt_ema = None
-        self.level = None
-        self.last_half_period = None
-        self._prev = self._prev2 = None  # the last two samples (t, x)
-        self._zig = None  # zig-zag: [direction, t_ext, x_ext]
-        self._turns = []  # last four turning-point values
+        self.noise_abs: float | None = None  # EMA of |chord deviation|
+        self.dt_ema: float | None = None
+        self.level: float | None = None
+        self.last_half_period: float | None = None
+        self._prev: tuple[float, float] | None = None  # the last two samples (t, x)
+        self._prev2: tuple[float, float] | None = None
+        self._zig: list[float] | None = None  # zig-zag: [direction, t_ext, x_ext, running min, running max]
+        self._turns: list[float] = []  # last four turning-point values
         self._restart()
 
     # --- state -----------------------------------------------------------------
     def _restart(self):
         self.state = 0  # +1 above level + h, −1 below level − h, 0 unknown
-        self._t_open = None  # crossing that opened the current half cycle
-        self._cross_first = self._cross_last = None
-        self._ext = None  # [|dev|, t, x, t_prev, x_prev, waiting_for_next, t_next, x_next]
+        self._t_open: float | None = None  # crossing that opened the current half cycle
+        # first and last level crossing inside the current trigger transition (both or neither)
+        self._cross_first: float | None = None
+        self._cross_last: float | None = None
+        self._ext: list[float | bool] | None = None  # [|dev|, t, x, t_prev, x_prev, waiting_for_next, t_next, x_next]
 
     @property
     def hysteresis(self) -> float:
@@ -150,7 +153,8 @@ class CycleDetector:
                     self.noise_abs = r if noise is None else noise + NOISE_EMA * (min(r, 10 * noise + 1e-12) - noise)
         h = self.hysteresis
         self._update_zigzag(t, x, h)
-        result = self._update_trigger(t, x, h, prev) if self.level is not None else None
+        level = self.level
+        result = self._update_trigger(t, x, h, prev, level) if level is not None else None
         self._prev2, self._prev = prev, (t, x)
         return result
 
@@ -187,8 +191,8 @@ class CycleDetector:
         elif len(turns) == 4:  # the 2- and 3-point estimates only start a level, never move one
             self.level += LEVEL_EMA * (estimate - self.level)
 
-    def _update_trigger(self, t, x, h, prev):
-        level, state = self.level, self.state
+    def _update_trigger(self, t, x, h, prev, level: float):
+        state = self.state
         dev = x - level
         result = None
         if state != 0 and prev is not None:
@@ -201,9 +205,10 @@ class CycleDetector:
             elif dev * state > h:  # back on our side: that was noise
                 self._cross_first = self._cross_last = None
         if dev * state < -h or (state == 0 and abs(dev) > h):
-            if state != 0 and self._cross_first is not None:
-                t_cross = 0.5 * (self._cross_first + self._cross_last)
-                result = self._close(t_cross)
+            first, last = self._cross_first, self._cross_last
+            if state != 0 and first is not None and last is not None:
+                t_cross = 0.5 * (first + last)
+                result = self._close(t_cross, level)
                 self._t_open = t_cross
             self.state = 1 if dev > 0 else -1
             self._cross_first = self._cross_last = None
@@ -220,12 +225,12 @@ class CycleDetector:
             tp, xp = prev if prev is not None else (t, x)
             self._ext = [abs(dev), t, x, tp, xp, True, t, x]
 
-    def _close(self, t_cross):
+    def _close(self, t_cross: float, level: float) -> HalfCycle | None:
         ext, t_open = self._ext, self._t_open
         if t_open is None or ext is None:
             return None
         self.last_half_period = t_cross - t_open
         _, t1, x1, t0, x0, waiting, t2, x2 = ext
         te, xe = (t1, x1) if waiting or t0 == t1 else parabolic_vertex(t0, x0, t1, x1, t2, x2)
-        return HalfCycle(t_start=t_open, t_end=t_cross, t_extreme=te, extreme=xe - self.level,
-                         level=self.level, sequence=self.sequence)
+        return HalfCycle(t_start=t_open, t_end=t_cross, t_extreme=te, extreme=xe - level,
+                         level=level, sequence=self.sequence)

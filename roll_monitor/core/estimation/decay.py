@@ -17,6 +17,7 @@ T0 = Td·√(1 − D²) (the crossings measure the damped period).
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,7 +46,10 @@ def robust_sigma(values: np.ndarray) -> float:
 def _crossings(half_cycles: list[HalfCycle]):
     """Crossing times, their index k within each uninterrupted run, the run number, and the
     crossing direction (+1 up, -1 down: the sign of the extreme that follows)."""
-    times, index, run, direction = [], [], [], []
+    times: list[float] = []
+    index: list[int] = []
+    run: list[int] = []
+    direction: list[float] = []
     for i, hc in enumerate(half_cycles):
         previous = half_cycles[i - 1] if i else None
         up = 1.0 if hc.extreme > 0 else -1.0
@@ -104,10 +108,11 @@ def decay_points(half_cycles: list[HalfCycle]) -> tuple[list[float], list[float]
     phi_m, d = [], []
     for n in range(1, len(half_cycles) - 2):
         run = half_cycles[n - 1:n + 3]
-        if any(b.sequence != a.sequence or b.t_start != a.t_end for a, b in zip(run, run[1:])):
+        if any(b.sequence != a.sequence or b.t_start != a.t_end for a, b in pairwise(run)):
             continue
         raw = [hc.extreme + hc.level for hc in run]
         level = level_from_extremes(raw)  # local equilibrium, free of the online level's lag
+        assert level is not None  # four extremes always give one
         a, b = abs(raw[1] - level), abs(raw[2] - level)
         if a <= 0 or b <= 0:
             continue
@@ -119,13 +124,14 @@ def decay_points(half_cycles: list[HalfCycle]) -> tuple[list[float], list[float]
 def fit_damping(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
                 outlier_sigma: float = 3.0, amplitude_dependent: bool = True) -> Damping | None:
     """Fit D(φm) = D1 + D2·φm (or D1 alone) over successive opposite extremes; None with < 3 pairs."""
-    phi_m, d = decay_points(half_cycles)
-    if len(d) < 3:
+    points_phi_m, points_d = decay_points(half_cycles)
+    if len(points_d) < 3:
         return None
-    phi_m, d = np.asarray(phi_m), np.asarray(d)
+    phi_m, d = np.asarray(points_phi_m), np.asarray(points_d)
     keep = np.ones(len(d), bool)
     while True:
-        slope = amplitude_dependent and keep.sum() >= 4 and np.ptp(phi_m[keep]) >= MIN_AMPLITUDE_SPAN * np.mean(phi_m[keep])
+        slope = (amplitude_dependent and keep.sum() >= 4
+                 and np.ptp(phi_m[keep]) >= MIN_AMPLITUDE_SPAN * np.mean(phi_m[keep]))
         A = np.column_stack([np.ones(len(d)), phi_m]) if slope else np.ones((len(d), 1))
         coef, *_ = np.linalg.lstsq(A[keep], d[keep], rcond=None)
         residual = d - A @ coef

@@ -59,14 +59,16 @@ class SeawaySource:
         self.latest: SeawayEstimate | None = None
         self.accepted: SeawayEstimate | None = None
         self.changes: list[GmChange] = []
-        self._pending: list[tuple[float, float, float, float]] = []
+        self._pending: list[tuple[float, float, float, float, float]] = []  # (t, roll, rate, pitch, heave)
         self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
-        self.configure(settings)
+        self._estimator = SeawayEstimator(estimator_config(settings))
+        self._detector = GmChangeDetector()
+        self.settings = settings
 
     def configure(self, settings: SeawaySettings) -> None:
         """New settings; a new window or cadence starts a new estimator (history lost, said by `latest`)."""
         config = estimator_config(settings)
-        if getattr(self, "_estimator", None) is None or self._estimator.config != config:
+        if self._estimator.config != config:
             self._estimator = SeawayEstimator(config)
             self._detector = GmChangeDetector()
         self.settings = settings

@@ -16,6 +16,7 @@ change against the calibration, from both periods, σGM/GM = 2 √((σT0/T0)² +
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from roll_monitor.core.config import ShipConfig
 from roll_monitor.core.results import Stability
@@ -49,8 +50,10 @@ class RollingCoefficient:
         self.beam = ship.beam_m
         self.gm_reference = ship.gm_reference_m
         given = ship.rolling_coefficient
-        self.value, self.relative_std, self.source = None, None, "none"
-        self.calibration_period_s = None
+        self.value: float | None = None  # C
+        self.relative_std: float | None = None  # σC/C, known with every C
+        self.source = "none"  # "given", "calibrated", "formula" or "none"
+        self.calibration_period_s: float | None = None
         if given > 0:
             self.value, self.source = given, "given"
             self.relative_std = ship.rolling_coefficient_relative_std
@@ -89,19 +92,19 @@ class RollingCoefficient:
 
     def stability(self, natural_period_s: float | None, natural_period_std_s: float | None) -> Stability:
         calibrated = self.source == "calibrated"
-        common = {"rolling_coefficient": self.value, "rolling_coefficient_source": self.source,
-                  "rolling_coefficient_relative_std": self.relative_std,
-                  "reference_gm_m": self.gm_reference if calibrated else None,
-                  "reference_period_s": self.calibration_period_s if calibrated else None}
+        coefficient = Stability(None, None, rolling_coefficient=self.value, rolling_coefficient_source=self.source,
+                                rolling_coefficient_relative_std=self.relative_std,
+                                reference_gm_m=self.gm_reference if calibrated else None,
+                                reference_period_s=self.calibration_period_s if calibrated else None)
         if natural_period_s is None or self.value is None or self.beam <= 0:
             reason, missing = self._no_gm_reason()
-            return Stability(None, None, no_gm_reason=reason, particulars_missing=missing, **common)
+            return replace(coefficient, no_gm_reason=reason, particulars_missing=missing)
         gm = gm_from_period(natural_period_s, self.beam, self.value)
         basis = "calibrated_reference" if calibrated else "measured"
-        if natural_period_std_s is None:  # σT0 unknown: so is σGM
-            return Stability(gm, None, gm_basis=basis, **common)
+        if natural_period_std_s is None or self.relative_std is None:  # σT0 or σC unknown: so is σGM
+            return replace(coefficient, gm_m=gm, gm_basis=basis)
         gm_std = gm * math.hypot(2 * natural_period_std_s / natural_period_s, 2 * self.relative_std)
-        return Stability(gm, gm_std, gm_basis=basis, **common)
+        return replace(coefficient, gm_m=gm, gm_std_m=gm_std, gm_basis=basis)
 
 
 def prior_natural_period(ship: ShipConfig) -> float | None:

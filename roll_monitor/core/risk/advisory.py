@@ -148,15 +148,15 @@ def _search(state: State, settings: Settings) -> Option | None:
     n_h = int(settings.advisory.max_heading_change_deg // step_h)
     v_now = state.speed_m_s / KNOT
     v_min, v_max = settings.advisory.min_speed_kn, settings.ship.max_speed_kn
-    speeds = {v_now} | {v_now + k * step_v for k in range(-int(v_now / step_v), int(v_max / step_v) + 1)}
-    speeds = sorted(v for v in speeds if v == v_now or v_min - 1e-9 <= v <= v_max + 1e-9)
+    steps = {v_now} | {v_now + k * step_v for k in range(-int(v_now / step_v), int(v_max / step_v) + 1)}
+    speeds = sorted(v for v in steps if v == v_now or v_min - 1e-9 <= v <= v_max + 1e-9)
     cells = []
     for k in range(-n_h, n_h + 1):
         d_heading = abs(k) * step_h
         for v in speeds:
             cost = d_heading / settings.advisory.heading_cost_deg + abs(v - v_now) / settings.advisory.speed_cost_kn
             cells.append((cost, abs(k), v, (state.heading_deg + k * step_h) % 360.0))
-    for cost, _, v, heading in sorted(cells):
+    for _cost, _, v, heading in sorted(cells):
         if cell_level(state, heading, v, settings, settings.advisory.margin) == OK:
             return evaluate(state, heading, v, settings)
     return None

@@ -40,7 +40,7 @@ def low_gm(gm_m: float | None, gm_minimum_m: float, natural_period_s: float | No
 
 def gm_loss(natural_period_s: float | None, reference_period_s: float | None, source: str) -> Check | None:
     """Against the first measured T0 (none while T0 is only the prior)."""
-    if not reference_period_s or source == "prior":
+    if not reference_period_s or natural_period_s is None or source == "prior":
         return None
     rise = natural_period_s / reference_period_s - 1.0
     lost = rise > GM_LOSS_RISE
@@ -63,7 +63,8 @@ def gm_change(change: GmChange, coefficient, beam_m: float) -> tuple[float, Chec
     from σT0 and σC when C is known (`coefficient`: estimation.stability.RollingCoefficient)."""
     words = (f"T0 {change.period_before_s:.2f} ± {change.period_before_std_s:.2f} s → "
              f"{change.period_after_s:.2f} ± {change.period_after_std_s:.2f} s")
-    inputs = {"natural_period_before_s": change.period_before_s, "natural_period_before_std_s": change.period_before_std_s,
+    inputs = {"natural_period_before_s": change.period_before_s,
+              "natural_period_before_std_s": change.period_before_std_s,
               "natural_period_after_s": change.period_after_s, "natural_period_after_std_s": change.period_after_std_s,
               "z": change.z}
     if coefficient.value is not None and beam_m > 0:

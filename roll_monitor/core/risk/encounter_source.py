@@ -70,7 +70,7 @@ class EncounterSource:
         up to three in following seas). Needs the direction the waves come from on its topic."""
         te_pitch = self.pitch.period_s
         speed, heading, wave_from = self.value("speed"), self.heading_deg(), self.value("wave_from")
-        if None in (te_pitch, speed, heading, wave_from):
+        if te_pitch is None or speed is None or heading is None or wave_from is None:
             return ()
         mu = encounter.mu_from_compass(heading, math.degrees(wave_from))
         return tuple(encounter.wave_periods_from_encounter(te_pitch, speed, mu))

@@ -35,6 +35,7 @@ fully developed parametric roll is not a cleared onset.
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from collections import deque
 
 import numpy as np
@@ -55,7 +56,7 @@ class OnsetDetector:
     """
 
     def __init__(self, config: OnsetConfig, latches: AlertLatches | None = None):
-        self.half_cycles = deque()
+        self.half_cycles: deque[tuple[float, float, float]] = deque()  # (end s, amplitude rad, duration s)
         self.latches = latches if latches is not None else AlertLatches()
         self.rejected = 0
         self._continues_said = False  # "onset over, parametric roll continues" raised for this onset
@@ -90,11 +91,12 @@ class OnsetDetector:
         halves = [p for _, _, p in self.half_cycles]
         growth = (amplitudes[-1] / amplitudes[0]) ** (2.0 / (self.window - 1))
         te_known = encounter_period_s is not None and math.isfinite(encounter_period_s) and encounter_period_s > 0
+        te = encounter_period_s if te_known else None
         # full cycles (two successive half cycles) against 2 Te: in quartering seas the direct
         # excitation at Te makes the half cycles alternate long/short while the cycle stays 2 Te
-        cycles = [a + b for a, b in zip(halves, halves[1:])]
-        locked = te_known and all(abs(c / (2.0 * encounter_period_s) - 1.0) <= self.period_tolerance for c in cycles)
-        steady = all(b > a for a, b in zip(amplitudes, amplitudes[2:]))
+        cycles = [a + b for a, b in pairwise(halves)]
+        locked = te is not None and all(abs(c / (2.0 * te) - 1.0) <= self.period_tolerance for c in cycles)
+        steady = all(b > a for a, b in zip(amplitudes, amplitudes[2:], strict=False))
         coupled = coupling is None or coupling >= self.min_coupling
         onset = locked and steady and coupled and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude
 
@@ -103,10 +105,11 @@ class OnsetDetector:
                                   pitch_amplitude_rad, coupling)
             if level == OK:
                 return "roll amplitude no longer growing", inputs
+            assert te is not None  # the level rises only at an onset, which needs a known Te
             period = sum(halves) * 2.0 / len(halves)
             return (f"parametric roll starting: amplitude {math.degrees(amplitudes[-1]):.1f} deg growing "
-                    f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / encounter_period_s:.2f} Te "
-                    f"(Te {encounter_period_s:.1f} s from {encounter_source})"), inputs
+                    f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / te:.2f} Te "
+                    f"(Te {te:.1f} s from {encounter_source})"), inputs
 
         was_active = self.active
         standing = {kind: self.latches.level(kind) for kind in ONSET_CONTINUES if self.latches.level(kind) > OK}
@@ -202,7 +205,7 @@ class CouplingWindow:
     POINTS_PER_PERIOD = 40  # samples kept per Te: memory stays bounded at any IMU rate
 
     def __init__(self, config: OnsetConfig):
-        self.samples = deque()
+        self.samples: deque[tuple[float, float, float]] = deque()  # (t s, roll rad, pitch rad)
         self._spacing = 0.0
         self._next_s = -math.inf  # keep the next sample at or after this time
         self.configure(config)
@@ -230,5 +233,5 @@ class CouplingWindow:
         start = self.samples[-1][0] - self.periods * encounter_period_s
         while self.samples and self.samples[0][0] < start:
             self.samples.popleft()
-        t, roll, pitch = (np.array(column) for column in zip(*self.samples))
+        t, roll, pitch = (np.array(column) for column in zip(*self.samples, strict=True))
         return roll_pitch_coupling(t, roll, pitch, encounter_period_s)

@@ -106,7 +106,7 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
     h = config.gm_variation_fraction
     mathieu = mathieu_half_width(damping, h)
     principal_alarm = max(config.parametric_alarm_band, mathieu or 0.0)
-    if mathieu == 0.0:
+    if mathieu == 0.0 and damping is not None:  # 0 only with a damping
         notes.append(f"h = {h:g} <= 4 D = {4 * damping:.3f}: no parametric growth in regular waves")
     sector = config.parametric_sector_rad
     applies = mu_rad is None or abs(math.cos(mu_rad)) >= math.cos(sector) - 1e-12
@@ -124,6 +124,7 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
         return RiskAssessment(natural_period_s, natural_period_source, encounter_period_s, encounter_source,
                               damping, mu_rad, ratio_l, None, None, None, applies, principal_alarm, mathieu,
                               None, OK, OK, OK, OK, tuple(notes))
+    assert natural_period_s is not None and encounter_period_s is not None  # `usable` says so
     tuning = encounter_period_s / natural_period_s  # inf when Te is infinite
     sync_distance = abs(tuning - 1.0)
     principal_distance = abs(2.0 * tuning - 1.0)
