@@ -12,7 +12,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_LOG_DIR := $(or $(TMPDIR),/tmp)/roll_monitor_ros_log
 export PYTHONUNBUFFERED := 1
 
-.PHONY: all setup test demo bench bags clean colcon
+.PHONY: all setup lint test demo bench bags clean colcon
 
 all: test
 
@@ -24,7 +24,14 @@ $(STAMP): setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet -e '.[ros,test]'
 	touch $@
 
-test: $(STAMP)
+# What ament_flake8, ament_pep257 and ament_mypy check in a ROS 2 package: ruff lint and format
+# check over the tree (ruff.toml), mypy on the pure core (setup.cfg [mypy]). A few seconds.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check --output-format concise .
+	$(VENV)/bin/mypy roll_monitor/core
+
+test: $(STAMP) lint
 	ROS_PYTHON_CHECK_FIELDS=1 $(PY) -m pytest -q test
 
 # The colcon route (docs/colcon.md) in a temporary workspace: colcon build, colcon test on a subset,
