@@ -1,4 +1,5 @@
 """ament_python package roll_monitor; also a plain pip package (ROS wheels in the `ros` extra)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -40,8 +41,16 @@ setup(
         # colcon from PyPI: test/test_colcon.py builds and tests the package in a colcon workspace;
         # playwright drives the system Chromium (apt-get install chromium); no browser download
         # ruff and mypy: `make lint` (ruff.toml, setup.cfg [mypy]); types-PyYAML: yaml's stubs for mypy
-        "test": ["pytest>=7", "hypothesis>=6", "rosbags>=0.9", "colcon-common-extensions>=0.3", "playwright>=1.40",
-                 "ruff>=0.6", "mypy>=1.10", "types-PyYAML>=6.0"],
+        "test": [
+            "pytest>=7",
+            "hypothesis>=6",
+            "rosbags>=0.9",
+            "colcon-common-extensions>=0.3",
+            "playwright>=1.40",
+            "ruff>=0.6",
+            "mypy>=1.10",
+            "types-PyYAML>=6.0",
+        ],
     },
     zip_safe=True,
     entry_points={

@@ -6,6 +6,7 @@
 Each scenario file fixes its seed, the integrator is a fixed-step RK4 and the MCAP writer is
 deterministic, so the same code gives the same bytes; `--check` exits 1 on any difference.
 """
+
 import argparse
 import hashlib
 import os
@@ -13,8 +14,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-for name, value in (("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"), ("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"),
-                    ("AMENT_PREFIX_PATH", sys.prefix), ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog"))):
+for name, value in (
+    ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
+    ("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp"),
+    ("AMENT_PREFIX_PATH", sys.prefix),
+    ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog")),
+):
     os.environ.setdefault(name, value)
 
 from roll_monitor.sim import simulate  # noqa: E402
@@ -41,12 +46,16 @@ def main(argv=None) -> int:
     if not args.check:
         for path in make(HERE):
             size = path.stat().st_size
-            print(f"{sha256(path)}  {path.name}  ({size / 1e6:.2f} MB)" if path.suffix == ".mcap"
-                  else f"{sha256(path)}  {path.name}")
+            print(
+                f"{sha256(path)}  {path.name}  ({size / 1e6:.2f} MB)"
+                if path.suffix == ".mcap"
+                else f"{sha256(path)}  {path.name}"
+            )
         return 0
     with tempfile.TemporaryDirectory() as tmp:
-        differ = [p.name for p in make(Path(tmp))
-                  if not (HERE / p.name).is_file() or sha256(p) != sha256(HERE / p.name)]
+        differ = [
+            p.name for p in make(Path(tmp)) if not (HERE / p.name).is_file() or sha256(p) != sha256(HERE / p.name)
+        ]
     print("identical" if not differ else "differ: " + ", ".join(differ))
     return 1 if differ else 0
 

@@ -24,6 +24,7 @@ linear_acceleration = gravity alone, g (-sin pitch, sin roll cos pitch, cos roll
 Deterministic: the same CSV gives the same bytes (with the same mcap/zstandard versions).
 Usage: python bags/make_kvlcc2.py [CSV] [--out BAG]
 """
+
 import argparse
 import math
 import sys
@@ -64,18 +65,28 @@ def quaternion_xyzw(roll, pitch, yaw):
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy,
-                     cr * cp * cy + sr * sp * sy], axis=-1)
+    return np.stack(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ],
+        axis=-1,
+    )
 
 
 def body_rates(t, roll, pitch, yaw):
     """Body angular velocity (p, q, r) from the Euler angle rates (central differences)."""
     droll, dpitch, dyaw = (np.gradient(a, t) for a in (roll, pitch, np.unwrap(yaw)))
-    return np.stack([droll - dyaw * np.sin(pitch),
-                     dpitch * np.cos(roll) + dyaw * np.sin(roll) * np.cos(pitch),
-                     -dpitch * np.sin(roll) + dyaw * np.cos(roll) * np.cos(pitch)], axis=-1)
+    return np.stack(
+        [
+            droll - dyaw * np.sin(pitch),
+            dpitch * np.cos(roll) + dyaw * np.sin(roll) * np.cos(pitch),
+            -dpitch * np.sin(roll) + dyaw * np.cos(roll) * np.cos(pitch),
+        ],
+        axis=-1,
+    )
 
 
 def gravity(roll, pitch):

@@ -1,4 +1,5 @@
 """Shared pieces of the benchmarks: the machine, the ROS environment, a synthetic roll signal, timing."""
+
 from __future__ import annotations
 
 import math
@@ -17,9 +18,13 @@ CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 def ros_environment(domain_id: int | None = None) -> dict:
     """os.environ plus what ROS needs here: localhost-only discovery, a private domain, logs in tmp."""
     env = dict(os.environ)
-    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
-               AMENT_PREFIX_PATH=sys.prefix, ROS_LOG_DIR=os.path.join(tempfile.gettempdir(), "roll_monitor_bench_log"),
-               PYTHONUNBUFFERED="1")
+    env.update(
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        RMW_IMPLEMENTATION="rmw_fastrtps_cpp",
+        AMENT_PREFIX_PATH=sys.prefix,
+        ROS_LOG_DIR=os.path.join(tempfile.gettempdir(), "roll_monitor_bench_log"),
+        PYTHONUNBUFFERED="1",
+    )
     env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else 60 + os.getpid() % 40)
     return env
 
@@ -37,8 +42,12 @@ def machine() -> dict:
             model = next((line.split(":", 1)[1].strip() for line in file if line.startswith("model name")), model)
     except OSError:
         pass
-    return {"cpu": model, "nproc": os.cpu_count(), "python": platform.python_version(),
-            "system": f"{platform.system()} {platform.release()}"}
+    return {
+        "cpu": model,
+        "nproc": os.cpu_count(),
+        "python": platform.python_version(),
+        "system": f"{platform.system()} {platform.release()}",
+    }
 
 
 def rss_mb(pid: int | str = "self") -> float:
@@ -75,8 +84,14 @@ class RollSignal:
     """Narrow-band irregular roll about T0 = 10 s and pitch about Te = 7 s (sums of 12
     sinusoids with fixed random phases), continuous at any time: chunks join seamlessly."""
 
-    def __init__(self, seed: int = 1, period_s: float = 10.0, encounter_s: float = 7.0,
-                 roll_deg: float = 4.0, pitch_deg: float = 1.5):
+    def __init__(
+        self,
+        seed: int = 1,
+        period_s: float = 10.0,
+        encounter_s: float = 7.0,
+        roll_deg: float = 4.0,
+        pitch_deg: float = 1.5,
+    ):
         rng = np.random.default_rng(seed)
         self.roll_w = 2 * np.pi / period_s * (1 + 0.04 * rng.standard_normal(12))
         self.pitch_w = 2 * np.pi / encounter_s * (1 + 0.04 * rng.standard_normal(12))
@@ -94,9 +109,13 @@ class RollSignal:
         from roll_monitor.sim.simulate import gravity_body, quaternion_xyzw
 
         roll, pitch = self.angles(t)
-        return {"t_s": 1_700_000_000.0 + t, "orientation_xyzw": quaternion_xyzw(roll, pitch, np.zeros_like(t)),
-                "has_orientation": np.ones(len(t), bool), "angular_velocity": np.zeros((len(t), 3)),
-                "linear_acceleration": gravity_body(roll, pitch)}
+        return {
+            "t_s": 1_700_000_000.0 + t,
+            "orientation_xyzw": quaternion_xyzw(roll, pitch, np.zeros_like(t)),
+            "has_orientation": np.ones(len(t), bool),
+            "angular_velocity": np.zeros((len(t), 3)),
+            "linear_acceleration": gravity_body(roll, pitch),
+        }
 
 
 def ratio(value: float, baseline: float) -> float:

@@ -5,6 +5,7 @@ and heading at 1 Hz, so half cycles, decrement fits, random decrement and risk c
 run. Baseline in the same run: `rclpy.serialization.deserialize_message` of one
 sensor_msgs/Imu, which the node pays for every sample anyway.
 """
+
 from __future__ import annotations
 
 import cProfile
@@ -24,8 +25,13 @@ RATE_HZ = 50.0
 
 def _percentiles(ns: np.ndarray) -> dict:
     us = ns / 1000.0
-    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
-            "p999_us": float(np.percentile(us, 99.9)), "max_us": float(us.max()), "mean_us": float(us.mean())}
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "p999_us": float(np.percentile(us, 99.9)),
+        "max_us": float(us.max()),
+        "mean_us": float(us.mean()),
+    }
 
 
 def samples(seconds: float):
@@ -77,15 +83,23 @@ def bench(seconds: float, profile: bool = False) -> dict:
     imu = _percentiles(costs)
     speed_heading = _percentiles(slow)
     base = _percentiles(deserialise_costs(min(len(stamps), 50_000)))
-    print(f"  {len(stamps)} samples ({seconds:.0f} s at {RATE_HZ:.0f} Hz), T0 found {snap.natural_period_s or 0:.2f} s "
-          f"({snap.period_source}), {snap.cycles_used} cycles")
-    print(f"  add_imu            median {imu['median_us']:6.1f} us  p99 {imu['p99_us']:7.1f} us  "
-          f"p99.9 {imu['p999_us']:7.1f} us  max {imu['max_us']:8.1f} us  mean {imu['mean_us']:6.1f} us")
-    print(f"  set_speed+heading  median {speed_heading['median_us']:6.1f} us  p99 {speed_heading['p99_us']:7.1f} us "
-          "(1 Hz each)")
-    print(f"  baseline rclpy deserialize Imu: median {base['median_us']:.1f} us -> add_imu median "
-          f"{common.ratio(imu['median_us'], base['median_us']):.1f} x, "
-          f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x")
+    print(
+        f"  {len(stamps)} samples ({seconds:.0f} s at {RATE_HZ:.0f} Hz), T0 found {snap.natural_period_s or 0:.2f} s "
+        f"({snap.period_source}), {snap.cycles_used} cycles"
+    )
+    print(
+        f"  add_imu            median {imu['median_us']:6.1f} us  p99 {imu['p99_us']:7.1f} us  "
+        f"p99.9 {imu['p999_us']:7.1f} us  max {imu['max_us']:8.1f} us  mean {imu['mean_us']:6.1f} us"
+    )
+    print(
+        f"  set_speed+heading  median {speed_heading['median_us']:6.1f} us  p99 {speed_heading['p99_us']:7.1f} us "
+        "(1 Hz each)"
+    )
+    print(
+        f"  baseline rclpy deserialize Imu: median {base['median_us']:.1f} us -> add_imu median "
+        f"{common.ratio(imu['median_us'], base['median_us']):.1f} x, "
+        f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x"
+    )
     print(f"  target median <= 20 us: {'PASS' if imu['median_us'] <= 20 else 'FAIL'}")
     result = {"samples": len(stamps), "add_imu": imu, "speed_heading": speed_heading, "baseline_deserialize": base}
     if profile:

@@ -8,6 +8,7 @@ cluster's start and a warm-up that imports the engine in every worker are timed 
 run. The ratio 2 workers / 1 worker is the scaling measured in the same run; on a machine
 shared with other work it stays below 2.
 """
+
 from __future__ import annotations
 
 import logging
@@ -31,9 +32,15 @@ def generate(directory: str, voyages: int, seconds: float) -> str:
         bag = os.path.join(ship, f"voyage{i // SHIPS:03d}.mcap")
         if os.path.exists(bag):
             continue
-        scenario = simulate.apply_overrides(simulate.load_scenario("irregular_seaway"), [
-            f"duration_s={seconds - 0.02}", "sensors.rate_hz=50", f"seed={100 + i}",
-            f"start_time_s={1.7e9 + i * 86400}"])
+        scenario = simulate.apply_overrides(
+            simulate.load_scenario("irregular_seaway"),
+            [
+                f"duration_s={seconds - 0.02}",
+                "sensors.rate_hz=50",
+                f"seed={100 + i}",
+                f"start_time_s={1.7e9 + i * 86400}",
+            ],
+        )
         simulate.write_recording(simulate.simulate(scenario), bag)
         params = bag.replace(".mcap", ".params.yaml")
         os.replace(params, os.path.join(ship, "params.yaml"))
@@ -70,9 +77,17 @@ def _on_cluster(root: str, out: str, workers: int) -> dict:
     from roll_monitor.fleet import run
 
     start = time.perf_counter()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         _warm(client.run)
         pids = client.run(os.getpid)
         started = time.perf_counter() - start
@@ -92,19 +107,30 @@ def bench(directory: str, voyages: int, seconds: float) -> dict:
     for workers in (1, 2):
         results[f"dask_{workers}"] = _on_cluster(root, os.path.join(directory, f"fleet_bench_out_{workers}"), workers)
     hours = voyages * seconds / 3600.0
-    print(f"  fleet: {voyages} voyages x {seconds:.0f} s at 50 Hz over {SHIPS} ships ({hours:.1f} h of recordings; "
-          f"generated in {generated:.0f} s), load average {os.getloadavg()[0]:.2f}")
+    print(
+        f"  fleet: {voyages} voyages x {seconds:.0f} s at 50 Hz over {SHIPS} ships ({hours:.1f} h of recordings; "
+        f"generated in {generated:.0f} s), load average {os.getloadavg()[0]:.2f}"
+    )
     for name, figures in results.items():
         rate = voyages / figures["run_s"] * 60.0
         extra = f", cluster start {figures['cluster_start_s']:.1f} s" if "cluster_start_s" in figures else ""
-        print(f"  {name:10s} {figures['run_s']:7.2f} s  {rate:7.1f} voyages/min  "
-              f"{hours * 3600 / figures['run_s']:7.0f} x real time  {figures['analysed']}{extra}")
+        print(
+            f"  {name:10s} {figures['run_s']:7.2f} s  {rate:7.1f} voyages/min  "
+            f"{hours * 3600 / figures['run_s']:7.0f} x real time  {figures['analysed']}{extra}"
+        )
         figures["voyages_per_minute"] = rate
     one, two = results["dask_1"]["run_s"], results["dask_2"]["run_s"]
-    print(f"  2 workers / 1 worker: {common.ratio(one, two):.2f} x the voyages per minute; "
-          f"1 worker / sequential: {common.ratio(sequential_s, one):.2f} x")
-    return {"voyages": voyages, "seconds_each": seconds, "results": results,
-            "two_over_one": common.ratio(one, two), "one_over_sequential": common.ratio(sequential_s, one)}
+    print(
+        f"  2 workers / 1 worker: {common.ratio(one, two):.2f} x the voyages per minute; "
+        f"1 worker / sequential: {common.ratio(sequential_s, one):.2f} x"
+    )
+    return {
+        "voyages": voyages,
+        "seconds_each": seconds,
+        "results": results,
+        "two_over_one": common.ratio(one, two),
+        "one_over_sequential": common.ratio(sequential_s, one),
+    }
 
 
 if __name__ == "__main__":

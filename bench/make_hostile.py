@@ -10,6 +10,7 @@ and measures peak RSS and wall time. MCAP records are written by hand (opcode u8
 body; the MCAP specification, mcap.dev/spec) because the point is to write what no honest
 writer would.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,6 +25,7 @@ import zstandard
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 from roll_monitor.io.decompress import MAX_CHUNK_BYTES  # noqa: E402
+
 GOOD_BAG = REPO / "bags" / "harbour_decay.mcap"
 EXIT_NOTHING_USABLE, EXIT_BAD_ARGUMENTS = 1, 2
 IMU = "sensor_msgs/msg/Imu"
@@ -54,13 +56,15 @@ def _header() -> bytes:
 
 def _schema(schema_id: int, name: str, text: str) -> bytes:
     data = text.encode()
-    return _record(0x03, struct.pack("<H", schema_id) + _string(name) + _string("ros2msg")
-                   + struct.pack("<I", len(data)) + data)
+    return _record(
+        0x03, struct.pack("<H", schema_id) + _string(name) + _string("ros2msg") + struct.pack("<I", len(data)) + data
+    )
 
 
 def _channel(channel_id: int, schema_id: int, topic: str) -> bytes:
-    return _record(0x04, struct.pack("<HH", channel_id, schema_id) + _string(topic) + _string("cdr")
-                   + struct.pack("<I", 0))
+    return _record(
+        0x04, struct.pack("<HH", channel_id, schema_id) + _string(topic) + _string("cdr") + struct.pack("<I", 0)
+    )
 
 
 def _message(channel_id: int, t_ns: int, data: bytes) -> bytes:
@@ -68,8 +72,13 @@ def _message(channel_id: int, t_ns: int, data: bytes) -> bytes:
 
 
 def _chunk(records: bytes, compression: str, compressed: bytes, claimed_size: int) -> bytes:
-    return _record(0x06, struct.pack("<QQQI", 0, 0, claimed_size, 0) + _string(compression)
-                   + struct.pack("<Q", len(compressed)) + compressed)
+    return _record(
+        0x06,
+        struct.pack("<QQQI", 0, 0, claimed_size, 0)
+        + _string(compression)
+        + struct.pack("<Q", len(compressed))
+        + compressed,
+    )
 
 
 def _finish(records: bytes) -> bytes:
@@ -129,14 +138,16 @@ def write_zstd_bombs(folder: Path, imu_text: str):
     (folder / "zstd_bomb_4gib.mcap").write_bytes(_finish(prelude + _chunk(b"", "zstd", frame, 4 * GIB)))
     (folder / "zstd_bomb_claims_1mib.mcap").write_bytes(_finish(prelude + _chunk(b"", "zstd", frame, 1 << 20)))
     (folder / "zstd_bomb_claims_the_cap.mcap").write_bytes(
-        _finish(prelude + _chunk(b"", "zstd", frame, MAX_CHUNK_BYTES)))
+        _finish(prelude + _chunk(b"", "zstd", frame, MAX_CHUNK_BYTES))
+    )
 
 
 def write_lz4_bomb(folder: Path, imu_text: str):
     """4 GiB of zeros in one LZ4 frame, the chunk declaring 1 KiB."""
     frame = _zeros_lz4(4 * GIB)
     (folder / "lz4_bomb_claims_1kib.mcap").write_bytes(
-        _finish(_imu_prelude(imu_text) + _chunk(b"", "lz4", frame, 1024)))
+        _finish(_imu_prelude(imu_text) + _chunk(b"", "lz4", frame, 1024))
+    )
 
 
 def write_small_lz4_bomb(folder: Path, imu_text: str):
@@ -154,8 +165,9 @@ def write_big_endian_sequence(folder: Path, imu_text: str, payload_mb: int = 20)
     body = head + struct.pack(">4d", 0.0, 0.0, 0.0, 1.0) + struct.pack(">I", 2**32 - 1)
     data = body + bytes(payload_mb * 1_000_000 - len(body))
     name = "big_endian_sequence.mcap" if payload_mb >= 20 else "big_endian_sequence_small.mcap"
-    (folder / name).write_bytes(_finish(_schema(1, IMU, text) + _channel(1, 1, "/imu/data")
-                                        + _message(1, 1_700_000_000 * 10**9, data)))
+    (folder / name).write_bytes(
+        _finish(_schema(1, IMU, text) + _channel(1, 1, "/imu/data") + _message(1, 1_700_000_000 * 10**9, data))
+    )
 
 
 def write_many_channels(folder: Path, imu_text: str, channels: int = 60_000):
@@ -170,56 +182,131 @@ def write_many_channels(folder: Path, imu_text: str, channels: int = 60_000):
         le = _imu_le(1_700_000_000 + i)
         values = struct.unpack_from("<37d", le, 20)
         be = b"\x00\x00\x00\x00" + struct.pack(">iII", 1_700_000_000 + i, 0, 4) + b"imu\x00"
-        big_endian.append(_channel(i, 1, "/imu/data") + _message(i, (1_700_000_000 + i) * 10**9,
-                                                                 be + struct.pack(">37d", *values)))
+        big_endian.append(
+            _channel(i, 1, "/imu/data") + _message(i, (1_700_000_000 + i) * 10**9, be + struct.pack(">37d", *values))
+        )
     (folder / "fallback_60000_channels.mcap").write_bytes(_finish(b"".join(big_endian)))
 
 
 def write_params(folder: Path):
     section = "roll_monitor:\n  ros__parameters:\n"
-    laughs = ['a0: &a0 {x: 1, y: 2}']
+    laughs = ["a0: &a0 {x: 1, y: 2}"]
     for i in range(1, 25):
         laughs.append(f"a{i}: &a{i} {{" + ", ".join(f"k{j}: *a{i - 1}" for j in range(9)) + "}")
-    (folder / "billion_laughs.params.yaml").write_text(
-        "\n".join(laughs) + f"\n{section}    ship: *a24\n")
-    (folder / "recursive_anchor.params.yaml").write_text(
-        "roll_monitor: &loop\n  ros__parameters:\n    ship: *loop\n")
+    (folder / "billion_laughs.params.yaml").write_text("\n".join(laughs) + f"\n{section}    ship: *a24\n")
+    (folder / "recursive_anchor.params.yaml").write_text("roll_monitor: &loop\n  ros__parameters:\n    ship: *loop\n")
     (folder / "non_utf8.params.yaml").write_bytes(
-        f"{section}    ship:\n      beam_m: 32.0 # ".encode() + b"\xff\xfe Breite\n")
+        f"{section}    ship:\n      beam_m: 32.0 # ".encode() + b"\xff\xfe Breite\n"
+    )
     (folder / "big_integer.params.yaml").write_text(f"{section}    ship:\n      beam_m: {'9' * 4401}\n")
 
 
 CASES = (
-    Case("zstd_claims_1tib", ("{dir}/zstd_claims_1tib.mcap",), EXIT_NOTHING_USABLE, True,
-         "zstd chunk claiming 2^40 bytes, frame without content size"),
-    Case("zstd_bomb_4gib", ("{dir}/zstd_bomb_4gib.mcap",), EXIT_NOTHING_USABLE, False,
-         "zstd bomb, 4 GiB of zeros, the chunk claiming 4 GiB"),
-    Case("zstd_bomb_claims_1mib", ("{dir}/zstd_bomb_claims_1mib.mcap",), EXIT_NOTHING_USABLE, False,
-         "zstd bomb, 4 GiB of zeros, the chunk claiming 1 MiB"),
-    Case("zstd_bomb_claims_the_cap", ("{dir}/zstd_bomb_claims_the_cap.mcap",), EXIT_NOTHING_USABLE, False,
-         "zstd bomb, 4 GiB of zeros, the chunk claiming the reader's cap"),
-    Case("lz4_bomb_claims_1kib", ("{dir}/lz4_bomb_claims_1kib.mcap",), EXIT_NOTHING_USABLE, False,
-         "lz4 bomb, 4 GiB of zeros, the chunk claiming 1 KiB"),
-    Case("lz4_bomb_small", ("{dir}/lz4_bomb_small.mcap",), EXIT_NOTHING_USABLE, True,
-         "lz4 bomb, 256 MiB of zeros, the chunk claiming 1 KiB"),
-    Case("big_endian_sequence", ("{dir}/big_endian_sequence.mcap",), EXIT_NOTHING_USABLE, False,
-         "big-endian Imu with a 2^32-1 element sequence, 20 MB"),
-    Case("big_endian_sequence_small", ("{dir}/big_endian_sequence_small.mcap",), EXIT_NOTHING_USABLE, True,
-         "big-endian Imu with a 2^32-1 element sequence, 1 MB"),
-    Case("wrong_type_60000_channels", ("{dir}/wrong_type_60000_channels.mcap",), EXIT_NOTHING_USABLE, False,
-         "60,000 channels of a wrong type on /imu/data"),
-    Case("fallback_60000_channels", ("{dir}/fallback_60000_channels.mcap",), 0, False,
-         "60,000 big-endian Imu channels on /imu/data (general decoder)"),
-    Case("billion_laughs", (str(GOOD_BAG), "--params", "{dir}/billion_laughs.params.yaml"), EXIT_BAD_ARGUMENTS,
-         True, "params YAML with nested dict aliases (billion laughs)"),
-    Case("recursive_anchor", (str(GOOD_BAG), "--params", "{dir}/recursive_anchor.params.yaml"),
-         EXIT_BAD_ARGUMENTS, True, "params YAML with a recursive anchor"),
-    Case("non_utf8", (str(GOOD_BAG), "--params", "{dir}/non_utf8.params.yaml"), EXIT_BAD_ARGUMENTS, True,
-         "params YAML that is not UTF-8"),
-    Case("big_integer", (str(GOOD_BAG), "--params", "{dir}/big_integer.params.yaml"), EXIT_BAD_ARGUMENTS, True,
-         "params YAML with a 4,401-digit integer"),
-    Case("params_is_mcap", (str(GOOD_BAG), "--params", str(GOOD_BAG)), EXIT_BAD_ARGUMENTS, True,
-         "--params pointing at a .mcap"),
+    Case(
+        "zstd_claims_1tib",
+        ("{dir}/zstd_claims_1tib.mcap",),
+        EXIT_NOTHING_USABLE,
+        True,
+        "zstd chunk claiming 2^40 bytes, frame without content size",
+    ),
+    Case(
+        "zstd_bomb_4gib",
+        ("{dir}/zstd_bomb_4gib.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "zstd bomb, 4 GiB of zeros, the chunk claiming 4 GiB",
+    ),
+    Case(
+        "zstd_bomb_claims_1mib",
+        ("{dir}/zstd_bomb_claims_1mib.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "zstd bomb, 4 GiB of zeros, the chunk claiming 1 MiB",
+    ),
+    Case(
+        "zstd_bomb_claims_the_cap",
+        ("{dir}/zstd_bomb_claims_the_cap.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "zstd bomb, 4 GiB of zeros, the chunk claiming the reader's cap",
+    ),
+    Case(
+        "lz4_bomb_claims_1kib",
+        ("{dir}/lz4_bomb_claims_1kib.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "lz4 bomb, 4 GiB of zeros, the chunk claiming 1 KiB",
+    ),
+    Case(
+        "lz4_bomb_small",
+        ("{dir}/lz4_bomb_small.mcap",),
+        EXIT_NOTHING_USABLE,
+        True,
+        "lz4 bomb, 256 MiB of zeros, the chunk claiming 1 KiB",
+    ),
+    Case(
+        "big_endian_sequence",
+        ("{dir}/big_endian_sequence.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "big-endian Imu with a 2^32-1 element sequence, 20 MB",
+    ),
+    Case(
+        "big_endian_sequence_small",
+        ("{dir}/big_endian_sequence_small.mcap",),
+        EXIT_NOTHING_USABLE,
+        True,
+        "big-endian Imu with a 2^32-1 element sequence, 1 MB",
+    ),
+    Case(
+        "wrong_type_60000_channels",
+        ("{dir}/wrong_type_60000_channels.mcap",),
+        EXIT_NOTHING_USABLE,
+        False,
+        "60,000 channels of a wrong type on /imu/data",
+    ),
+    Case(
+        "fallback_60000_channels",
+        ("{dir}/fallback_60000_channels.mcap",),
+        0,
+        False,
+        "60,000 big-endian Imu channels on /imu/data (general decoder)",
+    ),
+    Case(
+        "billion_laughs",
+        (str(GOOD_BAG), "--params", "{dir}/billion_laughs.params.yaml"),
+        EXIT_BAD_ARGUMENTS,
+        True,
+        "params YAML with nested dict aliases (billion laughs)",
+    ),
+    Case(
+        "recursive_anchor",
+        (str(GOOD_BAG), "--params", "{dir}/recursive_anchor.params.yaml"),
+        EXIT_BAD_ARGUMENTS,
+        True,
+        "params YAML with a recursive anchor",
+    ),
+    Case(
+        "non_utf8",
+        (str(GOOD_BAG), "--params", "{dir}/non_utf8.params.yaml"),
+        EXIT_BAD_ARGUMENTS,
+        True,
+        "params YAML that is not UTF-8",
+    ),
+    Case(
+        "big_integer",
+        (str(GOOD_BAG), "--params", "{dir}/big_integer.params.yaml"),
+        EXIT_BAD_ARGUMENTS,
+        True,
+        "params YAML with a 4,401-digit integer",
+    ),
+    Case(
+        "params_is_mcap",
+        (str(GOOD_BAG), "--params", str(GOOD_BAG)),
+        EXIT_BAD_ARGUMENTS,
+        True,
+        "--params pointing at a .mcap",
+    ),
 )
 
 

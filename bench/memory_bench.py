@@ -5,6 +5,7 @@ else lives in the heap. RSS is read from /proc/self/status after every simulated
 growth is counted from the end of the first hour (the engine's windows are full by then).
 Baseline in the same run: the same loop, generating the same samples, with no engine.
 """
+
 from __future__ import annotations
 
 import gc
@@ -39,8 +40,18 @@ def feed_hours(hours: float, rate_hz: float, with_engine: bool) -> dict:
                 stamp = float(arrays["t_s"][part.start])
                 engine.set_speed(stamp, 6.0)
                 engine.set_heading(stamp, 0.8)
-                engine.add_imu_batch(*(arrays[k][part] for k in ("t_s", "orientation_xyzw", "has_orientation",
-                                                                  "angular_velocity", "linear_acceleration")))
+                engine.add_imu_batch(
+                    *(
+                        arrays[k][part]
+                        for k in (
+                            "t_s",
+                            "orientation_xyzw",
+                            "has_orientation",
+                            "angular_velocity",
+                            "linear_acceleration",
+                        )
+                    )
+                )
         if engine is not None:
             events += len(engine.pop_events())  # the node pops them every second; offline they are kept
         if (chunk + 1) % int(3600.0 / CHUNK_S) == 0:
@@ -53,8 +64,12 @@ def feed_hours(hours: float, rate_hz: float, with_engine: bool) -> dict:
 def bench(hours: float, rate_hz: float = 100.0) -> dict:
     results = {}
     for name, engine in (("baseline", "0"), ("engine", "1")):
-        out = subprocess.run([sys.executable, os.path.abspath(__file__), str(hours), str(rate_hz), engine],
-                             capture_output=True, text=True, check=True).stdout
+        out = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), str(hours), str(rate_hz), engine],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         results[name] = json.loads(out.strip().splitlines()[-1])
     engine, base = results["engine"]["rss_mb"], results["baseline"]["rss_mb"]
     growth = max(engine[1:]) - engine[1] if len(engine) > 1 else float("nan")
@@ -62,11 +77,19 @@ def bench(hours: float, rate_hz: float = 100.0) -> dict:
     print(f"  {results['engine']['samples']} samples ({hours:g} h at {rate_hz:g} Hz) + speed/heading at 1 Hz")
     print(f"  engine RSS per hour (MB): {' '.join(f'{m:.1f}' for m in engine)}")
     print(f"  baseline (no engine) RSS: {' '.join(f'{m:.1f}' for m in base)}")
-    print(f"  growth after hour 1: engine {growth:.2f} MB, baseline {base_growth:.2f} MB; "
-          f"final RSS {engine[-1]:.1f} MB = {common.ratio(engine[-1], base[-1]):.2f} x baseline")
+    print(
+        f"  growth after hour 1: engine {growth:.2f} MB, baseline {base_growth:.2f} MB; "
+        f"final RSS {engine[-1]:.1f} MB = {common.ratio(engine[-1], base[-1]):.2f} x baseline"
+    )
     print(f"  target growth < 5 MB: {'PASS' if growth < 5.0 else 'FAIL'}")
-    return {"hours": hours, "rate_hz": rate_hz, "engine": results["engine"], "baseline": results["baseline"],
-            "growth_mb": growth, "baseline_growth_mb": base_growth}
+    return {
+        "hours": hours,
+        "rate_hz": rate_hz,
+        "engine": results["engine"],
+        "baseline": results["baseline"],
+        "growth_mb": growth,
+        "baseline_growth_mb": base_growth,
+    }
 
 
 if __name__ == "__main__":

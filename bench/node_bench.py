@@ -9,6 +9,7 @@ subscriber (no engine) receiving the same stream, for the CPU floor of rclpy its
 Also the child entry points: `node_bench.py publish RATE SECONDS [--faults]` and
 `node_bench.py bare`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,6 +35,7 @@ FAULT_WEIGHTS = (1, 1, 1, 1, 1, 1, 1, 1, 0.1)  # gaps (0.1 to 3 s of silence) ab
 
 
 # --- child: the publisher ---------------------------------------------------------------------
+
 
 def publish(rate_hz: float, seconds: float, faults: bool, seed: int) -> dict:
     """Publish IMU at rate_hz for `seconds` (speed and heading at 1 Hz); with faults, a random
@@ -78,8 +80,12 @@ def publish(rate_hz: float, seconds: float, faults: bool, seed: int) -> dict:
         elapsed = i * period
         stamp = wall0 + elapsed
         roll, pitch = (float(v[0]) for v in signal_.angles(np.array([elapsed])))
-        q = (math.sin(roll / 2) * math.cos(pitch / 2), math.cos(roll / 2) * math.sin(pitch / 2),
-             -math.sin(roll / 2) * math.sin(pitch / 2), math.cos(roll / 2) * math.cos(pitch / 2))
+        q = (
+            math.sin(roll / 2) * math.cos(pitch / 2),
+            math.cos(roll / 2) * math.sin(pitch / 2),
+            -math.sin(roll / 2) * math.sin(pitch / 2),
+            math.cos(roll / 2) * math.cos(pitch / 2),
+        )
         count = 1
         if faults and rng.random() < FAULT_PER_SAMPLE:
             faulty += 1
@@ -123,11 +129,17 @@ def publish(rate_hz: float, seconds: float, faults: bool, seed: int) -> dict:
     elapsed = time.monotonic() - start
     node.destroy_node()
     rclpy.try_shutdown()
-    return {"sent": sent, "faulty": faulty, "seconds": elapsed, "worst_late_ms": 1000 * worst_late,
-            "worst_late_at_s": worst_at * period}
+    return {
+        "sent": sent,
+        "faulty": faulty,
+        "seconds": elapsed,
+        "worst_late_ms": 1000 * worst_late,
+        "worst_late_at_s": worst_at * period,
+    }
 
 
 # --- child: the bare subscriber (baseline) ----------------------------------------------------
+
 
 def bare() -> None:
     """Count sensor_msgs/Imu messages with a plain rclpy subscriber until SIGINT; print the count
@@ -160,6 +172,7 @@ def bare() -> None:
 
 
 # --- the orchestrator -------------------------------------------------------------------------
+
 
 class DiagnosticsListener:
     """Latest values of the node's `roll_monitor: inputs` status, from a thread."""
@@ -247,11 +260,19 @@ def run_node(rate_hz: float, seconds: float, env: dict, listener: DiagnosticsLis
         listener.wait_for(lambda: listener.samples() >= sent["sent"], 5.0)
         time.sleep(1.5)  # one more status after the last sample
         samples = listener.samples()
-        return {"rate_hz": rate_hz, "seconds": sent["seconds"], "sent": sent["sent"], "samples": samples,
-                "lost": sent["sent"] - samples, "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
-                "imu_queue_full": int(listener.values.get("imu_queue_full", 0)),
-                "rss_mb": common.rss_mb(node.pid), "rss_start_mb": rss0,
-                "publisher_worst_late_ms": sent["worst_late_ms"], "alive": node.poll() is None}
+        return {
+            "rate_hz": rate_hz,
+            "seconds": sent["seconds"],
+            "sent": sent["sent"],
+            "samples": samples,
+            "lost": sent["sent"] - samples,
+            "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+            "imu_queue_full": int(listener.values.get("imu_queue_full", 0)),
+            "rss_mb": common.rss_mb(node.pid),
+            "rss_start_mb": rss0,
+            "publisher_worst_late_ms": sent["worst_late_ms"],
+            "alive": node.poll() is None,
+        }
     finally:
         _stop(node)
 
@@ -272,8 +293,13 @@ def run_bare(rate_hz: float, seconds: float, env: dict) -> dict:
     if not lines:
         raise RuntimeError(f"the bare subscriber reported nothing (exit code {subscriber.returncode})")
     received = json.loads(lines[-1])["received"]
-    return {"rate_hz": rate_hz, "sent": sent["sent"], "received": received, "lost": sent["sent"] - received,
-            "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0)}
+    return {
+        "rate_hz": rate_hz,
+        "sent": sent["sent"],
+        "received": received,
+        "lost": sent["sent"] - received,
+        "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+    }
 
 
 def bench(seconds: float) -> dict:
@@ -287,14 +313,18 @@ def bench(seconds: float) -> dict:
     finally:
         listener.close()
     base = results["bare_1000"]["cpu_percent"]
-    print(f"  bare rclpy subscriber @1000 Hz: {results['bare_1000']['received']}/{results['bare_1000']['sent']} "
-          f"received, CPU {base:.1f} % of one core (baseline)")
+    print(
+        f"  bare rclpy subscriber @1000 Hz: {results['bare_1000']['received']}/{results['bare_1000']['sent']} "
+        f"received, CPU {base:.1f} % of one core (baseline)"
+    )
     for rate in (100, 1000):
         r = results[f"node_{rate}"]
-        print(f"  node @{rate:5d} Hz for {r['seconds']:.0f} s: {r['samples']}/{r['sent']} samples, lost {r['lost']} "
-              f"(polls that found the IMU queue full: {r['imu_queue_full']}), "
-              f"CPU {r['cpu_percent']:.1f} % of one core ({common.ratio(r['cpu_percent'], base):.2f} x bare), "
-              f"RSS {r['rss_mb']:.1f} MB, publisher worst lateness {r['publisher_worst_late_ms']:.1f} ms")
+        print(
+            f"  node @{rate:5d} Hz for {r['seconds']:.0f} s: {r['samples']}/{r['sent']} samples, lost {r['lost']} "
+            f"(polls that found the IMU queue full: {r['imu_queue_full']}), "
+            f"CPU {r['cpu_percent']:.1f} % of one core ({common.ratio(r['cpu_percent'], base):.2f} x bare), "
+            f"RSS {r['rss_mb']:.1f} MB, publisher worst lateness {r['publisher_worst_late_ms']:.1f} ms"
+        )
     r = results["node_1000"]
     print(f"  target 1 kHz, no loss, < 25 % CPU: {'PASS' if r['lost'] == 0 and r['cpu_percent'] < 25 else 'FAIL'}")
     return results
@@ -325,14 +355,23 @@ def soak(minutes: float) -> dict:
         _stop(node)
         listener.close()
     after_first_minute = [m for t, m in rss if t >= min(60.0, 0.2 * 60 * minutes)] or [rss[-1][1]]
-    result = {"minutes": minutes, "sent": sent["sent"], "faulty": sent["faulty"], "alive": alive,
-              "samples": int(values.get("samples", 0)), "callback_errors": values.get("callback_errors"),
-              "rss_mb": [round(m, 1) for _, m in rss], "rss_growth_mb": max(after_first_minute) - after_first_minute[0],
-              "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
-              "rejected": {k: values[k] for k in values if k.startswith("rejected_")}}
-    print(f"  soak {minutes:g} min @1 kHz: {sent['sent']} sent ({sent['faulty']} faults), node alive: {alive}, "
-          f"samples {result['samples']}, callback errors {result['callback_errors']}, "
-          f"CPU {result['cpu_percent']:.1f} %")
+    result = {
+        "minutes": minutes,
+        "sent": sent["sent"],
+        "faulty": sent["faulty"],
+        "alive": alive,
+        "samples": int(values.get("samples", 0)),
+        "callback_errors": values.get("callback_errors"),
+        "rss_mb": [round(m, 1) for _, m in rss],
+        "rss_growth_mb": max(after_first_minute) - after_first_minute[0],
+        "cpu_percent": 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+        "rejected": {k: values[k] for k in values if k.startswith("rejected_")},
+    }
+    print(
+        f"  soak {minutes:g} min @1 kHz: {sent['sent']} sent ({sent['faulty']} faults), node alive: {alive}, "
+        f"samples {result['samples']}, callback errors {result['callback_errors']}, "
+        f"CPU {result['cpu_percent']:.1f} %"
+    )
     print(f"  RSS over time {result['rss_mb']} MB: growth after the first minute {result['rss_growth_mb']:.2f} MB")
     print(f"  rejected by the engine: {result['rejected']}")
     return result

@@ -11,6 +11,7 @@ for time per recording hour (linear?) and peak RSS (independent of the length?).
 environment variable REPLAY_BENCH_BEFORE=DIR (a source tree of an earlier commit, e.g. made
 with `git archive COMMIT | tar -x -C DIR`), that tree's analyze runs too, as the "before".
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -31,8 +32,10 @@ def generate(directory: str, seconds: float, rate_hz: float = 50.0) -> tuple[str
 
     path = os.path.join(directory, f"replay_bench_{seconds:.0f}s.mcap")
     if not os.path.exists(path):
-        scenario = simulate.apply_overrides(simulate.load_scenario("irregular_seaway"),
-                                            [f"duration_s={seconds - 1.0 / rate_hz}", f"sensors.rate_hz={rate_hz}"])
+        scenario = simulate.apply_overrides(
+            simulate.load_scenario("irregular_seaway"),
+            [f"duration_s={seconds - 1.0 / rate_hz}", f"sensors.rate_hz={rate_hz}"],
+        )
         simulate.write_recording(simulate.simulate(scenario), path)
     return path, path.replace(".mcap", ".params.yaml")
 
@@ -51,8 +54,11 @@ def rclpy_deserialise(path):
     from sensor_msgs.msg import Imu
     from std_msgs.msg import Float64
 
-    types = {"sensor_msgs/msg/Imu": Imu, "geometry_msgs/msg/TwistStamped": TwistStamped,
-             "std_msgs/msg/Float64": Float64}
+    types = {
+        "sensor_msgs/msg/Imu": Imu,
+        "geometry_msgs/msg/TwistStamped": TwistStamped,
+        "std_msgs/msg/Float64": Float64,
+    }
     with open(path, "rb") as file:
         for schema, _, message in make_reader(file).iter_messages():
             deserialize_message(message.data, types[schema.name])
@@ -69,18 +75,22 @@ def analyze(path, params_path, out):
                 raise RuntimeError(f"analyze exited with {stop.code}") from None
 
 
-_PLAIN_MCAP = ("import sys\nfrom mcap.reader import make_reader\n"
-               "with open(sys.argv[1], 'rb') as f:\n    sum(1 for _ in make_reader(f).iter_messages())")
+_PLAIN_MCAP = (
+    "import sys\nfrom mcap.reader import make_reader\n"
+    "with open(sys.argv[1], 'rb') as f:\n    sum(1 for _ in make_reader(f).iter_messages())"
+)
 _ANALYZE = "import sys\nfrom roll_monitor.cli import main\nsys.exit(main(sys.argv[1:]))"
 
 
 # The child's own peak RSS (VmHWM), said on stderr as it exits: rusage's ru_maxrss of a child
 # starts from its parent's size at the fork, which would count this benchmark's own memory.
-_PEAK = ("import atexit, sys\n"
-         "def _peak():\n"
-         "    with open('/proc/self/status') as f:\n"
-         "        sys.stderr.write(next(l for l in f if l.startswith('VmHWM:')))\n"
-         "atexit.register(_peak)\n")
+_PEAK = (
+    "import atexit, sys\n"
+    "def _peak():\n"
+    "    with open('/proc/self/status') as f:\n"
+    "        sys.stderr.write(next(l for l in f if l.startswith('VmHWM:')))\n"
+    "atexit.register(_peak)\n"
+)
 
 
 def process(code: str, args: list, folder: str, source: str | None = None) -> dict:
@@ -91,8 +101,14 @@ def process(code: str, args: list, folder: str, source: str | None = None) -> di
     if source:
         env["PYTHONPATH"] = os.pathsep.join(filter(None, (source, env.get("PYTHONPATH"))))
     start = time.perf_counter()
-    child = subprocess.Popen([sys.executable, "-c", _PEAK + code, *args], env=env, cwd=folder,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [sys.executable, "-c", _PEAK + code, *args],
+        env=env,
+        cwd=folder,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - start
     stderr = child.stderr.read()
@@ -117,38 +133,53 @@ def processes(directory: str, seconds: float, repeat: int) -> dict:
         for _ in range(turns):
             for name, (code, args, source) in runs.items():
                 figures[name].append(process(code, args, directory, source))
-        results[length] = {name: {key: min(run[key] for run in values) for key in values[0]}
-                           for name, values in figures.items()}
+        results[length] = {
+            name: {key: min(run[key] for run in values) for key in values[0]} for name, values in figures.items()
+        }
     return results
 
 
 def print_processes(seconds: float, results: dict) -> dict:
     short, long = results[seconds], results[6 * seconds]
-    print(f"  whole processes (imports included): {seconds / 60:g} min and {6 * seconds / 60:g} min recordings "
-          "(scipy.signal, 73 MB, loads at the first random-decrement signature, after 250 roll half periods)")
+    print(
+        f"  whole processes (imports included): {seconds / 60:g} min and {6 * seconds / 60:g} min recordings "
+        "(scipy.signal, 73 MB, loads at the first random-decrement signature, after 250 roll half periods)"
+    )
     for name in short:
-        s, l = short[name], long[name]
-        print(f"  {name:15s} {s['wall_s']:7.3f} s wall {s['cpu_s']:7.3f} s CPU {s['peak_rss_mb']:6.1f} MB | "
-              f"{6:g}x longer: {l['wall_s']:7.3f} s {l['cpu_s']:7.3f} s CPU {l['peak_rss_mb']:6.1f} MB | "
-              f"CPU ratio {l['cpu_s'] / s['cpu_s']:5.2f} (linear: 6), "
-              f"RSS ratio {l['peak_rss_mb'] / s['peak_rss_mb']:5.2f}")
+        s, g = short[name], long[name]
+        print(
+            f"  {name:15s} {s['wall_s']:7.3f} s wall {s['cpu_s']:7.3f} s CPU {s['peak_rss_mb']:6.1f} MB | "
+            f"{6:g}x longer: {g['wall_s']:7.3f} s {g['cpu_s']:7.3f} s CPU {g['peak_rss_mb']:6.1f} MB | "
+            f"CPU ratio {g['cpu_s'] / s['cpu_s']:5.2f} (linear: 6), "
+            f"RSS ratio {g['peak_rss_mb'] / s['peak_rss_mb']:5.2f}"
+        )
     a, t = short["analyze"], short["plain_mcap"]
     over_plain = a["cpu_s"] / t["cpu_s"]  # CPU time: the machine may be shared, wall time says less
     growth = long["analyze"]["peak_rss_mb"] / a["peak_rss_mb"]
     linear = long["analyze"]["cpu_s"] / (6 * a["cpu_s"])
-    print(f"  target analyze process faster than the plain mcap process (CPU): {over_plain:.2f} x -> "
-          f"{'PASS' if over_plain < 1 else 'FAIL'};  goal 10000 x real time: {seconds / a['cpu_s']:.0f} x -> "
-          f"{'PASS' if seconds / a['cpu_s'] >= 10000 else 'FAIL'}")
-    print(f"  CPU per recording hour, 6x / 1x: {linear:.2f} (1 = linear); peak RSS 6x / 1x: {growth:.2f} -> "
-          f"{'PASS' if growth < 1.1 else 'FAIL'} (target < 1.1)")
+    print(
+        f"  target analyze process faster than the plain mcap process (CPU): {over_plain:.2f} x -> "
+        f"{'PASS' if over_plain < 1 else 'FAIL'};  goal 10000 x real time: {seconds / a['cpu_s']:.0f} x -> "
+        f"{'PASS' if seconds / a['cpu_s'] >= 10000 else 'FAIL'}"
+    )
+    print(
+        f"  CPU per recording hour, 6x / 1x: {linear:.2f} (1 = linear); peak RSS 6x / 1x: {growth:.2f} -> "
+        f"{'PASS' if growth < 1.1 else 'FAIL'} (target < 1.1)"
+    )
     if "analyze_before" in short:
         b, lb = short["analyze_before"], long["analyze_before"]
-        print(f"  analyze now / before: {a['cpu_s'] / b['cpu_s']:.2f} x CPU, {a['wall_s'] / b['wall_s']:.2f} x wall, "
-              f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; 6x longer: "
-              f"{long['analyze']['cpu_s'] / lb['cpu_s']:.2f} x CPU, "
-              f"{long['analyze']['peak_rss_mb'] / lb['peak_rss_mb']:.2f} x peak RSS")
-    return {"processes": results, "analyze_over_plain_process": over_plain, "rss_growth_6x": growth,
-            "time_per_hour_6x_over_1x": linear}
+        print(
+            f"  analyze now / before: {a['cpu_s'] / b['cpu_s']:.2f} x CPU, {a['wall_s'] / b['wall_s']:.2f} x wall, "
+            f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; 6x longer: "
+            f"{long['analyze']['cpu_s'] / lb['cpu_s']:.2f} x CPU, "
+            f"{long['analyze']['peak_rss_mb'] / lb['peak_rss_mb']:.2f} x peak RSS"
+        )
+    return {
+        "processes": results,
+        "analyze_over_plain_process": over_plain,
+        "rss_growth_6x": growth,
+        "time_per_hour_6x_over_1x": linear,
+    }
 
 
 def bench(directory: str, seconds: float, repeat: int) -> dict:
@@ -173,14 +204,27 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
     }
     times = common.best_of(runs, repeat)
     a, b, t = times["a_plain_mcap"], times["b_rclpy_deserialise"], times["analyze"]
-    print(f"  recording: {seconds:.0f} s at 50 Hz, {imu} IMU messages, {os.path.getsize(path) / 1e6:.1f} MB "
-          f"(generated in {generated:.1f} s); best of {repeat}, the runs taking turns")
+    print(
+        f"  recording: {seconds:.0f} s at 50 Hz, {imu} IMU messages, {os.path.getsize(path) / 1e6:.1f} MB "
+        f"(generated in {generated:.1f} s); best of {repeat}, the runs taking turns"
+    )
     for name, value in times.items():
-        print(f"  {name:22s} {value:7.3f} s  {value / a:6.2f} x (a)  {value / b:6.2f} x (b)  "
-              f"{seconds / value:8.0f} x real time")
-    print(f"  target analyze <= 0.5 x (b): {t / b:.2f} x -> {'PASS' if t <= 0.5 * b else 'FAIL'};  "
-          f"goal >= 10000 x real time and faster than (a): {seconds / t:.0f} x, {t / a:.2f} x (a) -> "
-          f"{'PASS' if seconds / t >= 10000 and t < a else 'FAIL'}")
+        print(
+            f"  {name:22s} {value:7.3f} s  {value / a:6.2f} x (a)  {value / b:6.2f} x (b)  "
+            f"{seconds / value:8.0f} x real time"
+        )
+    print(
+        f"  target analyze <= 0.5 x (b): {t / b:.2f} x -> {'PASS' if t <= 0.5 * b else 'FAIL'};  "
+        f"goal >= 10000 x real time and faster than (a): {seconds / t:.0f} x, {t / a:.2f} x (a) -> "
+        f"{'PASS' if seconds / t >= 10000 and t < a else 'FAIL'}"
+    )
     whole = print_processes(seconds, processes(directory, seconds, repeat))
-    return {"seconds": seconds, "imu_messages": imu, "times_s": times, "analyze_over_a": t / a,
-            "analyze_over_b": t / b, "real_time_factor": seconds / t, **whole}
+    return {
+        "seconds": seconds,
+        "imu_messages": imu,
+        "times_s": times,
+        "analyze_over_a": t / a,
+        "analyze_over_b": t / b,
+        "real_time_factor": seconds / t,
+        **whole,
+    }

@@ -9,6 +9,7 @@ Generated inputs go to a temporary directory, never into the repository.
     .venv/bin/python bench/run.py --only replay,engine --profile
     .venv/bin/python bench/run.py --only soak --soak-minutes 10
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,11 +27,18 @@ ALL = ("replay", "engine", "node", "memory", "seaway", "hostile", "fleet", "soak
 
 def parse(argv=None):
     parser = argparse.ArgumentParser(description="roll_monitor benchmarks")
-    parser.add_argument("--only", default="replay,engine,node,memory,seaway,hostile,fleet",
-                        help=f"comma-separated subset of {','.join(ALL)} (default: all but soak)")
+    parser.add_argument(
+        "--only",
+        default="replay,engine,node,memory,seaway,hostile,fleet",
+        help=f"comma-separated subset of {','.join(ALL)} (default: all but soak)",
+    )
     parser.add_argument("--quick", action="store_true", help="short runs: 10 min recording, 10 s node runs, 2 h memory")
-    parser.add_argument("--soak-minutes", type=float, default=0.0,
-                        help="run the soak (node at 1 kHz with random faults) this long; 0 = skip (default)")
+    parser.add_argument(
+        "--soak-minutes",
+        type=float,
+        default=0.0,
+        help="run the soak (node at 1 kHz with random faults) this long; 0 = skip (default)",
+    )
     parser.add_argument("--profile", action="store_true", help="print the engine's hot spots (cProfile)")
     parser.add_argument("--json", metavar="OUT", help="also write every figure as JSON")
     parser.add_argument("--keep", metavar="DIR", help="generate inputs in DIR and keep them (default: a temp dir)")
@@ -48,8 +56,10 @@ def main(argv=None) -> int:
     args = parse(argv)
     common.setup_ros_environment()  # before anything imports rclpy
     info = common.machine()
-    print(f"machine: {info['cpu']}, {info['nproc']} CPUs, Python {info['python']}, {info['system']}, "
-          f"load average {os.getloadavg()[0]:.2f} at start")
+    print(
+        f"machine: {info['cpu']}, {info['nproc']} CPUs, Python {info['python']}, {info['system']}, "
+        f"load average {os.getloadavg()[0]:.2f} at start"
+    )
     results = {"machine": info, "quick": args.quick, "load_average_start": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory(prefix="roll_monitor_bench_") as temp:
         directory = args.keep or temp

@@ -9,6 +9,7 @@ Each seaway is drawn (fixed seed) over ship size (T0 8–27 s), Tp/T0 0.55–1.6
 method (the raw fits, and the shipped estimator with its no-estimate rules): within 2 %, within
 5 %, no estimate, confidently wrong (off > 5 % while σ < 2 % of T0), 2σ coverage.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,7 +26,12 @@ from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 
 SHIPS = (  # (T0 s, B m, L m)
-    (8.0, 12.0, 60.0), (11.0, 18.0, 110.0), (14.5, 24.0, 160.0), (19.0, 32.0, 230.0), (26.0, 40.0, 300.0))
+    (8.0, 12.0, 60.0),
+    (11.0, 18.0, 110.0),
+    (14.5, 24.0, 160.0),
+    (19.0, 32.0, 230.0),
+    (26.0, 40.0, 300.0),
+)
 RATIOS = (0.55, 0.7, 0.85, 1.0, 1.2, 1.6)
 SHAPES = ("pm", "jonswap", "swell+wind")
 
@@ -47,17 +53,22 @@ def draw_case(i: int, grid_seed: int = GRID_SEED):
     elif shape == "jonswap":
         waves = (WaveSystem(1.0, tp, float(rng.choice([2.0, 3.3, 7.0])), mu, spreading),)
     else:  # swell at Tp, wind sea at half its period from 30–60° off
-        waves = (WaveSystem(1.0, tp, 5.0, mu, min(spreading, 6.0) or 8.0),
-                 WaveSystem(0.8, 0.5 * tp, 1.0, mu + float(rng.choice([-60.0, 30.0, 60.0])), 2.0))
-    ship = Ship(beam_m=beam, length_m=length, zeta=float(rng.uniform(0.02, 0.06)),
-                b2_per_rad=float(rng.uniform(0.0, 0.3)))
+        waves = (
+            WaveSystem(1.0, tp, 5.0, mu, min(spreading, 6.0) or 8.0),
+            WaveSystem(0.8, 0.5 * tp, 1.0, mu + float(rng.choice([-60.0, 30.0, 60.0])), 2.0),
+        )
+    ship = Ship(
+        beam_m=beam, length_m=length, zeta=float(rng.uniform(0.02, 0.06)), b2_per_rad=float(rng.uniform(0.0, 0.3))
+    )
     leg = Leg(float(rng.choice([1200.0, 2400.0])), t0, waves, float(rng.choice([0.0, 5.0, 10.0, 15.0])))
     roll_std = math.radians(float(rng.uniform(0.5, 4.0)))
     leg = scale_to_roll(leg, ship, roll_std)
     heave = bool(i % 2 == 0)
     sensors = Sensors(heave=heave, accel_bias_m_s2=float(rng.uniform(-0.1, 0.1)))
-    label = f"T0 {t0:4.1f} Tp/T0 {ratio:4.2f} {shape:10s} mu {mu:3.0f} V {leg.speed_kn:2.0f} s {spreading:.0f} " \
-            f"{leg.duration_s / 60:2.0f} min {'heave' if heave else 'no heave'}"
+    label = (
+        f"T0 {t0:4.1f} Tp/T0 {ratio:4.2f} {shape:10s} mu {mu:3.0f} V {leg.speed_kn:2.0f} s {spreading:.0f} "
+        f"{leg.duration_s / 60:2.0f} min {'heave' if heave else 'no heave'}"
+    )
     return leg, ship, sensors, label, ratio, heave
 
 
@@ -65,8 +76,15 @@ def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED):
     leg, ship, sensors, label, ratio, heave = draw_case(i, grid_seed)
     rec = simulate_voyage([leg], ship, sensors, seed=1000 + i)
     truth = rec.legs[0]
-    est = SeawayEstimator(SeawayConfig(**{**config.__dict__, "window_s": leg.duration_s,
-                                          "min_duration_s": min(config.min_duration_s, leg.duration_s - 60)}))
+    est = SeawayEstimator(
+        SeawayConfig(
+            **{
+                **config.__dict__,
+                "window_s": leg.duration_s,
+                "min_duration_s": min(config.min_duration_s, leg.duration_s - 60),
+            }
+        )
+    )
     est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
     shipped = est.estimate()
     rows = {"shipped": (shipped.natural_period_s, shipped.natural_period_std_s, shipped.no_estimate_reason)}
@@ -75,12 +93,22 @@ def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED):
     rows["shipped_enc"] = (known.natural_period_s, known.natural_period_std_s, known.no_estimate_reason)
     est.set_encounter(leg.speed_kn * KNOT)  # a speed log only: the waves taken as following
     speed_only = est.estimate()
-    rows["shipped_speed"] = (speed_only.natural_period_s, speed_only.natural_period_std_s,
-                             speed_only.no_estimate_reason)
+    rows["shipped_speed"] = (
+        speed_only.natural_period_s,
+        speed_only.natural_period_std_s,
+        speed_only.no_estimate_reason,
+    )
     rows.update(raw_fits(est, config))
-    return {"label": label, "t0": truth["natural_period_s"], "d_eq": truth["damping_equivalent"], "ratio": ratio,
-            "heave": heave, "rows": rows, "damping": (shipped.damping, shipped.damping_std),
-            "roll_deg": math.degrees(truth["roll_std_rad"])}
+    return {
+        "label": label,
+        "t0": truth["natural_period_s"],
+        "d_eq": truth["damping_equivalent"],
+        "ratio": ratio,
+        "heave": heave,
+        "rows": rows,
+        "damping": (shipped.damping, shipped.damping_std),
+        "roll_deg": math.degrees(truth["roll_std_rad"]),
+    }
 
 
 def raw_fits(est: SeawayEstimator, config: SeawayConfig) -> dict:
@@ -126,22 +154,34 @@ def score(results, method, subset=None):
         within5 += err <= 0.05
         wrong += err > 0.05 and std < 0.02 * r["t0"]
         covered += abs(t0 - r["t0"]) <= 2 * std
-    return {"n": n, "within_2pct": within2, "within_5pct": within5, "no_estimate": none,
-            "confidently_wrong": wrong, "coverage_2sigma": covered / estimates if estimates else float("nan")}
+    return {
+        "n": n,
+        "within_2pct": within2,
+        "within_5pct": within5,
+        "no_estimate": none,
+        "confidently_wrong": wrong,
+        "coverage_2sigma": covered / estimates if estimates else float("nan"),
+    }
 
 
 def print_table(results):
-    subsets = {"whole grid": None, "heave, Tp/T0 >= 0.7": lambda r: r["heave"] and r["ratio"] >= 0.68,
-               "no heave": lambda r: not r["heave"]}
-    print(f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} "
-          f"{'2σ cov':>7s}")
+    subsets = {
+        "whole grid": None,
+        "heave, Tp/T0 >= 0.7": lambda r: r["heave"] and r["ratio"] >= 0.68,
+        "no heave": lambda r: not r["heave"],
+    }
+    print(
+        f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} {'2σ cov':>7s}"
+    )
     table = {}
     for method in ("shipped", "shipped_enc", "shipped_speed", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
         for name, subset in subsets.items():
             s = score(results, method, subset)
             table[f"{method}/{name}"] = s
-            print(f"  {method:14s} {name:22s} {s['n']:3d} {s['within_2pct']:5d} {s['within_5pct']:5d} "
-                  f"{s['no_estimate']:5d} {s['confidently_wrong']:5d} {s['coverage_2sigma']:7.2f}")
+            print(
+                f"  {method:14s} {name:22s} {s['n']:3d} {s['within_2pct']:5d} {s['within_5pct']:5d} "
+                f"{s['no_estimate']:5d} {s['confidently_wrong']:5d} {s['coverage_2sigma']:7.2f}"
+            )
     return table
 
 
@@ -161,9 +201,11 @@ def change_voyages(n_voyages: int, window_s: float = 1800.0):
         windows_after = [e["window_index"] - 3 for e in events if e["window_index"] >= 3]
         early = [e for e in events if e["window_index"] < 3]
         flagged.append(bool(windows_after) and windows_after[0] <= 1 and not early)
-        print(f"  voyage {k}: T0 {t0:.1f} -> {t0 / math.sqrt(0.9):.1f} s, flags at windows "
-              f"{[e['window_index'] for e in events]} (change after window 2): "
-              f"{'flagged within two windows' if flagged[-1] else 'not flagged within two windows (or flagged early)'}")
+        print(
+            f"  voyage {k}: T0 {t0:.1f} -> {t0 / math.sqrt(0.9):.1f} s, flags at windows "
+            f"{[e['window_index'] for e in events]} (change after window 2): "
+            f"{'flagged within two windows' if flagged[-1] else 'not flagged within two windows (or flagged early)'}"
+        )
     return flagged
 
 
@@ -178,15 +220,23 @@ def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
         mu = float(rng.choice([45.0, 60.0, 90.0, 120.0, 150.0]))
         gamma = float(rng.choice([1.0, 3.3, 7.0]))
         waves = (WaveSystem(1.0, ratio * t0, gamma, mu, float(rng.choice([0.0, 2.0, 6.0]))),)
-        legs.append(scale_to_roll(Leg(window_s, t0, waves, float(rng.choice([0.0, 8.0, 15.0]))), ship,
-                                  math.radians(float(rng.uniform(0.7, 3.5)))))
+        legs.append(
+            scale_to_roll(
+                Leg(window_s, t0, waves, float(rng.choice([0.0, 8.0, 15.0]))),
+                ship,
+                math.radians(float(rng.uniform(0.7, 3.5))),
+            )
+        )
     rec = simulate_voyage(legs, ship, Sensors(), seed=seed)
     return _detect(rec, window_s)
 
 
 SAME_SEAS = (  # (T0 s, Tp/T0, mu deg, speed kn, gamma, spreading s, roll deg)
-    (10.0, 0.8, 90.0, 0.0, 1.0, 0.0, 1.5), (19.0, 1.1, 150.0, 12.0, 3.3, 6.0, 2.5),
-    (12.0, 1.4, 60.0, 5.0, 7.0, 2.0, 1.0), (16.0, 0.95, 120.0, 10.0, 3.3, 2.0, 3.0))
+    (10.0, 0.8, 90.0, 0.0, 1.0, 0.0, 1.5),
+    (19.0, 1.1, 150.0, 12.0, 3.3, 6.0, 2.5),
+    (12.0, 1.4, 60.0, 5.0, 7.0, 2.0, 1.0),
+    (16.0, 0.95, 120.0, 10.0, 3.3, 2.0, 3.0),
+)
 
 
 def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 70):
@@ -210,8 +260,13 @@ def window_estimates(rec, window_s):
     for w in range(rec.t_s.size // per_window):
         est = SeawayEstimator(config)
         part = slice(w * per_window, (w + 1) * per_window)
-        est.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
-                rec.heave_accel_m_s2[part])
+        est.add(
+            rec.t_s[part],
+            rec.roll_rad[part],
+            rec.roll_rate_rad_s[part],
+            rec.pitch_rad[part],
+            rec.heave_accel_m_s2[part],
+        )
         estimates.append(est.estimate())
     return estimates
 
@@ -238,15 +293,21 @@ def _shown(r, method):
 def cpu_at_100_hz(minutes: float) -> float:
     """Fraction of one core the estimator takes when fed 100 Hz samples in batches of 10 (as a node's
     drain would), estimating every update_period_s: process time over simulated time."""
-    leg = scale_to_roll(Leg(minutes * 60.0, 12.0, (WaveSystem(1.0, 11.0, 3.3, 120.0, 2.0),), 5.0), Ship(),
-                        math.radians(2.0))
+    leg = scale_to_roll(
+        Leg(minutes * 60.0, 12.0, (WaveSystem(1.0, 11.0, 3.3, 120.0, 2.0),), 5.0), Ship(), math.radians(2.0)
+    )
     rec = simulate_voyage([leg], Ship(), Sensors(rate_hz=100.0), seed=3)
     est = SeawayEstimator()
     start = time.process_time()
     for i in range(0, rec.t_s.size, 10):
         part = slice(i, i + 10)
-        est.update(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
-                   rec.heave_accel_m_s2[part])
+        est.update(
+            rec.t_s[part],
+            rec.roll_rad[part],
+            rec.roll_rate_rad_s[part],
+            rec.pitch_rad[part],
+            rec.heave_accel_m_s2[part],
+        )
     return (time.process_time() - start) / (minutes * 60.0)
 
 
@@ -254,8 +315,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="16 seaways, 2 change voyages, 6 steady hours")
     parser.add_argument("--verbose", action="store_true", help="print every seaway")
-    parser.add_argument("--grid-seed", type=int, default=GRID_SEED,
-                        help="draw another grid of seaways (an out-of-sample check)")
+    parser.add_argument(
+        "--grid-seed", type=int, default=GRID_SEED, help="draw another grid of seaways (an out-of-sample check)"
+    )
     parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 48, 16 with --quick)")
     args = parser.parse_args(argv)
     bench(args.quick, args.verbose, args.grid_seed, args.cases)
@@ -272,8 +334,9 @@ def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED,
         results.append(r)
         if verbose:
             shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc", "shipped_speed"))
-            raw = " ".join(f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items()
-                           if not m.startswith("shipped"))
+            raw = " ".join(
+                f"{m}={v[0]:.2f}" if v[0] else f"{m}=-" for m, v in r["rows"].items() if not m.startswith("shipped")
+            )
             print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)
     print(f"  ({n_cases} seaways in {time.perf_counter() - start:.0f} s)")
     table = print_table(results)
@@ -282,15 +345,23 @@ def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED,
     false_flags = steady_voyage(hours)
     same_sea_flags = steady_same_sea_voyage(hours)
     cpu = cpu_at_100_hz(20.0 if quick else 60.0)
-    print(f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: "
-          f"{100 * cpu:.2f} % of a core")
+    print(
+        f"  estimator CPU fed at 100 Hz, estimating every {config.update_period_s:.0f} s: {100 * cpu:.2f} % of a core"
+    )
     print(f"  10 % GM drop flagged within two windows: {sum(flagged)}/{len(flagged)} voyages")
     print(f"  steady ship, {hours:.0f} h through changing seas and headings: {len(false_flags)} false flags")
-    print(f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): "
-          f"{len(same_sea_flags)} false flags")
-    return {"table": table, "gm_drop_flagged": sum(flagged), "gm_drop_voyages": len(flagged),
-            "steady_hours": hours, "false_flags": len(false_flags),
-            "same_sea_false_flags": len(same_sea_flags), "cpu_fraction_100hz": cpu}
+    print(
+        f"  steady ships, {hours:.0f} h in four steady seas (new waves every window): {len(same_sea_flags)} false flags"
+    )
+    return {
+        "table": table,
+        "gm_drop_flagged": sum(flagged),
+        "gm_drop_voyages": len(flagged),
+        "steady_hours": hours,
+        "false_flags": len(false_flags),
+        "same_sea_false_flags": len(same_sea_flags),
+        "cpu_fraction_100hz": cpu,
+    }
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@
 
 Defaults: the installed share/roll_monitor/config/roll_monitor.yaml and the default topic names.
 """
+
 import os
 
 from ament_index_python.packages import get_package_share_directory
@@ -27,21 +28,28 @@ REMAPS = {
 def generate_launch_description():
     default_params = os.path.join(get_package_share_directory("roll_monitor"), "config", "roll_monitor.yaml")
     arguments = [
-        DeclareLaunchArgument("params_file", default_value=default_params,
-                              description="ROS parameters YAML (ship particulars, thresholds)"),
+        DeclareLaunchArgument(
+            "params_file",
+            default_value=default_params,
+            description="ROS parameters YAML (ship particulars, thresholds)",
+        ),
         DeclareLaunchArgument("namespace", default_value="", description="namespace of the node"),
-        DeclareLaunchArgument("use_sim_time", default_value="false",
-                              description="true when replaying a bag with --clock"),
+        DeclareLaunchArgument(
+            "use_sim_time", default_value="false", description="true when replaying a bag with --clock"
+        ),
     ]
-    arguments += [DeclareLaunchArgument(arg, default_value=topic, description=text)
-                  for topic, (arg, text) in REMAPS.items()]
+    arguments += [
+        DeclareLaunchArgument(arg, default_value=topic, description=text) for topic, (arg, text) in REMAPS.items()
+    ]
     node = Node(
         package="roll_monitor",
         executable="roll_monitor_node",
         name="roll_monitor",
         namespace=LaunchConfiguration("namespace"),
-        parameters=[LaunchConfiguration("params_file"),
-                    {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"), value_type=bool)}],
+        parameters=[
+            LaunchConfiguration("params_file"),
+            {"use_sim_time": ParameterValue(LaunchConfiguration("use_sim_time"), value_type=bool)},
+        ],
         remappings=[(topic, LaunchConfiguration(arg)) for topic, (arg, _) in REMAPS.items()],
         output="screen",
         emulate_tty=True,

@@ -1,4 +1,5 @@
 """One structural comparison for the tests that run the same data down two paths."""
+
 import math
 from dataclasses import fields, is_dataclass
 
@@ -7,8 +8,9 @@ def assert_same(got, want, where="result"):
     """Equal structure (dataclasses, dicts, sequences); floats within 1e-9 relative (1e-12
     absolute near zero), everything else exactly."""
     if isinstance(want, float):
-        assert isinstance(got, float) and math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-12), \
+        assert isinstance(got, float) and math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-12), (
             f"{where}: {got!r} != {want!r}"
+        )
     elif is_dataclass(want):
         for f in fields(want):
             assert_same(getattr(got, f.name), getattr(want, f.name), f"{where}.{f.name}")

@@ -1,5 +1,6 @@
 """Advisory: the recommendation really leaves every band (re-evaluated from scratch), Circ.1228
 surf-riding limit, what-if proposals, and the `advise` command line."""
+
 import argparse
 import json
 import math
@@ -19,15 +20,26 @@ VALUES = Settings(ship=ShipConfig(length_m=300.0, max_speed_kn=22.0))
 def _independent_level(state, heading_deg, speed_kn, margin):
     mu = mu_from_compass(heading_deg, state.waves_from_deg)
     enc = encounter(state.wave_period_s, speed_kn * KNOT, mu)
-    return assess(state.natural_period_s, enc.period_s, VALUES.resonance, ship_length_m=VALUES.ship.length_m,
-                  damping=state.damping, mu_rad=mu, wavelength_m=enc.wavelength_m, margin=margin).level
+    return assess(
+        state.natural_period_s,
+        enc.period_s,
+        VALUES.resonance,
+        ship_length_m=VALUES.ship.length_m,
+        damping=state.damping,
+        mu_rad=mu,
+        wavelength_m=enc.wavelength_m,
+        margin=margin,
+    ).level
 
 
-@pytest.mark.parametrize("state", [
-    State(25.0, 18.0 * KNOT, 200.0, 12.0, 20.0, 0.03),  # following seas, synchronous (Te 23.7 s)
-    State(24.0, 15.0 * KNOT, 0.0, 14.0, 0.0, 0.03),  # head seas, near the principal parametric zone
-    State(12.0, 10.0 * KNOT, 90.0, 12.0, 0.0, 0.05),  # beam seas, Te = T0
-])
+@pytest.mark.parametrize(
+    "state",
+    [
+        State(25.0, 18.0 * KNOT, 200.0, 12.0, 20.0, 0.03),  # following seas, synchronous (Te 23.7 s)
+        State(24.0, 15.0 * KNOT, 0.0, 14.0, 0.0, 0.03),  # head seas, near the principal parametric zone
+        State(12.0, 10.0 * KNOT, 90.0, 12.0, 0.0, 0.05),  # beam seas, Te = T0
+    ],
+)
 def test_recommendation_leaves_every_band_with_margin(state):
     advice = advise(state, VALUES)
     assert advice.current.level > OK
@@ -43,8 +55,7 @@ def test_recommendation_leaves_every_band_with_margin(state):
             heading, speed = state.heading_deg + k * step_h, v_now + j * step_v
             if not VALUES.advisory.min_speed_kn <= speed <= VALUES.ship.max_speed_kn:
                 continue
-            cost = (abs(k) * step_h / VALUES.advisory.heading_cost_deg
-                    + abs(j) * step_v / VALUES.advisory.speed_cost_kn)
+            cost = abs(k) * step_h / VALUES.advisory.heading_cost_deg + abs(j) * step_v / VALUES.advisory.speed_cost_kn
             if cost < rec.cost - 1e-9:
                 assert _independent_level(state, heading, speed, VALUES.advisory.margin) > OK
 
@@ -92,9 +103,30 @@ def _cli(argv):
 
 def test_cli_json_and_plot(tmp_path, capsys):
     out, png = tmp_path / "advice.json", tmp_path / "polar.png"
-    rc = _cli(["--natural-period", "25", "--damping", "0.03", "--speed-kn", "18", "--heading-deg", "200",
-               "--wave-period", "12", "--wave-from-deg", "20", "--propose-heading-deg", "230",
-               "--propose-speed-kn", "18", "--json", str(out), "--plot", str(png)])
+    rc = _cli(
+        [
+            "--natural-period",
+            "25",
+            "--damping",
+            "0.03",
+            "--speed-kn",
+            "18",
+            "--heading-deg",
+            "200",
+            "--wave-period",
+            "12",
+            "--wave-from-deg",
+            "20",
+            "--propose-heading-deg",
+            "230",
+            "--propose-speed-kn",
+            "18",
+            "--json",
+            str(out),
+            "--plot",
+            str(png),
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "Now       ERROR" in text and "Proposal  NOT SAFE" in text
@@ -105,21 +137,51 @@ def test_cli_json_and_plot(tmp_path, capsys):
 
 def test_cli_prior_natural_period_from_params(tmp_path, capsys):
     yaml_file = tmp_path / "ship.yaml"
-    yaml_file.write_text("roll_monitor:\n  ros__parameters:\n    ship:\n      beam_m: 48.0\n"
-                         "      gm_reference_m: 2.0\n      rolling_coefficient: 0.4\n      length_m: 300.0\n")
-    assert _cli(["--params", str(yaml_file), "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14",
-                 "--wave-from-deg", "0"]) == 0
+    yaml_file.write_text(
+        "roll_monitor:\n  ros__parameters:\n    ship:\n      beam_m: 48.0\n"
+        "      gm_reference_m: 2.0\n      rolling_coefficient: 0.4\n      length_m: 300.0\n"
+    )
+    assert (
+        _cli(
+            [
+                "--params",
+                str(yaml_file),
+                "--speed-kn",
+                "15",
+                "--heading-deg",
+                "0",
+                "--wave-period",
+                "14",
+                "--wave-from-deg",
+                "0",
+            ]
+        )
+        == 0
+    )
     assert "T0 27.2 s (prior from GM_ref)" in capsys.readouterr().out  # 2 * 0.4 * 48 / sqrt(2)
 
 
-@pytest.mark.parametrize("argv", [
-    ["--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],  # no T0 and no GM
-    ["--natural-period", "-3", "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],
-    ["--natural-period", "20", "--speed-kn", "15", "--heading-deg", "0"],  # no wave period
-    ["--natural-period", "nan", "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],
-    ["--natural-period", "20", "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14",
-     "--params", "/nonexistent.yaml"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],  # no T0 and no GM
+        ["--natural-period", "-3", "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],
+        ["--natural-period", "20", "--speed-kn", "15", "--heading-deg", "0"],  # no wave period
+        ["--natural-period", "nan", "--speed-kn", "15", "--heading-deg", "0", "--wave-period", "14"],
+        [
+            "--natural-period",
+            "20",
+            "--speed-kn",
+            "15",
+            "--heading-deg",
+            "0",
+            "--wave-period",
+            "14",
+            "--params",
+            "/nonexistent.yaml",
+        ],
+    ],
+)
 def test_cli_bad_arguments_exit_2(argv, capsys):
     assert _cli(argv) == 2
     assert "error:" in capsys.readouterr().err

@@ -1,12 +1,17 @@
 """Quaternions, the gyro + gravity fallback, and bad samples."""
+
 import math
 
 import numpy as np
 import pytest
 
 from rollsim import linear_decay
-from roll_monitor.core.estimation.attitude import (GyroRollFilter, gravity_roll_pitch, quaternion_to_rpy,
-                                                  rpy_to_quaternion)
+from roll_monitor.core.estimation.attitude import (
+    GyroRollFilter,
+    gravity_roll_pitch,
+    quaternion_to_rpy,
+    rpy_to_quaternion,
+)
 from roll_monitor.core.monitor import RollMonitor
 
 
@@ -87,8 +92,14 @@ def test_bad_samples_never_raise_nor_corrupt():
     assert h.rejected_time_jump > 0 and h.samples == len(t) + h.normalised_quaternion
     assert h.normalised_quaternion > 0 and h.rejected_nonfinite > 0
     assert snap.natural_period_s == pytest.approx(4.0, rel=0.005)
-    for value in (snap.natural_period_s, snap.natural_period_std_s, snap.damping.D, snap.damping.D_std,
-                  snap.stability.gm_m, snap.stability.gm_std_m):
+    for value in (
+        snap.natural_period_s,
+        snap.natural_period_std_s,
+        snap.damping.D,
+        snap.damping.D_std,
+        snap.stability.gm_m,
+        snap.stability.gm_std_m,
+    ):
         assert math.isfinite(value)
 
 

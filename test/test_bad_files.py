@@ -4,6 +4,7 @@ Each damage says what is wrong in one line on stderr, whatever is readable is st
 analysed, and the exit code follows one rule: 0 estimates written, 1 nothing usable,
 2 bad arguments (missing file, bad parameters, unknown option).
 """
+
 import json
 from pathlib import Path
 
@@ -49,8 +50,9 @@ def chunked(tmp_path_factory):
     with bag_writer.BagWriter(path, chunk_size=32 * 1024) as writer:
         for record in mcap_reader.read_bag(SOURCE):
             if isinstance(record, records.ImuRecord):
-                writer.write_imu(record.t_s, record.orientation_xyzw, record.angular_velocity,
-                                 record.linear_acceleration)
+                writer.write_imu(
+                    record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration
+                )
             elif isinstance(record, records.SpeedRecord):
                 writer.write_speed(record.t_s, record.speed_mps)
             elif isinstance(record, records.HeadingRecord):
@@ -67,7 +69,7 @@ def test_intact_bag_is_ok(capsys, tmp_path, chunked):
 
 def test_truncated_bag_analyses_what_precedes_the_cut(capsys, tmp_path, chunked):
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(chunked.read_bytes()[:int(chunked.stat().st_size * 0.7)])
+    cut.write_bytes(chunked.read_bytes()[: int(chunked.stat().st_size * 0.7)])
     code, lines, result = analyze_json(capsys, tmp_path, cut, "--params", PARAMS)
     assert code == 0
     one_line(lines, "cut.mcap", "truncated")
@@ -81,7 +83,7 @@ def test_corrupt_chunk_is_skipped_and_the_rest_analysed(capsys, tmp_path, chunke
         chunk = make_reader(file).get_summary().chunk_indexes[3]
     data = bytearray(chunked.read_bytes())
     middle = chunk.chunk_start_offset + chunk.chunk_length // 2
-    data[middle:middle + 64] = bytes(64)
+    data[middle : middle + 64] = bytes(64)
     broken = tmp_path / "corrupt.mcap"
     broken.write_bytes(data)
     code, lines, result = analyze_json(capsys, tmp_path, broken, "--params", PARAMS)
@@ -107,8 +109,9 @@ def test_empty_bag(capsys, tmp_path):
     bag_writer.BagWriter(path).close()
     code, lines = analyze(capsys, path)
     assert code == 1
-    assert lines == [f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data "
-                     "(the bag has no sensor_msgs/msg/Imu topic)"]
+    assert lines == [
+        f"{PREFIX}empty.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"
+    ]
 
 
 def test_bag_without_imu_topic(capsys, tmp_path):
@@ -119,8 +122,9 @@ def test_bag_without_imu_topic(capsys, tmp_path):
             writer.write_heading(1.7e9 + i, 90.0)
     code, lines, result = analyze_json(capsys, tmp_path, path)
     assert code == 1
-    assert lines == [f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data "
-                     "(the bag has no sensor_msgs/msg/Imu topic)"]
+    assert lines == [
+        f"{PREFIX}noimu.mcap: no usable IMU samples on /imu/data (the bag has no sensor_msgs/msg/Imu topic)"
+    ]
     assert result["natural_period_s"] is None and result["imu_messages"] == 0
 
 
@@ -133,8 +137,10 @@ def test_imu_on_another_topic_is_found_with_the_option(capsys, tmp_path):
     assert analyze(capsys, path, "--imu-topic", "/ship/imu") == (0, [])
 
 
-@pytest.mark.parametrize("content, word", [(b"", "not an MCAP file"), (b"\x89MCAP0\r\n", "truncated"),
-                                           (b"time,roll\n0,1\n" * 20, "not an MCAP file")])
+@pytest.mark.parametrize(
+    "content, word",
+    [(b"", "not an MCAP file"), (b"\x89MCAP0\r\n", "truncated"), (b"time,roll\n0,1\n" * 20, "not an MCAP file")],
+)
 def test_not_an_mcap_file_is_nothing_usable(capsys, tmp_path, content, word):
     path = tmp_path / "junk.mcap"
     path.write_bytes(content)
@@ -151,12 +157,15 @@ def test_one_good_bag_among_bad_ones_is_ok(capsys, tmp_path, chunked):
     one_line(lines, "junk.mcap")
 
 
-@pytest.mark.parametrize("arguments, words", [
-    (["{tmp}/absent.mcap"], ["absent.mcap", "no such bag"]),
-    (["{tmp}"], ["no .mcap or .db3 files"]),
-    (["{good}", "--params", "{tmp}/absent.yaml"], ["absent.yaml"]),
-    (["{good}", "--params", "{tmp}/bad.yaml"], ["ship.beam_m"]),
-])
+@pytest.mark.parametrize(
+    "arguments, words",
+    [
+        (["{tmp}/absent.mcap"], ["absent.mcap", "no such bag"]),
+        (["{tmp}"], ["no .mcap or .db3 files"]),
+        (["{good}", "--params", "{tmp}/absent.yaml"], ["absent.yaml"]),
+        (["{good}", "--params", "{tmp}/bad.yaml"], ["ship.beam_m"]),
+    ],
+)
 def test_bad_arguments_exit_2(capsys, tmp_path, chunked, arguments, words):
     (tmp_path / "bad.yaml").write_text("roll_monitor:\n  ros__parameters:\n    ship:\n      beam_m: -3.0\n")
     filled = [a.format(tmp=tmp_path, good=chunked) for a in arguments]

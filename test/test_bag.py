@@ -3,6 +3,7 @@
 Independent checks: rosbags (its own MCAP reader and CDR decoder) and rclpy's
 deserialize_message read what we write; the KVLCC2 bag reproduces the CSV's angles.
 """
+
 import math
 import struct
 import sys
@@ -35,8 +36,9 @@ def _expected():
         t = T0 + i * 0.01
         roll = 0.1 * math.sin(2 * math.pi * t / 8.0)
         has = i % 100 != 50
-        expected.append(records.ImuRecord(t, _quaternion(roll) if has else None, (0.01 * i, -0.5, 0.25),
-                                          (0.1, 0.2, 9.8 + i * 1e-4)))
+        expected.append(
+            records.ImuRecord(t, _quaternion(roll) if has else None, (0.01 * i, -0.5, 0.25), (0.1, 0.2, 9.8 + i * 1e-4))
+        )
         if i % 100 == 0:
             expected.append(records.SpeedRecord(t, math.hypot(6.0, 0.5)))
             expected.append(records.HeadingRecord(t, 123.5))
@@ -53,10 +55,14 @@ def sample(tmp_path_factory):
         for record in _expected():
             if isinstance(record, records.ImuRecord):
                 i = round((record.t_s - T0) / 0.01)
-                writer.write_imu(record.t_s, record.orientation_xyzw or (0.0, 0.0, 0.0, 1.0),
-                                 record.angular_velocity, record.linear_acceleration,
-                                 frame_id="imu_link" if i % 7 else "imu",
-                                 has_orientation=record.orientation_xyzw is not None)
+                writer.write_imu(
+                    record.t_s,
+                    record.orientation_xyzw or (0.0, 0.0, 0.0, 1.0),
+                    record.angular_velocity,
+                    record.linear_acceleration,
+                    frame_id="imu_link" if i % 7 else "imu",
+                    has_orientation=record.orientation_xyzw is not None,
+                )
             elif isinstance(record, records.SpeedRecord):
                 writer.write_speed(record.t_s, 6.0, 0.5)
             elif isinstance(record, records.HeadingRecord):
@@ -73,8 +79,11 @@ def _assert_same(got, want):
         assert g.t_s == pytest.approx(w.t_s, abs=1e-6)
         for field in type(w).__dataclass_fields__:
             if field != "t_s":
-                assert getattr(g, field) == pytest.approx(getattr(w, field), rel=1e-15, abs=1e-15) \
-                    if getattr(w, field) is not None else getattr(g, field) is None
+                assert (
+                    getattr(g, field) == pytest.approx(getattr(w, field), rel=1e-15, abs=1e-15)
+                    if getattr(w, field) is not None
+                    else getattr(g, field) is None
+                )
 
 
 def test_round_trip_values(sample):
@@ -99,13 +108,19 @@ def test_rosbag2_layout(sample):
         share = Path(sys.prefix, "share")
         assert text.startswith((share / "sensor_msgs/msg/Imu.msg").read_text())
         assert [line for line in text.splitlines() if line.startswith("MSG: ")] == [
-            "MSG: geometry_msgs/Quaternion", "MSG: geometry_msgs/Vector3", "MSG: std_msgs/Header",
-            "MSG: builtin_interfaces/Time"]
+            "MSG: geometry_msgs/Quaternion",
+            "MSG: geometry_msgs/Vector3",
+            "MSG: std_msgs/Header",
+            "MSG: builtin_interfaces/Time",
+        ]
         assert "\n" + "=" * 80 + "\nMSG: std_msgs/Header\n" + (share / "std_msgs/msg/Header.msg").read_text() in text
         twist = schemas["geometry_msgs/msg/TwistStamped"].data.decode()
         assert [line for line in twist.splitlines() if line.startswith("MSG: ")] == [
-            "MSG: geometry_msgs/Twist", "MSG: geometry_msgs/Vector3", "MSG: std_msgs/Header",
-            "MSG: builtin_interfaces/Time"]
+            "MSG: geometry_msgs/Twist",
+            "MSG: geometry_msgs/Vector3",
+            "MSG: std_msgs/Header",
+            "MSG: builtin_interfaces/Time",
+        ]
         assert "MSG:" not in schemas["std_msgs/msg/Float64"].data.decode()
         for channel in summary.channels.values():
             assert channel.message_encoding == "cdr"
@@ -127,8 +142,13 @@ def test_rosbags_reads_our_bag(sample):
     imu = [r for r in want if isinstance(r, records.ImuRecord)]
     with AnyReader([sample]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-        assert counts == {"/imu/data": N_IMU, "/speed": N_IMU // 100, "/heading": N_IMU // 100,
-                          "/wave/period": N_IMU // 100, "/wave/direction": N_IMU // 100}
+        assert counts == {
+            "/imu/data": N_IMU,
+            "/speed": N_IMU // 100,
+            "/heading": N_IMU // 100,
+            "/wave/period": N_IMU // 100,
+            "/wave/direction": N_IMU // 100,
+        }
         assert {c.topic: c.msgtype for c in reader.connections}["/imu/data"] == "sensor_msgs/msg/Imu"
         qos = reader.connections[0].ext.offered_qos_profiles[0]
         assert qos.reliability.name == "RELIABLE" and qos.durability.name == "VOLATILE"
@@ -174,11 +194,13 @@ def _assert_arrays_match_records(arrays, read):
     assert len(arrays["t_s"]) == len(imu)
     np.testing.assert_array_equal(arrays["t_s"], [r.t_s for r in imu])
     np.testing.assert_array_equal(arrays["has_orientation"], [r.orientation_xyzw is not None for r in imu])
-    np.testing.assert_array_equal(arrays["orientation"],
-                                  np.reshape([r.orientation_xyzw or (np.nan,) * 4 for r in imu], (-1, 4)))
+    np.testing.assert_array_equal(
+        arrays["orientation"], np.reshape([r.orientation_xyzw or (np.nan,) * 4 for r in imu], (-1, 4))
+    )
     np.testing.assert_array_equal(arrays["angular_velocity"], np.reshape([r.angular_velocity for r in imu], (-1, 3)))
-    np.testing.assert_array_equal(arrays["linear_acceleration"],
-                                  np.reshape([r.linear_acceleration for r in imu], (-1, 3)))
+    np.testing.assert_array_equal(
+        arrays["linear_acceleration"], np.reshape([r.linear_acceleration for r in imu], (-1, 3))
+    )
 
 
 def test_imu_arrays_equal_read_bag(sample):
@@ -198,11 +220,11 @@ def test_truncated_bag_keeps_what_precedes_the_cut(sample, tmp_path):
     full = list(mcap_reader.read_bag(sample))
     data = sample.read_bytes()
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[:int(len(data) * 0.6)])
+    cut.write_bytes(data[: int(len(data) * 0.6)])
     problems = []
     got = list(mcap_reader.read_bag(cut, problems=problems))
     assert 0.5 * len(full) < len(got) < 0.65 * len(full)  # the summary is the file's last few %
-    assert got == full[:len(got)]
+    assert got == full[: len(got)]
     assert len(problems) == 1 and "truncated" in problems[0]
     arrays_problems = []
     arrays = mcap_reader.read_imu_arrays(cut, problems=arrays_problems)
@@ -226,7 +248,7 @@ def test_corrupt_chunk_is_skipped_and_the_rest_read(sample, tmp_path, number):
     chunk = _chunk(sample, number)
     data = bytearray(sample.read_bytes())
     middle = chunk.chunk_start_offset + chunk.chunk_length // 2
-    data[middle:middle + 64] = bytes(64)
+    data[middle : middle + 64] = bytes(64)
     broken = tmp_path / "corrupt.mcap"
     broken.write_bytes(data)
     problems = []
@@ -242,7 +264,7 @@ def test_corrupt_record_length_resumes_at_next_chunk(sample, tmp_path):
     full = list(mcap_reader.read_bag(sample))
     chunk = _chunk(sample, 1)
     data = bytearray(sample.read_bytes())
-    data[chunk.chunk_start_offset + 1:chunk.chunk_start_offset + 9] = struct.pack("<Q", 2**62)
+    data[chunk.chunk_start_offset + 1 : chunk.chunk_start_offset + 9] = struct.pack("<Q", 2**62)
     broken = tmp_path / "length.mcap"
     broken.write_bytes(data)
     problems = []
@@ -275,8 +297,9 @@ def test_wrong_schema_on_imu_topic_is_a_problem(tmp_path):
     problems = []
     got = list(mcap_reader.read_bag(path, problems=problems))
     assert got == [records.SpeedRecord(T0 + i, 3.0) for i in range(10)]
-    assert problems == ["/imu/data has type std_msgs/msg/Float64 (cdr), expected sensor_msgs/msg/Imu (cdr): "
-                        "its messages are skipped"]
+    assert problems == [
+        "/imu/data has type std_msgs/msg/Float64 (cdr), expected sensor_msgs/msg/Imu (cdr): its messages are skipped"
+    ]
     assert len(mcap_reader.read_imu_arrays(path)["t_s"]) == 0
 
 
@@ -285,8 +308,9 @@ def _raw_imu_bag(path, payloads):
     with open(path, "wb") as file:
         writer = Writer(file)
         writer.start(profile="ros2")
-        schema = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg",
-                                        bag_writer.message_definition("sensor_msgs/msg/Imu").encode())
+        schema = writer.register_schema(
+            "sensor_msgs/msg/Imu", "ros2msg", bag_writer.message_definition("sensor_msgs/msg/Imu").encode()
+        )
         channel = writer.register_channel("/imu/data", "cdr", schema, {"offered_qos_profiles": ""})
         for i, payload in enumerate(payloads):
             writer.add_message(channel, log_time=int(T0 * 1e9) + i, publish_time=0, data=payload)
@@ -301,8 +325,10 @@ def _big_endian_imu(sec, nsec, roll):
 
 def test_fallback_decoder_and_undecodable_messages(tmp_path):
     path = tmp_path / "raw.mcap"
-    _raw_imu_bag(path, [_big_endian_imu(1_700_000_000, 5, 0.2), b"\x00\x01\x00\x00garbage",
-                        _big_endian_imu(1_700_000_001, 0, -0.1)])
+    _raw_imu_bag(
+        path,
+        [_big_endian_imu(1_700_000_000, 5, 0.2), b"\x00\x01\x00\x00garbage", _big_endian_imu(1_700_000_001, 0, -0.1)],
+    )
     problems = []
     got = list(mcap_reader.read_bag(path, problems=problems))
     assert [r.t_s for r in got] == [pytest.approx(T0 + 5e-9, abs=1e-7), T0 + 1]
@@ -323,6 +349,7 @@ def test_many_undecodable_messages_are_counted_not_listed(tmp_path):
 
 
 # --- the KVLCC2 bag -----------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def kvlcc2():
@@ -394,11 +421,11 @@ def test_random_damage_never_raises_and_never_invents_data(sample, tmp_path):
     for trial in range(120):
         damaged = bytearray(data)
         if trial % 4 == 3:
-            damaged = damaged[:rng.integers(8, len(data))]
+            damaged = damaged[: rng.integers(8, len(data))]
         else:
             at = int(rng.integers(8, len(data) - 16))
-            damaged[at:at + int(rng.integers(1, 16))] = rng.integers(0, 256, 16, dtype=np.uint8).tobytes()[:16]
-            damaged = damaged[:len(data)]
+            damaged[at : at + int(rng.integers(1, 16))] = rng.integers(0, 256, 16, dtype=np.uint8).tobytes()[:16]
+            damaged = damaged[: len(data)]
         path.write_bytes(bytes(damaged))
         problems = []
         got = list(mcap_reader.read_bag(path, problems=problems))
@@ -446,7 +473,8 @@ def split_voyage(tmp_path_factory):
                 m = messages[i]
                 if m.type_name not in schemas:
                     schemas[m.type_name] = writer.register_schema(
-                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode())
+                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode()
+                    )
                 if m.topic not in channels:
                     channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
                 writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
@@ -470,11 +498,13 @@ def test_metadata_yaml_file_list_decides_the_order(split_voyage, tmp_path):
     listed = [f"voyage_{i}.mcap" for i in (1, 0, *range(2, 12))]  # not the stamps' order: the list wins
     (split_voyage / "metadata.yaml").write_text(
         "rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n  relative_file_paths:\n"
-        + "".join(f"    - {name}\n" for name in listed))
+        + "".join(f"    - {name}\n" for name in listed)
+    )
     try:
         assert [p.name for p in bag_files.recording_files(split_voyage)] == listed
         (split_voyage / "metadata.yaml").write_text(
-            "rosbag2_bagfile_information:\n  relative_file_paths:\n    - voyage_0.mcap\n    - gone.mcap\n")
+            "rosbag2_bagfile_information:\n  relative_file_paths:\n    - voyage_0.mcap\n    - gone.mcap\n"
+        )
         with pytest.raises(FileNotFoundError, match="gone.mcap"):
             bag_files.recording_files(split_voyage)
     finally:
@@ -515,5 +545,7 @@ def test_analyze_names_the_imu_topics_a_bag_has(capsys, tmp_path):
     with pytest.raises(SystemExit) as stop:
         main(["analyze", str(HARBOUR), "--imu-topic", "/imu/other", "--quiet"])
     assert stop.value.code == 1
-    assert "no usable IMU samples on /imu/other (its sensor_msgs/msg/Imu topics: /imu/data; choose one with " \
-           "--imu-topic)" in capsys.readouterr().err
+    assert (
+        "no usable IMU samples on /imu/other (its sensor_msgs/msg/Imu topics: /imu/data; choose one with "
+        "--imu-topic)" in capsys.readouterr().err
+    )

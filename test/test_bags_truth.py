@@ -8,6 +8,7 @@ GM 2 % when C is given, calibrated or equal to the simulator's C; random decreme
 
 `python test/test_bags_truth.py` prints the table bag / truth / found / events.
 """
+
 from __future__ import annotations
 
 import functools
@@ -54,8 +55,14 @@ def events(result, kind, min_level="WARN"):
 
 def test_every_bag_has_its_truth_case():
     """No bag in bags/ escapes this module (a new bag needs its expectations here)."""
-    covered = {*DECAY_BAGS, KVLCC2, "irregular_seaway", "beam_sea_synchronous", "head_sea_parametric",
-               "quartering_sea_parametric"}
+    covered = {
+        *DECAY_BAGS,
+        KVLCC2,
+        "irregular_seaway",
+        "beam_sea_synchronous",
+        "head_sea_parametric",
+        "quartering_sea_parametric",
+    }
     assert set(ALL_BAGS) == covered
     for stem in ALL_BAGS:
         assert stem == KVLCC2 or (BAGS / f"{stem}.truth.yaml").exists()
@@ -136,8 +143,10 @@ def test_parametric_risk_and_onset_before_roll_exceeds_10_deg(stem):
 
 def table() -> str:
     """Markdown table: bag, truth, what analyze found, events with the roll amplitude then."""
-    rows = ["| bag | truth | analyze found | events (t from start, level kind, roll amplitude) |",
-            "| --- | --- | --- | --- |"]
+    rows = [
+        "| bag | truth | analyze found | events (t from start, level kind, roll amplitude) |",
+        "| --- | --- | --- | --- |",
+    ]
     for stem in ALL_BAGS:
         result, outcome, history, truth = run(stem)
         if truth is None:
@@ -145,21 +154,37 @@ def table() -> str:
             truth_text = f"T0 {t['natural_period_s']} s, D 0.0050 at 5°, GM {t['gm_m']:.4f} m (data README)"
         else:
             at = result["damping"]["at_amplitude_deg"] if result["damping"] else 5.0
-            truth_text = (f"T0 {truth['natural_period_s']:.3f} s, D {truth_line(truth, at):.4f} at {at:.1f}°, "
-                          f"GM {truth['gm_m']:.4g} m"
-                          + (f", Te {truth['encounter_period_s']:.2f} s" if truth["encounter_period_s"] else "")
-                          + (f", >10° at {truth['first_exceeds_10_deg_time_s']} s"
-                             if truth["first_exceeds_10_deg_time_s"] else ""))
+            truth_text = (
+                f"T0 {truth['natural_period_s']:.3f} s, D {truth_line(truth, at):.4f} at {at:.1f}°, "
+                f"GM {truth['gm_m']:.4g} m"
+                + (f", Te {truth['encounter_period_s']:.2f} s" if truth["encounter_period_s"] else "")
+                + (
+                    f", >10° at {truth['first_exceeds_10_deg_time_s']} s"
+                    if truth["first_exceeds_10_deg_time_s"]
+                    else ""
+                )
+            )
         damping = result["damping"]
-        found = (f"T0 {result['natural_period_s']:.3f} s ({result['period_source']}), "
-                 + ("D n/a" if damping is None else f"D {damping['D']:.4f} at {damping['at_amplitude_deg']:.1f}°")
-                 + (", GM n/a" if result["gm_m"] is None
-                    else f", GM {result['gm_m']:.4g} m (C {result['rolling_coefficient_source']})")
-                 + ("" if result["encounter_period_s"] is None
-                    else f", Te {result['encounter_period_s']:.2f} s ({result['encounter_source']})"))
-        listed = [f"{e.time_s:.1f} s {LEVEL_NAMES[e.level]} {e.kind} "
-                  + ("(–)" if e.roll_amplitude_deg is None else f"({e.roll_amplitude_deg:.1f}°)")
-                  for e in report_events(outcome, history) if not (e.kind == "input" and e.level == 0)]
+        found = (
+            f"T0 {result['natural_period_s']:.3f} s ({result['period_source']}), "
+            + ("D n/a" if damping is None else f"D {damping['D']:.4f} at {damping['at_amplitude_deg']:.1f}°")
+            + (
+                ", GM n/a"
+                if result["gm_m"] is None
+                else f", GM {result['gm_m']:.4g} m (C {result['rolling_coefficient_source']})"
+            )
+            + (
+                ""
+                if result["encounter_period_s"] is None
+                else f", Te {result['encounter_period_s']:.2f} s ({result['encounter_source']})"
+            )
+        )
+        listed = [
+            f"{e.time_s:.1f} s {LEVEL_NAMES[e.level]} {e.kind} "
+            + ("(–)" if e.roll_amplitude_deg is None else f"({e.roll_amplitude_deg:.1f}°)")
+            for e in report_events(outcome, history)
+            if not (e.kind == "input" and e.level == 0)
+        ]
         rows.append(f"| {stem} | {truth_text} | {found} | {'; '.join(listed) or 'none'} |")
     return "\n".join(rows)
 

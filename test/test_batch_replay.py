@@ -6,6 +6,7 @@ final estimates (1e-9 relative: the quaternions convert with numpy instead of ma
 same events, in the same order, on the shipped bags and on a bag with undecodable and
 big-endian IMU messages between the speed/heading records.
 """
+
 import math
 import struct
 from dataclasses import asdict
@@ -31,11 +32,16 @@ def both(paths, parameters):
 
 
 def assert_same_replay(batched, per_record):
-    assert (batched.start_s, batched.end_s, batched.imu_messages, batched.problems) == \
-        (per_record.start_s, per_record.end_s, per_record.imu_messages, per_record.problems)
+    assert (batched.start_s, batched.end_s, batched.imu_messages, batched.problems) == (
+        per_record.start_s,
+        per_record.end_s,
+        per_record.imu_messages,
+        per_record.problems,
+    )
     assert_same(asdict(batched.snapshot), asdict(per_record.snapshot), "snapshot")
-    assert [(e.time_s, e.kind, e.level) for e in batched.events] == \
-        [(e.time_s, e.kind, e.level) for e in per_record.events]
+    assert [(e.time_s, e.kind, e.level) for e in batched.events] == [
+        (e.time_s, e.kind, e.level) for e in per_record.events
+    ]
     assert_same([asdict(e) for e in batched.events], [asdict(e) for e in per_record.events], "events")
 
 
@@ -103,14 +109,18 @@ def test_progress_records_once_per_chunk_and_complete(damaged):
     assert calls[-1] == (statistics.message_count, statistics.message_count)  # all topics are replayed topics
     assert [done for done, _ in calls] == sorted(done for done, _ in calls)
     per_record = []
-    replay.replay([damaged], params.defaults(), on_record=lambda e, r: None,
-                  progress_records=lambda done, total: per_record.append((done, total)))
+    replay.replay(
+        [damaged],
+        params.defaults(),
+        on_record=lambda e, r: None,
+        progress_records=lambda done, total: per_record.append((done, total)),
+    )
     assert len(per_record) >= statistics.chunk_count
 
 
 def test_progress_records_without_summary(damaged, tmp_path):
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(damaged.read_bytes()[:damaged.stat().st_size // 2])
+    cut.write_bytes(damaged.read_bytes()[: damaged.stat().st_size // 2])
     calls = []
     result = replay.replay([cut], params.defaults(), progress_records=lambda done, total: calls.append((done, total)))
     assert calls and all(total is None for _, total in calls)

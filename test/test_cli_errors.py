@@ -3,6 +3,7 @@
 The CLI contract: 0 ok, 1 nothing usable read, 2 bad arguments or parameters (one line on
 stderr, never a traceback).
 """
+
 import os
 import subprocess
 import sys
@@ -57,8 +58,19 @@ def test_analyze_makes_a_missing_folder_below_an_existing_one(tmp_path):
 
 def test_analyze_into_a_closed_pipe_exits_141_without_a_traceback():
     """`roll-monitor analyze BAG | head`: the reader is gone before the summary is written."""
-    child = subprocess.Popen([sys.executable, "-c", "from roll_monitor.cli import main; main()", "analyze", str(BAG),
-                              "--params", str(PARAMS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "from roll_monitor.cli import main; main()",
+            "analyze",
+            str(BAG),
+            "--params",
+            str(PARAMS),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     child.stdout.close()
     err = child.stderr.read().decode()
     assert child.wait() == 141 and "Traceback" not in err and "BrokenPipe" not in err, err
@@ -90,11 +102,19 @@ def test_advise_wave_period_without_direction_exits_2(capsys, tmp_path):
     assert "waves 9.0 s from 200°" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("option, value", [
-    ("--natural-period", "1e300"), ("--natural-period", "1e-300"), ("--wave-period", "1e300"),
-    ("--wave-period", "1e-300"), ("--speed-kn", "1e300"), ("--propose-speed-kn", "61"),
-    ("--propose-heading-deg", "inf"), ("--damping", "1e300"),
-])
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("--natural-period", "1e300"),
+        ("--natural-period", "1e-300"),
+        ("--wave-period", "1e300"),
+        ("--wave-period", "1e-300"),
+        ("--speed-kn", "1e300"),
+        ("--propose-speed-kn", "61"),
+        ("--propose-heading-deg", "inf"),
+        ("--damping", "1e300"),
+    ],
+)
 def test_advise_out_of_range_number_exits_2(capsys, option, value):
     assert exit_code(*ADVISE, "--wave-period", "10", "--wave-from-deg", "0", option, value) == 2
     assert option in error_line(capsys)

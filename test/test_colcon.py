@@ -23,6 +23,7 @@ Skipped, with a message, where colcon is not installed in this Python; with CI s
 ROLL_MONITOR_REQUIRE_COLCON=1 (`make colcon`) a missing colcon fails instead.
 Skipped inside `colcon test` itself (COLCON=1), except the check that needs to be in there.
 """
+
 import ast
 import json
 import os
@@ -49,25 +50,34 @@ DOMAIN = 215 + os.getpid() % 17  # private, and apart from test_node's 10..101
 # (engine, MCAP reader, compression), the node in-process over real DDS, and the check below
 # that the tests import the installed package. test_node's console-script tests are left out:
 # they start the venv's roll_monitor_node, not the installed one (tested here instead).
-COLCON_TEST_ARGS = ["test/test_colcon.py::test_under_colcon_test_the_package_is_the_installed_one",
-                    "test/test_golden_outputs.py", "test/test_node.py",
-                    "-k", "not console_script and not namespace"]
-NO_COLCON = (f"colcon is not installed in this Python ({COLCON_EXE} is missing), so the colcon route "
-             f"(docs/colcon.md) is not tested: pip install -e '.[test]' (or colcon-common-extensions)")
+COLCON_TEST_ARGS = [
+    "test/test_colcon.py::test_under_colcon_test_the_package_is_the_installed_one",
+    "test/test_golden_outputs.py",
+    "test/test_node.py",
+    "-k",
+    "not console_script and not namespace",
+]
+NO_COLCON = (
+    f"colcon is not installed in this Python ({COLCON_EXE} is missing), so the colcon route "
+    f"(docs/colcon.md) is not tested: pip install -e '.[test]' (or colcon-common-extensions)"
+)
 
 
 def run(command, cwd, env, timeout=300):
-    result = subprocess.run([str(part) for part in command], cwd=cwd, env=env, capture_output=True,
-                            text=True, timeout=timeout)
-    assert result.returncode == 0, (f"{' '.join(map(str, command))} -> {result.returncode}\n"
-                                    f"{result.stdout[-6000:]}\n{result.stderr[-6000:]}")
+    result = subprocess.run(
+        [str(part) for part in command], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
+    assert result.returncode == 0, (
+        f"{' '.join(map(str, command))} -> {result.returncode}\n{result.stdout[-6000:]}\n{result.stderr[-6000:]}"
+    )
     return result
 
 
 def sourced(install, env):
     """The environment after `source install/setup.bash`, as a user's shell has it."""
-    listing = subprocess.run(["bash", "-c", f'. "{install}/setup.bash" && env -0'], env=env,
-                             capture_output=True, check=True, timeout=60).stdout.decode()
+    listing = subprocess.run(
+        ["bash", "-c", f'. "{install}/setup.bash" && env -0'], env=env, capture_output=True, check=True, timeout=60
+    ).stdout.decode()
     return dict(item.split("=", 1) for item in listing.split("\0") if "=" in item)
 
 
@@ -80,9 +90,12 @@ class Workspace:
         self.prefix = self.install / PACKAGE
         self.share = self.prefix / "share" / PACKAGE
         self.env = {key: value for key, value in os.environ.items() if key not in ("PYTEST_ADDOPTS", "COLCON")}
-        self.env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN),
-                        COLCON_HOME=str(path / "colcon_home"),  # no user defaults.yaml or mixins
-                        PYTHONSAFEPATH="1")
+        self.env.update(
+            ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+            ROS_DOMAIN_ID=str(DOMAIN),
+            COLCON_HOME=str(path / "colcon_home"),  # no user defaults.yaml or mixins
+            PYTHONSAFEPATH="1",
+        )
 
     def colcon(self, *args, timeout=300):
         return run([COLCON_EXE, "--log-base", self.path / "log", *args], cwd=self.path, env=self.env, timeout=timeout)
@@ -133,8 +146,7 @@ def test_the_sourced_install_finds_the_package_as_ros2_launch_does(workspace):
 
 
 def test_colcon_test_runs_the_package_tests_on_the_installed_package(workspace):
-    workspace.colcon("test", "--base-paths", "src", "--return-code-on-test-failure",
-                     "--pytest-args", *COLCON_TEST_ARGS)
+    workspace.colcon("test", "--base-paths", "src", "--return-code-on-test-failure", "--pytest-args", *COLCON_TEST_ARGS)
     result = workspace.colcon("test-result", "--all", "--verbose")
     cases = ElementTree.parse(workspace.path / "build" / PACKAGE / "pytest.xml").getroot().iter("testcase")
     outcome = {case.get("name"): [child.tag for child in case] for case in cases}
@@ -146,13 +158,16 @@ def test_colcon_test_runs_the_package_tests_on_the_installed_package(workspace):
 def test_under_colcon_test_the_package_is_the_installed_one():
     """Run by `colcon test` (COLCON_TEST_ARGS): the package the tests import is the colcon install."""
     if not os.environ.get("COLCON"):
-        pytest.skip("meaningful only inside `colcon test`: "
-                    "test_colcon_test_runs_the_package_tests_on_the_installed_package runs it there")
+        pytest.skip(
+            "meaningful only inside `colcon test`: "
+            "test_colcon_test_runs_the_package_tests_on_the_installed_package runs it there"
+        )
     module = Path(roll_monitor.__file__).resolve()
     assert not module.is_relative_to(ROOT), f"colcon test imported the source tree: {module}"
     prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    assert any(module.is_relative_to(p.resolve()) and (p / "share" / PACKAGE / "package.xml").is_file()
-               for p in prefixes), (module, prefixes)
+    assert any(
+        module.is_relative_to(p.resolve()) and (p / "share" / PACKAGE / "package.xml").is_file() for p in prefixes
+    ), (module, prefixes)
 
 
 def statuses(array):
@@ -164,8 +179,13 @@ def test_the_installed_node_with_the_installed_config_publishes_diagnostics_and_
     config = workspace.share / "config" / "roll_monitor.yaml"  # the launch file's default params_file
     log = workspace.path / "node.log"
     with open(log, "w") as err:
-        process = subprocess.Popen([str(node), "--ros-args", "--params-file", str(config)], cwd=workspace.path,
-                                   env=workspace.env, stdout=subprocess.DEVNULL, stderr=err)
+        process = subprocess.Popen(
+            [str(node), "--ros-args", "--params-file", str(config)],
+            cwd=workspace.path,
+            env=workspace.env,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+        )
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=DOMAIN)
     received = []
@@ -177,6 +197,7 @@ def test_the_installed_node_with_the_installed_config_publishes_diagnostics_and_
 
         def inputs_level():
             return received and statuses(received[-1]).get("roll_monitor: inputs", (None,))[0]
+
         deadline = time.monotonic() + 40.0  # start-up (imports, DDS discovery) then imu_timeout_s
         while inputs_level() != DiagnosticStatus.ERROR[0] and time.monotonic() < deadline and process.poll() is None:
             executor.spin_once(timeout_sec=0.1)
@@ -201,19 +222,45 @@ def test_the_installed_node_with_the_installed_config_publishes_diagnostics_and_
 # The module a Python import names -> the package.xml key that provides it, or ("pip", name) for
 # a library rosdep has no key for (checked against ros/rosdistro rosdep/python.yaml).
 PROVIDERS = {
-    **{name: name for name in ("rclpy", "sensor_msgs", "std_msgs", "geometry_msgs", "diagnostic_msgs",
-                               "rosgraph_msgs", "rcl_interfaces", "builtin_interfaces", "ament_index_python",
-                               "launch", "launch_ros")},
-    "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
-    "tqdm": "python3-tqdm", "filterpy": "python3-filterpy-pip", "pytest": "python3-pytest",
+    **{
+        name: name
+        for name in (
+            "rclpy",
+            "sensor_msgs",
+            "std_msgs",
+            "geometry_msgs",
+            "diagnostic_msgs",
+            "rosgraph_msgs",
+            "rcl_interfaces",
+            "builtin_interfaces",
+            "ament_index_python",
+            "launch",
+            "launch_ros",
+        )
+    },
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+    "tqdm": "python3-tqdm",
+    "filterpy": "python3-filterpy-pip",
+    "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
-    "mcap": ("pip", "mcap"), "mcap_ros2": ("pip", "mcap-ros2-support"), "lz4": ("pip", "lz4"),
-    "zstandard": ("pip", "zstandard"), "rosbags": ("pip", "rosbags"), "dask": ("pip", "dask"),
-    "distributed": ("pip", "distributed"), "pyarrow": ("pip", "pyarrow"), "playwright": ("pip", "playwright"),
+    "mcap": ("pip", "mcap"),
+    "mcap_ros2": ("pip", "mcap-ros2-support"),
+    "lz4": ("pip", "lz4"),
+    "zstandard": ("pip", "zstandard"),
+    "rosbags": ("pip", "rosbags"),
+    "dask": ("pip", "dask"),
+    "distributed": ("pip", "distributed"),
+    "pyarrow": ("pip", "pyarrow"),
+    "playwright": ("pip", "playwright"),
 }
 # Keys no import names: what they are for.
-NOT_IMPORTED = {"ros2launch": "the `ros2 launch` command for launch/",
-                "python3-colcon-common-extensions": "test_colcon.py runs colcon"}
+NOT_IMPORTED = {
+    "ros2launch": "the `ros2 launch` command for launch/",
+    "python3-colcon-common-extensions": "test_colcon.py runs colcon",
+}
 
 
 def imported_modules(paths):
@@ -249,14 +296,17 @@ def test_package_xml_declares_what_the_code_and_the_tests_import():
         for module, path in sorted(modules.items()):
             provider = PROVIDERS.get(module)
             if provider is None:
-                problems.append(f"{path} imports {module}: add its rosdep key to package.xml as {where} "
-                                f"(see rosdep/python.yaml), or name it as pip-only there and in docs/colcon.md, "
-                                f"then in PROVIDERS here")
+                problems.append(
+                    f"{path} imports {module}: add its rosdep key to package.xml as {where} "
+                    f"(see rosdep/python.yaml), or name it as pip-only there and in docs/colcon.md, "
+                    f"then in PROVIDERS here"
+                )
             elif isinstance(provider, tuple):
                 word = re.compile(rf"(?<![\w-]){re.escape(provider[1])}(?![\w-])")
                 if not all(word.search(text) for text in documents):
-                    problems.append(f"{path} imports {module}, pip-only: name {provider[1]} in package.xml "
-                                    f"and docs/colcon.md")
+                    problems.append(
+                        f"{path} imports {module}, pip-only: name {provider[1]} in package.xml and docs/colcon.md"
+                    )
             else:
                 used.add(provider)
                 if provider not in declared:

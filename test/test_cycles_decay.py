@@ -5,6 +5,7 @@ Td/2 = π/ωd apart and successive opposite extremes in the exact ratio e^(πζ/
 half-cycle logarithmic decrement Λ½ = πζ/√(1−ζ²) gives D = Λ½/√(π² + Λ½²) = ζ exactly and
 T0 = Td √(1 − D²) = 2π/ω0.
 """
+
 import math
 from itertools import pairwise
 
@@ -16,7 +17,7 @@ from roll_monitor.core.estimation.decay import analyse, decay_points, fit_half_p
 
 T0, ZETA, A = 12.0, 0.05, math.radians(15.0)
 W0 = 2 * math.pi / T0
-WD = W0 * math.sqrt(1 - ZETA ** 2)
+WD = W0 * math.sqrt(1 - ZETA**2)
 
 
 def damped_cosine(t):
@@ -26,18 +27,19 @@ def damped_cosine(t):
 def exact_half_cycles(n, offset_s=0.0, sequence=0):
     """The half cycles of the damped cosine from its closed form: crossings at ωd t = π/2 + kπ,
     extremes at ωd t = mπ − atan(ζ/√(1 − ζ²))."""
-    phase = math.atan(ZETA / math.sqrt(1 - ZETA ** 2))
+    phase = math.atan(ZETA / math.sqrt(1 - ZETA**2))
     cycles = []
     for k in range(n):
         start, end = (math.pi / 2 + k * math.pi) / WD, (math.pi / 2 + (k + 1) * math.pi) / WD
         t_ext = ((k + 1) * math.pi - phase) / WD
-        cycles.append(HalfCycle(start + offset_s, end + offset_s, t_ext + offset_s, damped_cosine(t_ext), 0.0,
-                                sequence))
+        cycles.append(
+            HalfCycle(start + offset_s, end + offset_s, t_ext + offset_s, damped_cosine(t_ext), 0.0, sequence)
+        )
     return cycles
 
 
 def test_half_cycle_damping_inverts_the_log_decrement():
-    ratio = math.exp(math.pi * ZETA / math.sqrt(1 - ZETA ** 2))
+    ratio = math.exp(math.pi * ZETA / math.sqrt(1 - ZETA**2))
     assert half_cycle_damping(1.0, 1.0 / ratio) == pytest.approx(ZETA, rel=1e-12)
     assert half_cycle_damping(2.0, 2.0) == 0.0  # no decay, no damping
 
@@ -50,7 +52,7 @@ def test_decay_points_of_a_damped_cosine_are_zeta_whatever_the_heel():
     assert len(d) == len(cycles) - 3  # every pair with a neighbour on each side
     assert d == pytest.approx([ZETA] * len(d), rel=0.01)
     amplitudes = [hc.amplitude for hc in cycles]
-    assert phi_m == pytest.approx([(a + b) / 2 for a, b in pairwise(amplitudes[1:])][:len(d)], rel=1e-3)
+    assert phi_m == pytest.approx([(a + b) / 2 for a, b in pairwise(amplitudes[1:])][: len(d)], rel=1e-3)
     heel = math.radians(2.0)
     heeled = [HalfCycle(hc.t_start, hc.t_end, hc.t_extreme, hc.extreme, heel, hc.sequence) for hc in cycles]
     assert decay_points(heeled)[1] == pytest.approx(d, rel=1e-9)
@@ -63,8 +65,9 @@ def test_analyse_a_damped_cosine_gives_td_exactly_and_t0_d_to_the_level_residual
     assert result.damping.D == pytest.approx(ZETA, rel=0.01)
     assert result.damping.D2_per_rad == pytest.approx(0.0, abs=1e-3)  # linear damping: D does not grow with φm
     assert result.natural_period_s == pytest.approx(T0, rel=1e-4)  # T0 = Td √(1 − D²)
-    assert result.natural_period_s == pytest.approx(result.damped_period_s * math.sqrt(1 - result.damping.D ** 2),
-                                                    rel=1e-12)
+    assert result.natural_period_s == pytest.approx(
+        result.damped_period_s * math.sqrt(1 - result.damping.D**2), rel=1e-12
+    )
     assert result.cycles_used == pytest.approx(10.0)
 
 
@@ -80,6 +83,7 @@ def test_fit_half_period_cancels_the_up_down_crossing_offset():
 def test_parabolic_vertex_of_a_parabola_with_uneven_spacing():
     def x(t):
         return 2.0 - 3.0 * (t - 1.3) ** 2
+
     t_v, x_v = parabolic_vertex(1.0, x(1.0), 1.2, x(1.2), 1.7, x(1.7))
     assert (t_v, x_v) == (pytest.approx(1.3, rel=1e-12), pytest.approx(2.0, rel=1e-12))
 

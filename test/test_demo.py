@@ -1,4 +1,5 @@
 """roll-monitor demo: the console view (pure) and a live run into the real node over localhost DDS."""
+
 import math
 import os
 import sys
@@ -18,8 +19,9 @@ DOMAIN = 10 + (os.getpid() + 45) % 90  # private DDS domain; test_node uses 10 +
 
 
 def _stability(t0="22.46", source="prior", level=0):
-    return Status("stability", level, f"T0 {t0} s, GM 2.03 m",
-                  {"natural_period_s": t0, "period_source": source, "gm_m": "2.03"})
+    return Status(
+        "stability", level, f"T0 {t0} s, GM 2.03 m", {"natural_period_s": t0, "period_source": source, "gm_m": "2.03"}
+    )
 
 
 def _resonance(level, message, te="11.187", alert=None):
@@ -30,20 +32,60 @@ def _resonance(level, message, te="11.187", alert=None):
 
 
 def _advisory(level, heading="5", speed="8"):
-    return Status("advisory", level, "recommend ...",
-                  {"current_heading_deg": "300", "current_speed_kn": "8", "recommended_heading_deg": heading,
-                   "recommended_speed_kn": speed})
+    return Status(
+        "advisory",
+        level,
+        "recommend ...",
+        {
+            "current_heading_deg": "300",
+            "current_speed_kn": "8",
+            "recommended_heading_deg": heading,
+            "recommended_speed_kn": speed,
+        },
+    )
 
 
 def test_view_prints_level_changes_and_new_events_once_not_the_stream():
     view = ConsoleView()
-    first = view.update(0.0, [_stability(), _resonance(2, "parametric ERROR: Te 11.19 s"), _advisory(2),
-                              Status("roll", 0, "no roll cycle yet", {"roll_amplitude_deg": "n/a"})])
-    assert [line.split()[3:5] for line in first[:4]] == [["OK", "stability"], ["ERROR", "resonance"],
-                                                         ["ERROR", "advisory"], ["OK", "roll"]]
+    first = view.update(
+        0.0,
+        [
+            _stability(),
+            _resonance(2, "parametric ERROR: Te 11.19 s"),
+            _advisory(2),
+            Status("roll", 0, "no roll cycle yet", {"roll_amplitude_deg": "n/a"}),
+        ],
+    )
+    assert [line.split()[3:5] for line in first[:4]] == [
+        ["OK", "stability"],
+        ["ERROR", "resonance"],
+        ["ERROR", "advisory"],
+        ["OK", "roll"],
+    ]
     # The key numbers: Te/T0 = 11.187 / 22.46 = 0.498 -> "0.50" (principal parametric zone).
-    assert first[4].split() == ["T0", "22.46", "s", "(prior)", "GM", "2.03", "m", "Te", "11.19", "s", "Te/T0", "0.50",
-                                "roll", "n/a", "advice:", "heading", "005", "deg", "at", "8.0", "kn"]
+    assert first[4].split() == [
+        "T0",
+        "22.46",
+        "s",
+        "(prior)",
+        "GM",
+        "2.03",
+        "m",
+        "Te",
+        "11.19",
+        "s",
+        "Te/T0",
+        "0.50",
+        "roll",
+        "n/a",
+        "advice:",
+        "heading",
+        "005",
+        "deg",
+        "at",
+        "8.0",
+        "kn",
+    ]
     # Same levels, new digits in the messages: nothing to say.
     assert view.update(1.0, [_stability("22.47"), _resonance(2, "parametric ERROR: Te 11.20 s")]) == []
     onset = "parametric ERROR: Te 11.19 s; parametric_onset: amplitude 1.1 deg growing x1.19 per cycle"
@@ -68,11 +110,16 @@ def test_view_heartbeat_every_60_s_of_voyage_when_nothing_changes():
 
 
 def test_events_in_reads_the_alert_keys_not_the_message_text():
-    values = {"natural_period_s": "8.01", **alert_values(AlertKind.ROLL_LIMIT, WARN, "roll amplitude 15.9 deg"),
-              **alert_values(AlertKind.INPUT, WARN, "gap of 1.6 s")}
+    values = {
+        "natural_period_s": "8.01",
+        **alert_values(AlertKind.ROLL_LIMIT, WARN, "roll amplitude 15.9 deg"),
+        **alert_values(AlertKind.INPUT, WARN, "gap of 1.6 s"),
+    }
     message = "synchronous OK, parametric ERROR: Te 11.2 s; roll_limit: roll amplitude 15.9 deg; input: gap of 1.6 s"
     assert demo.events_in(Status("roll", WARN, message, values)) == [
-        "roll_limit: roll amplitude 15.9 deg", "input: gap of 1.6 s"]
+        "roll_limit: roll amplitude 15.9 deg",
+        "input: gap of 1.6 s",
+    ]
     assert demo.events_in(Status("roll", OK, "low_gm: looks like an alert but is only text", {})) == []
 
 
@@ -96,10 +143,12 @@ def harbour_bag(tmp_path_factory):
     """110 s of free decay at 10 Hz (13.7 cycles of the 8.01 s period)."""
     from roll_monitor.sim import simulate
 
-    scenario = simulate.apply_overrides(simulate.load_scenario("harbour_decay"),
-                                        ["duration_s=110.0", "sensors.rate_hz=10.0"])
-    path, _, params_path = simulate.write_recording(simulate.simulate(scenario),
-                                                    tmp_path_factory.mktemp("demo") / "hd.mcap")
+    scenario = simulate.apply_overrides(
+        simulate.load_scenario("harbour_decay"), ["duration_s=110.0", "sensors.rate_hz=10.0"]
+    )
+    path, _, params_path = simulate.write_recording(
+        simulate.simulate(scenario), tmp_path_factory.mktemp("demo") / "hd.mcap"
+    )
     return path, params_path
 
 
@@ -123,7 +172,8 @@ def test_live_node_reports_the_natural_period_on_diagnostics(harbour_bag, tmp_pa
 def test_node_that_fails_to_start_is_reported_with_its_log(harbour_bag, tmp_path):
     bag_file, params_file = harbour_bag
     crash = [sys.executable, "-c", "import sys; print('cannot start: ship.beam_m'); sys.exit(2)"]
-    result = demo.run_live(bag_file, params_file, rate=10.0, domain_id=DOMAIN, out=lambda _: None,
-                           log_dir=tmp_path, command=crash)
+    result = demo.run_live(
+        bag_file, params_file, rate=10.0, domain_id=DOMAIN, out=lambda _: None, log_dir=tmp_path, command=crash
+    )
     assert "failed to start (exited with code 2)" in result.error
     assert "cannot start: ship.beam_m" in result.error

@@ -1,5 +1,6 @@
 """roll-monitor display: the page state (pure), the read-only server, and the page in a real
 browser (headless Chromium) while the real node replays a bundled bag over localhost DDS."""
+
 import json
 import math
 import os
@@ -32,9 +33,11 @@ LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
 # -- the state, pure ------------------------------------------------------------------------------
 def _statuses(roll="1.5", amplitude="4.0", level=0):
-    return [Status("stability", 0, "T0 22.46 s", {"natural_period_s": "22.4612", "gm_m": "n/a"}),
-            Status("roll", level, "roll amplitude 4.0 deg", {"roll_deg": roll, "roll_amplitude_deg": amplitude}),
-            Status("inputs", 0, "all inputs fresh", {"imu_age_s": "0.3", "speed_age_s": "45"})]
+    return [
+        Status("stability", 0, "T0 22.46 s", {"natural_period_s": "22.4612", "gm_m": "n/a"}),
+        Status("roll", level, "roll amplitude 4.0 deg", {"roll_deg": roll, "roll_amplitude_deg": amplitude}),
+        Status("inputs", 0, "all inputs fresh", {"imu_age_s": "0.3", "speed_age_s": "45"}),
+    ]
 
 
 def test_state_formats_fixed_decimals_and_says_why_gm_is_missing():
@@ -53,9 +56,20 @@ def test_state_formats_fixed_decimals_and_says_why_gm_is_missing():
 
 def test_warnings_give_each_reason_its_own_line_events_in_words():
     state = BridgeState()
-    state.update([Status("resonance", 2, "parametric ERROR: Te 11.19 s; T0 is a prior; "
-                         "parametric_onset: amplitude 1.1 deg growing x1.19 per cycle", {}),
-                  Status("roll", 1, "roll_limit: roll amplitude 15.9 deg", {})], received_s=1.0, stamp_s=1.0)
+    state.update(
+        [
+            Status(
+                "resonance",
+                2,
+                "parametric ERROR: Te 11.19 s; T0 is a prior; "
+                "parametric_onset: amplitude 1.1 deg growing x1.19 per cycle",
+                {},
+            ),
+            Status("roll", 1, "roll_limit: roll amplitude 15.9 deg", {}),
+        ],
+        received_s=1.0,
+        stamp_s=1.0,
+    )
     assert [(w["part"], w["level"], w["message"]) for w in state.view(1.0)["warnings"]] == [
         ("resonance", "ERROR", "parametric ERROR: Te 11.19 s"),
         ("resonance", "ERROR", "parametric onset: amplitude 1.1 deg growing x1.19 per cycle"),
@@ -63,12 +77,22 @@ def test_warnings_give_each_reason_its_own_line_events_in_words():
         ("stability", "STALE", "no status from the node yet"),  # never heard: not silently OK
         ("advisory", "STALE", "no status from the node yet"),
         ("inputs", "STALE", "no status from the node yet"),
-        ("roll", "WARN", "roll limit: roll amplitude 15.9 deg")]
-    state.update([Status("advisory", 2, "recommend heading 005 deg; T0 is a prior", {}),
-                  Status("inputs", 2, "no IMU data for 3.0 s", {})], received_s=1.0, stamp_s=1.0)
+        ("roll", "WARN", "roll limit: roll amplitude 15.9 deg"),
+    ]
+    state.update(
+        [
+            Status("advisory", 2, "recommend heading 005 deg; T0 is a prior", {}),
+            Status("inputs", 2, "no IMU data for 3.0 s", {}),
+        ],
+        received_s=1.0,
+        stamp_s=1.0,
+    )
     assert [w["message"] for w in state.view(1.0)["warnings"]][:4] == [
-        "parametric ERROR: Te 11.19 s", "recommend heading 005 deg", "no IMU data for 3.0 s",
-        "parametric onset: amplitude 1.1 deg growing x1.19 per cycle"]  # headlines, then events
+        "parametric ERROR: Te 11.19 s",
+        "recommend heading 005 deg",
+        "no IMU data for 3.0 s",
+        "parametric onset: amplitude 1.1 deg growing x1.19 per cycle",
+    ]  # headlines, then events
 
 
 def test_state_goes_stale_when_the_node_falls_silent():
@@ -112,11 +136,17 @@ def test_server_serves_the_page_and_state_and_refuses_to_change_anything():
         assert b"<title>Roll monitor</title>" in urllib.request.urlopen(base + "/").read()
         assert b"EventSource" in urllib.request.urlopen(base + "/static/app.js").read()
         assert json.loads(urllib.request.urlopen(base + "/api/state").read())["fields"]["t0_s"] == "22.46"
-        for method, path, code in (("POST", "/api/state", 405), ("PUT", "/", 405), ("DELETE", "/", 405),
-                                   ("GET", "/static/../fields.py", 404), ("GET", "/static/nope.js", 404)):
+        for method, path, code in (
+            ("POST", "/api/state", 405),
+            ("PUT", "/", 405),
+            ("DELETE", "/", 405),
+            ("GET", "/static/../fields.py", 404),
+            ("GET", "/static/nope.js", 404),
+        ):
             with pytest.raises(urllib.error.HTTPError) as refused:
-                urllib.request.urlopen(urllib.request.Request(base + path, data=b"x" if method != "GET" else None,
-                                                              method=method))
+                urllib.request.urlopen(
+                    urllib.request.Request(base + path, data=b"x" if method != "GET" else None, method=method)
+                )
             assert refused.value.code == code, (method, path)
         # A browser that goes away mid-stream ends its own stream only.
         stream = urllib.request.urlopen(base + "/api/events", timeout=5)
@@ -130,9 +160,15 @@ def test_server_serves_the_page_and_state_and_refuses_to_change_anything():
 
 def test_malformed_statuses_show_as_unknown_not_as_a_crash():
     state = BridgeState()
-    state.update([Status("roll", 7, "", {"roll_deg": "", "roll_amplitude_deg": "1e400"}),
-                  Status("inputs", 0, "x", {"imu_age_s": "-nan"}), Status("not_ours", 0, "", {})],
-                 received_s=1.0, stamp_s=float("nan"))
+    state.update(
+        [
+            Status("roll", 7, "", {"roll_deg": "", "roll_amplitude_deg": "1e400"}),
+            Status("inputs", 0, "x", {"imu_age_s": "-nan"}),
+            Status("not_ours", 0, "", {}),
+        ],
+        received_s=1.0,
+        stamp_s=float("nan"),
+    )
     view = state.view(1.0)
     assert view["levels"]["roll"]["level"] == "STALE"  # a level byte out of range is not OK
     assert view["fields"]["roll_deg"] == "n/a" and view["fields"]["roll_amplitude_deg"] == "∞"
@@ -188,8 +224,11 @@ class Diagnostics:
         statuses = {}
         for s in msg.status:
             part = s.name.removeprefix("roll_monitor: ")
-            statuses[part] = (s.level[0] if isinstance(s.level, bytes) else int(s.level), s.message,
-                              {kv.key: kv.value for kv in s.values})
+            statuses[part] = (
+                s.level[0] if isinstance(s.level, bytes) else int(s.level),
+                s.message,
+                {kv.key: kv.value for kv in s.values},
+            )
             if part in self.keys:
                 self.keys[part].update(statuses[part][2])
         self.by_stamp[msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9] = statuses
@@ -264,17 +303,36 @@ def assert_page_matches(page: dict, said: dict):
     assert page["t0_source"] == SOURCE_WORDS.get(source, source)
     advisory = said["advisory"][2]
     if "recommended_heading_deg" in advisory and advisory["recommended_heading_deg"] != advisory["current_heading_deg"]:
-        assert page["advice"].startswith(f"Recommend {float(advisory['recommended_heading_deg']):03.0f}° at "
-                                         f"{float(advisory['recommended_speed_kn']):.1f} kn"), page["advice"]
+        assert page["advice"].startswith(
+            f"Recommend {float(advisory['recommended_heading_deg']):03.0f}° at "
+            f"{float(advisory['recommended_speed_kn']):.1f} kn"
+        ), page["advice"]
 
 
 @pytest.fixture
 def display_process():
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     process = subprocess.Popen(
-        [sys.executable, "-m", "roll_monitor.cli.display", "--bag", str(BAG), "--rate", f"{RATE:g}",
-         "--port", "0", "--domain-id", str(DOMAIN), "--stale-after", "2"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        [
+            sys.executable,
+            "-m",
+            "roll_monitor.cli.display",
+            "--bag",
+            str(BAG),
+            "--rate",
+            f"{RATE:g}",
+            "--port",
+            "0",
+            "--domain-id",
+            str(DOMAIN),
+            "--stale-after",
+            "2",
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     lines = queue.Queue()
     threading.Thread(target=lambda: [lines.put(line) for line in process.stdout], daemon=True).start()
     yield process, lines
@@ -318,8 +376,9 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
             # During the playback: the page against the node's own /diagnostics, stamp by stamp.
             matched, stamps, trend_points, layout, parametric_shot, onset_shot = 0, set(), [], None, False, False
             finished = threading.Event()
-            threading.Thread(target=lambda: (wait_line(lines, "playback finished", 60), finished.set()),
-                             daemon=True).start()
+            threading.Thread(
+                target=lambda: (wait_line(lines, "playback finished", 60), finished.set()), daemon=True
+            ).start()
             while not finished.is_set():
                 shown_now = page.evaluate(READ_PAGE)
                 if shown_now["stamp"]:
@@ -341,7 +400,8 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
                         # The parametric warning: its first sight, then again once the roll grows (onset).
                         growing = shown_now["fields"]["onset_level"] != "OK"
                         if shown_now["fields"]["parametric_level"] == "ERROR" and (
-                                not parametric_shot or (growing and not onset_shot)):
+                            not parametric_shot or (growing and not onset_shot)
+                        ):
                             assert shown_now["levels"]["resonance"] == "ERROR"
                             assert any("parametric ERROR" in w for w in shown_now["warnings"])
                             page.screenshot(path=str(IMG / "display_parametric_warning.png"))
@@ -369,8 +429,12 @@ def test_page_in_chromium_matches_diagnostics_keeps_updating_and_shows_stale(dis
                 time.sleep(0.1)
                 shown_now = page.evaluate(READ_PAGE)
                 said = listener.by_stamp.get(float(shown_now["stamp"] or "nan"))
-                if (said is not None and said["inputs"][0] == 2 and shown_now["stale"] == "false"
-                        and float(said["inputs"][2]["imu_age_s"]) > 2.5):  # clear of node.imu_timeout_s
+                if (
+                    said is not None
+                    and said["inputs"][0] == 2
+                    and shown_now["stale"] == "false"
+                    and float(said["inputs"][2]["imu_age_s"]) > 2.5
+                ):  # clear of node.imu_timeout_s
                     break
                 assert time.monotonic() < deadline, "the node never said the IMU stopped"
             assert "no IMU data for" in said["inputs"][1]

@@ -1,11 +1,19 @@
 """Encounter period: Taylan's (2010) worked examples, Circ.1228 angle conversion, inverse roots."""
+
 import math
 
 import pytest
 
-from roll_monitor.core.risk.encounter import (KNOT, circ1228_alpha_deg, encounter, encounter_periods_disagree,
-                                              mu_from_circ1228, mu_from_compass, wave_periods_from_encounter,
-                                              wavelength)
+from roll_monitor.core.risk.encounter import (
+    KNOT,
+    circ1228_alpha_deg,
+    encounter,
+    encounter_periods_disagree,
+    mu_from_circ1228,
+    mu_from_compass,
+    wave_periods_from_encounter,
+    wavelength,
+)
 
 
 def test_seed_example_20kn_mu60_tw12():
@@ -57,12 +65,15 @@ def _substitute(tw, v, mu, g=9.81):
     return encounter(tw, v, mu, g=g).period_s
 
 
-@pytest.mark.parametrize("te, kn, mu_deg, count", [
-    (6.692, 15.0, 180.0, 1),  # head seas: one root
-    (10.0, 15.0, 90.0, 1),  # beam: Te = Tw
-    (30.0, 15.0, 20.0, 3),  # following: two slower-than-ship roots plus one overtaken
-    (8.0, 20.0, 0.0, 1),  # following, 1 - 4 a we < 0: only the overtaken-wave root
-])
+@pytest.mark.parametrize(
+    "te, kn, mu_deg, count",
+    [
+        (6.692, 15.0, 180.0, 1),  # head seas: one root
+        (10.0, 15.0, 90.0, 1),  # beam: Te = Tw
+        (30.0, 15.0, 20.0, 3),  # following: two slower-than-ship roots plus one overtaken
+        (8.0, 20.0, 0.0, 1),  # following, 1 - 4 a we < 0: only the overtaken-wave root
+    ],
+)
 def test_inverse_roots_substitute_back(te, kn, mu_deg, count):
     v, mu = kn * KNOT, math.radians(mu_deg)
     roots = wave_periods_from_encounter(te, v, mu, g=9.81)

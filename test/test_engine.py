@@ -1,4 +1,5 @@
 """The engine against closed-form decays, an ODE with quadratic damping, and irregular seas."""
+
 import math
 
 import numpy as np
@@ -17,8 +18,9 @@ def feed(engine, t, roll, pitch=None):
     return engine.snapshot()
 
 
-@pytest.mark.parametrize("natural_period_s, damping, rate_hz", [(2.54, 0.02, 100.0), (1.0, 0.05, 200.0),
-                                                                 (25.0, 0.03, 10.0)])
+@pytest.mark.parametrize(
+    "natural_period_s, damping, rate_hz", [(2.54, 0.02, 100.0), (1.0, 0.05, 200.0), (25.0, 0.03, 10.0)]
+)
 def test_linear_decay_closed_form(natural_period_s, damping, rate_hz):
     """Model scale to the largest ships: T0 within 0.2 %, D within 3 %."""
     t = np.arange(0.0, 14 * natural_period_s, 1.0 / rate_hz)
@@ -27,7 +29,7 @@ def test_linear_decay_closed_form(natural_period_s, damping, rate_hz):
     assert snap.cycles_used >= 5
     assert snap.natural_period_s == pytest.approx(natural_period_s, rel=0.002)
     assert snap.damping.D == pytest.approx(damping, rel=0.03)
-    assert snap.damped_period_s == pytest.approx(natural_period_s / math.sqrt(1 - damping ** 2), rel=0.002)
+    assert snap.damped_period_s == pytest.approx(natural_period_s / math.sqrt(1 - damping**2), rel=0.002)
 
 
 def test_linear_decay_with_sensor_faults():
@@ -67,8 +69,9 @@ def test_irregular_beam_seas_random_decrement(peak_period_s, seed):
     """Forced roll in irregular seas with Tp well away from T0: T0 within 5 % (random decrement, opted in)."""
     natural_period_s, zeta = 10.0, 0.04
     t = np.arange(0.0, 2500.0, 0.25)
-    roll = roll_ode(t, natural_period_s, zeta, moment=jonswap_moment(peak_period_s, 2500.0, seed=seed, scale=0.01,
-                                                                      components=150))
+    roll = roll_ode(
+        t, natural_period_s, zeta, moment=jonswap_moment(peak_period_s, 2500.0, seed=seed, scale=0.01, components=150)
+    )
     snap = feed(RollMonitor({"estimation.random_decrement": True}), t, roll)
     assert snap.period_source in ("random_decrement", "decay")
     assert snap.natural_period_s == pytest.approx(natural_period_s, rel=0.05)

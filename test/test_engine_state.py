@@ -6,6 +6,7 @@ the rolling coefficient (that would hide a GM loss); an IMU without orientation 
 heading; a wave period without a direction gives no encounter angle; a speed and a heading
 that change together are judged together.
 """
+
 import math
 
 import numpy as np
@@ -96,8 +97,13 @@ def test_a_wave_period_without_direction_gives_no_encounter_angle():
 
 def test_onset_and_coupling_settings_apply_at_run_time():
     engine = RollMonitor()
-    engine.set_parameters({"resonance.onset_window_half_cycles": 10, "resonance.onset_min_growth_per_cycle": 2.0,
-                           "resonance.coupling_window_periods": 20.0})
+    engine.set_parameters(
+        {
+            "resonance.onset_window_half_cycles": 10,
+            "resonance.onset_min_growth_per_cycle": 2.0,
+            "resonance.coupling_window_periods": 20.0,
+        }
+    )
     assert (engine._onset.window, engine._onset.min_growth, engine._coupling.periods) == (10, 2.0, 20.0)
 
 
@@ -115,12 +121,17 @@ def test_the_wave_period_is_back_solved_from_pitch_once_the_wave_direction_is_kn
     """Tw = 10 s at 15 kn in head seas: Te = 6.692 s (the issue's worked value). Pitch at that
     Te, speed, heading and the wave direction give back Tw = 10 s, with no wave period input."""
     from roll_monitor.core.risk.encounter import KNOT
+
     te = 6.692
     engine = RollMonitor(SHIP)
     for t in np.arange(1000.0, 1200.0, 0.05):
         t = float(t)
-        engine.add_attitude(t, math.radians(0.5) * math.sin(2 * math.pi * t / 25.6),
-                            math.radians(2.0) * math.sin(2 * math.pi * t / te), 0.0)
+        engine.add_attitude(
+            t,
+            math.radians(0.5) * math.sin(2 * math.pi * t / 25.6),
+            math.radians(2.0) * math.sin(2 * math.pi * t / te),
+            0.0,
+        )
         if round(t * 20) % 20 == 0:
             engine.set_speed(t, 15 * KNOT)
             engine.set_heading(t, 0.0)
@@ -147,8 +158,9 @@ def test_the_period_fit_keeps_the_crossing_offset_right_across_a_gap():
     for sequence, (start, first_up, count) in enumerate(((0.0, True, 9), (203.0 * half, False, 9))):
         for k in range(count):
             (t0, up), (t1, _) = crossing(k, first_up), crossing(k + 1, first_up)
-            cycles.append(HalfCycle(start + t0, start + t1, start + 0.5 * (t0 + t1), 0.1 if up else -0.1, 0.0,
-                                    sequence))
+            cycles.append(
+                HalfCycle(start + t0, start + t1, start + 0.5 * (t0 + t1), 0.1 if up else -0.1, 0.0, sequence)
+            )
     td_half, std, used = fit_half_period(cycles)
     assert td_half == pytest.approx(half, abs=1e-9) and std < 1e-9 and used == 20
 
@@ -159,6 +171,7 @@ def test_a_new_speed_and_heading_are_judged_together_not_one_at_a_time():
     stretch Te to T0/2 = 12.8 s (omega_e = omega - omega^2 V/g, mu = 0), but head seas shorten
     it to 5.6 s: the speed is taken with the new heading, so no parametric risk is raised."""
     from roll_monitor.core.risk import encounter
+
     omega, omega_e = 2 * math.pi / 9.0, 2 * math.pi / 12.8
     speed = (omega - omega_e) * G / omega**2  # following-sea speed that gives Te = 12.8 s
     assert encounter.encounter(9.0, speed, 0.0).period_s == pytest.approx(12.8)

@@ -11,6 +11,7 @@ with three voyages each,
 Truth is the simulator's `.truth.yaml`; tolerances are those of test_bags_truth (T0 0.5 %, D 10 %
 of the truth line at the reported amplitude, GM 2 % with the simulator's C).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -37,9 +38,15 @@ TRUNCATED_FRACTION = 0.6
 
 
 def _scenario(name, duration_s, index, *overrides):
-    return sim.apply_overrides(sim.load_scenario(name), [f"duration_s={duration_s}", f"seed={index + 11}",
-                                                         f"start_time_s={1.7e9 + index * VOYAGE_SPACING_S}",
-                                                         *overrides])
+    return sim.apply_overrides(
+        sim.load_scenario(name),
+        [
+            f"duration_s={duration_s}",
+            f"seed={index + 11}",
+            f"start_time_s={1.7e9 + index * VOYAGE_SPACING_S}",
+            *overrides,
+        ],
+    )
 
 
 def _split(rec: sim.Recording, at_s: float) -> list[sim.Recording]:
@@ -47,10 +54,15 @@ def _split(rec: sim.Recording, at_s: float) -> list[sim.Recording]:
     parts = []
     for keep in (lambda stamps: stamps < at_s, lambda stamps: stamps >= at_s):
         imu = keep(rec.imu_t_s)
-        fields = {name: getattr(rec, name)[imu] for name in ("imu_t_s", "imu_orientation_xyzw",
-                                                              "imu_angular_velocity", "imu_linear_acceleration")}
-        for stamps, values in (("speed_t_s", ("speed_mps",)), ("heading_t_s", ("heading_deg",)),
-                               ("wave_t_s", ("wave_period_s", "wave_from_deg"))):
+        fields = {
+            name: getattr(rec, name)[imu]
+            for name in ("imu_t_s", "imu_orientation_xyzw", "imu_angular_velocity", "imu_linear_acceleration")
+        }
+        for stamps, values in (
+            ("speed_t_s", ("speed_mps",)),
+            ("heading_t_s", ("heading_deg",)),
+            ("wave_t_s", ("wave_period_s", "wave_from_deg")),
+        ):
             pick = keep(getattr(rec, stamps))
             fields[stamps] = getattr(rec, stamps)[pick]
             fields.update({name: getattr(rec, name)[pick] for name in values})
@@ -109,16 +121,24 @@ def fleet(tmp_path_factory):
             bag.with_name(bag.stem + ".params.yaml").unlink()
     damaged = root / "boxship" / "v2.mcap"
     data = damaged.read_bytes()
-    damaged.write_bytes(data[:int(len(data) * TRUNCATED_FRACTION)])
+    damaged.write_bytes(data[: int(len(data) * TRUNCATED_FRACTION)])
     return root, truth
 
 
 @pytest.fixture(scope="module")
 def client():
     """A real local dask.distributed cluster: 2 single-threaded worker processes on 127.0.0.1."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
-            distributed.Client(cluster) as dask_client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        distributed.Client(cluster) as dask_client,
+    ):
         yield dask_client
 
 
@@ -245,8 +265,9 @@ def test_rerun_skips_done_voyages_and_adds_new_ones(fleet, dask_run, tmp_path):
     summary = run.run_fleet(root, out, execute, log=lambda line: None)
     assert (summary.found, summary.skipped, seen) == (9, 9, [])
     shutil.copy(root / "coaster" / "v0.mcap", root / "coaster" / "v0_copy.mcap")  # same content, new name
-    sim.write_recording(sim.simulate(_scenario("harbour_decay", 100.0, 5, "ship.gm_m=1.2")),
-                        root / "coaster" / "v9.mcap")
+    sim.write_recording(
+        sim.simulate(_scenario("harbour_decay", 100.0, 5, "ship.gm_m=1.2")), root / "coaster" / "v9.mcap"
+    )
     (root / "coaster" / "v9.params.yaml").unlink()
     summary = run.run_fleet(root, out, execute, log=lambda line: None)
     assert seen == ["coaster/v9"] and summary.skipped == 10
@@ -277,7 +298,10 @@ def test_cli_on_an_existing_cluster_records_failures_and_exit_codes(fleet, clien
     assert [line for line in err if "bent/v0: failed" in line and "beam_m" in line]
     rows = _rows(_tables(out))
     assert {key: row["status"] for key, row in rows.items()} == {
-        "bent/v0": tasks.FAILED, "wreck/junk": tasks.FAILED, **{f"coaster/v{i}": tasks.OK for i in range(3)}}
+        "bent/v0": tasks.FAILED,
+        "wreck/junk": tasks.FAILED,
+        **{f"coaster/v{i}": tasks.OK for i in range(3)},
+    }
     assert (out / "fleet_report.png").stat().st_size > 10_000
     for name in table.SCHEMAS:
         assert (out / f"{name}.csv").read_text().count("\n") == _tables(out)[name].num_rows + 1
@@ -293,6 +317,7 @@ def test_cli_on_an_existing_cluster_records_failures_and_exit_codes(fleet, clien
 def test_cli_bad_arguments_exit_2(tmp_path, capsys, monkeypatch):
     root = tmp_path / "ships"
     root.mkdir()
+
     def exit_code(*arguments):
         with pytest.raises(SystemExit) as stop:
             main(["fleet", *map(str, arguments), "--quiet"])
@@ -330,7 +355,8 @@ def test_discover_orders_split_bags_and_names_what_it_skips(tmp_path):
     for name in ("b.mcap", "a.mcap"):
         (ship / "listed" / name).write_bytes(b"y")
     (ship / "listed" / "metadata.yaml").write_text(
-        "rosbag2_bagfile_information:\n  relative_file_paths: [b.mcap, a.mcap, gone.mcap]\n")
+        "rosbag2_bagfile_information:\n  relative_file_paths: [b.mcap, a.mcap, gone.mcap]\n"
+    )
     (ship / "empty").mkdir()
     (ship / "natural.mcap").write_bytes(b"x")  # the same voyage name as the folder
     (tmp_path / "loose.mcap").write_bytes(b"z")

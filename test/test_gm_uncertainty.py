@@ -5,6 +5,7 @@ IMO A.749(18) Annex 3 tabulates for coasters, the KVLCC2 model test (data/kvlcc2
 5.73 m full scale, 5.73/68 m at model scale) and a cruise ship's measured period (B 36 m,
 GM 1.58 m, T0 23 s; Ikeda et al. 2006).
 """
+
 import json
 import math
 from pathlib import Path
@@ -15,8 +16,12 @@ import pytest
 from roll_monitor.cli import main
 from roll_monitor.core import config as params
 from roll_monitor.core.config import ShipConfig
-from roll_monitor.core.estimation.stability import (RollingCoefficient, coefficient_from_gm, gm_from_period,
-                                                    imo_rolling_coefficient)
+from roll_monitor.core.estimation.stability import (
+    RollingCoefficient,
+    coefficient_from_gm,
+    gm_from_period,
+    imo_rolling_coefficient,
+)
 from roll_monitor.io.replay import replay, to_json
 from roll_monitor.report.report import headline
 from roll_monitor.ros.diagnostics import stability_part
@@ -42,8 +47,9 @@ def closed_form(gm, t0, t0_std, c_relative_std):
 
 def test_sigma_gm_is_the_closed_form_and_agrees_with_a_monte_carlo():
     """B 20 m, C 0.40 ± 5 %, T0 10.0 ± 0.1 s: GM = (2·0.4·20/10)² = 2.56 m, σGM = 2.56 √(0.02² + 0.10²)."""
-    coefficient = RollingCoefficient(ShipConfig(beam_m=20.0, rolling_coefficient=0.40,
-                                                rolling_coefficient_relative_std=0.05))
+    coefficient = RollingCoefficient(
+        ShipConfig(beam_m=20.0, rolling_coefficient=0.40, rolling_coefficient_relative_std=0.05)
+    )
     s = coefficient.stability(10.0, 0.1)
     assert s.gm_m == pytest.approx(2.56)
     assert s.gm_std_m == pytest.approx(2.56 * math.hypot(0.02, 0.10), rel=1e-12)
@@ -59,13 +65,14 @@ def test_the_defaults_follow_the_published_scatter_of_c():
     mid value. The formula: −31 % on KVLCC2 and −8.5 % on a cruise ship; its default is not below
     the RMS of those, so neither is an outlier beyond 1.5 σ."""
     spread = (max(A749_COASTER_F.values()) - min(A749_COASTER_F.values())) / (
-        max(A749_COASTER_F.values()) + min(A749_COASTER_F.values()))
+        max(A749_COASTER_F.values()) + min(A749_COASTER_F.values())
+    )
     assert params.SPECS["ship.rolling_coefficient_relative_std"].default == pytest.approx(spread, abs=0.005)
     kvlcc2 = imo_rolling_coefficient(58.0, 20.8, 320.0) / coefficient_from_gm(20.99, 5.73, 58.0) - 1
     cruise = imo_rolling_coefficient(36.0, 8.4, 242.24) / coefficient_from_gm(23.0, 1.58, 36.0) - 1
     assert kvlcc2 == pytest.approx(-0.31, abs=0.01) and cruise == pytest.approx(-0.085, abs=0.005)
     formula_std = params.SPECS["ship.formula_coefficient_relative_std"].default
-    assert formula_std >= math.sqrt((kvlcc2 ** 2 + cruise ** 2) / 2)
+    assert formula_std >= math.sqrt((kvlcc2**2 + cruise**2) / 2)
     assert abs(kvlcc2) <= 1.5 * formula_std and abs(cruise) <= formula_std
 
 
@@ -90,8 +97,9 @@ def test_the_formula_c_no_longer_excludes_the_true_kvlcc2_gm():
     assert s.rolling_coefficient_source == "formula"
     assert s.gm_m == pytest.approx(gm_from_period(20.99, 58.0, 0.2995), rel=0.002)
     assert (5.73 - s.gm_m) / s.gm_std_m < 3.0
-    old = RollingCoefficient(ShipConfig(beam_m=58.0, draught_m=20.8, length_m=320.0,
-                                        formula_coefficient_relative_std=0.10)).stability(20.99, 0.01)
+    old = RollingCoefficient(
+        ShipConfig(beam_m=58.0, draught_m=20.8, length_m=320.0, formula_coefficient_relative_std=0.10)
+    ).stability(20.99, 0.01)
     assert (5.73 - old.gm_m) / old.gm_std_m > 5.0
 
 
@@ -132,7 +140,8 @@ def test_the_live_status_gives_the_same_gm_and_sigma_as_analyze():
     assert f"GM {result['gm_m']:.2f} ± {result['gm_std_m']:.2f} m" in part.message
     # GM of 1.27 m from the formula's C: ± 2·25 % of it
     assert result["gm_std_m"] / result["gm_m"] == pytest.approx(
-        math.hypot(2 * result["natural_period_std_s"] / result["natural_period_s"], 0.50), rel=1e-4)
+        math.hypot(2 * result["natural_period_std_s"] / result["natural_period_s"], 0.50), rel=1e-4
+    )
 
 
 def test_no_beam_warns_on_the_stability_status():
@@ -161,8 +170,9 @@ def test_analyze_without_params_uses_the_file_beside_the_bag_or_says_gm_needs_th
             assert f"using {tmp_path / 'coaster.params.yaml'} beside the bag" in err, err
             truth = params.load_yaml(BAGS / "harbour_decay.params.yaml")
             coefficient = imo_rolling_coefficient(truth["ship.beam_m"], truth["ship.draught_m"], truth["ship.length_m"])
-            assert result["gm_m"] == pytest.approx(gm_from_period(result["natural_period_s"], truth["ship.beam_m"],
-                                                                  coefficient), rel=1e-5)
+            assert result["gm_m"] == pytest.approx(
+                gm_from_period(result["natural_period_s"], truth["ship.beam_m"], coefficient), rel=1e-5
+            )
         else:
             assert "GM needs the ship's particulars" in err, err
             assert result["gm_m"] is None and "ship.beam_m is 0" in result["no_gm_reason"]

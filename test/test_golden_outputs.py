@@ -6,6 +6,7 @@ of a result or a field name updates the golden file in the same commit and says 
 maps a key of the golden files as first written to its new spelling, `REMOVED` lists keys
 dropped since, so a golden file from before the layers still compares.
 """
+
 import json
 from pathlib import Path
 

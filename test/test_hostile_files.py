@@ -1,6 +1,7 @@
 """Hostile inputs (bench/make_hostile.py, the small cases): every one ends in its documented exit
 code with one line per problem on stderr and no traceback, in bounded memory; and the bounds
 themselves (chunk sizes, sequence lengths, problem lines, params YAML) each checked on their own."""
+
 import os
 import struct
 import sys
@@ -62,8 +63,9 @@ def test_frame_expanding_past_the_declared_size_is_refused(codec):
 @pytest.mark.parametrize("codec", ["zstd", "lz4", ""])
 def test_honest_chunks_decompress_to_their_records_and_crc(codec):
     records = _records(300_000)
-    frame = {"zstd": zstandard.ZstdCompressor(write_content_size=False).compress,
-             "lz4": lz4.frame.compress, "": bytes}[codec](records)
+    frame = {"zstd": zstandard.ZstdCompressor(write_content_size=False).compress, "lz4": lz4.frame.compress, "": bytes}[
+        codec
+    ](records)
     assert decompress.chunk_records(codec, frame, len(records), zlib.crc32(records)) == records
     with pytest.raises(decompress.ChunkError, match="CRC mismatch"):
         decompress.chunk_records(codec, frame, len(records), zlib.crc32(records) ^ 1)
@@ -75,7 +77,8 @@ def test_honest_chunks_decompress_to_their_records_and_crc(codec):
 def sequence_decoder():
     """The general decoder of an Imu schema whose orientation_covariance is a sequence."""
     text = message_definition("sensor_msgs/msg/Imu").replace(
-        "float64[9] orientation_covariance", "float64[] orientation_covariance", 1)
+        "float64[9] orientation_covariance", "float64[] orientation_covariance", 1
+    )
     return cdr.fallback_decoder("sensor_msgs/msg/Imu", text)
 
 
@@ -116,14 +119,19 @@ def test_problem_lines_are_capped_then_counted(corpus, tmp_path):
     assert problems[-1] == f"{60 - cap:,} more problems in this file, not shown"
 
 
-@pytest.mark.parametrize("text, reason", [
-    ("a: &x {b: 1}\nroll_monitor: {ros__parameters: {ship: *x}}\n", "anchor &x"),
-    ("roll_monitor:\n  ros__parameters:\n    ship: *nowhere\n", "alias *nowhere"),
-    ("roll_monitor: [\n  ros__parameters\n", "not valid YAML"),
-    ("roll_monitor:\n  ros__parameters:\n" + "    " + "[" * 40 + "]" * 40 + "\n", "nested more than 32"),
-    ("roll_monitor:\n  ros__parameters:\n    ship:\n      beam_m: 1" + "0" * 500 + "\n",
-     "roll_monitor.ros__parameters.ship.beam_m: a number of 501 characters"),
-])
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        ("a: &x {b: 1}\nroll_monitor: {ros__parameters: {ship: *x}}\n", "anchor &x"),
+        ("roll_monitor:\n  ros__parameters:\n    ship: *nowhere\n", "alias *nowhere"),
+        ("roll_monitor: [\n  ros__parameters\n", "not valid YAML"),
+        ("roll_monitor:\n  ros__parameters:\n" + "    " + "[" * 40 + "]" * 40 + "\n", "nested more than 32"),
+        (
+            "roll_monitor:\n  ros__parameters:\n    ship:\n      beam_m: 1" + "0" * 500 + "\n",
+            "roll_monitor.ros__parameters.ship.beam_m: a number of 501 characters",
+        ),
+    ],
+)
 def test_params_file_refusals_are_one_line(tmp_path, text, reason):
     path = tmp_path / "p.yaml"
     path.write_text(text)

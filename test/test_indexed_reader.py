@@ -6,6 +6,7 @@ on a bag whose message index is damaged, whose chunk fails its CRC, that has no 
 that holds IMU payloads outside the plain layout, it must hand over to the scan and still give
 the scan's answer.
 """
+
 import math
 import struct
 from dataclasses import asdict
@@ -38,8 +39,15 @@ def _read(path, indexed: bool, monkeypatch):
 def _comparable(items):
     """The IMU rows concatenated (bytes) and the other records with the number of IMU rows before each."""
     batches = [item for item in items if isinstance(item, records.ImuBatch)]
-    rows = {name: np.concatenate([getattr(b, name) for b in batches]).tobytes()
-            for name in asdict(batches[0]) if name != "attitude"} if batches else {}
+    rows = (
+        {
+            name: np.concatenate([getattr(b, name) for b in batches]).tobytes()
+            for name in asdict(batches[0])
+            if name != "attitude"
+        }
+        if batches
+        else {}
+    )
     others, seen = [], 0
     for item in items:
         if isinstance(item, records.ImuBatch):
@@ -143,11 +151,15 @@ def test_mixed_layouts_and_skipped_chunks(tmp_path, monkeypatch):
                 writer.write_speed(t, 5.0)
             if i in (80 * 20, 90 * 20):
                 data = _big_endian_imu(t, roll) if i == 80 * 20 else b"\x00\x01\x00\x00garbage"
-                writer._writer.add_message(channel_id=imu, log_time=round(t * 1e9), publish_time=round(t * 1e9),
-                                           data=data)
+                writer._writer.add_message(
+                    channel_id=imu, log_time=round(t * 1e9), publish_time=round(t * 1e9), data=data
+                )
             else:
-                writer.write_imu(t, (math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)),
-                                 frame_id="imu_link" if i >= 70 * 20 else "imu")
+                writer.write_imu(
+                    t,
+                    (math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)),
+                    frame_id="imu_link" if i >= 70 * 20 else "imu",
+                )
     reader = _indexed_reader(path, only={"imu"})
     imu = _imu_channel(_summary(path))
     assert sum(imu not in index.message_index_offsets for index in reader.scan.chunk_indexes) >= 2

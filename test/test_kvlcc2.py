@@ -1,4 +1,5 @@
 """KVLCC2 run 21337 (SSPA, 1:68): the real decay test through the bag and `roll-monitor analyze`."""
+
 import json
 import math
 from pathlib import Path

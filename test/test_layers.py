@@ -1,12 +1,23 @@
 """The layers of the package: core/ is pure (numpy/scipy, no adapter, no ROS), no module imports
 itself back through others, and no module is over 500 lines."""
+
 import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "roll_monitor"
 ADAPTERS = ("roll_monitor.io", "roll_monitor.ros", "roll_monitor.report", "roll_monitor.cli", "roll_monitor.sim")
-FOREIGN_TO_CORE = ("rclpy", "rcl_interfaces", "diagnostic_msgs", "sensor_msgs", "geometry_msgs", "std_msgs",
-                   "matplotlib", "mcap", "time", "datetime")
+FOREIGN_TO_CORE = (
+    "rclpy",
+    "rcl_interfaces",
+    "diagnostic_msgs",
+    "sensor_msgs",
+    "geometry_msgs",
+    "std_msgs",
+    "matplotlib",
+    "mcap",
+    "time",
+    "datetime",
+)
 
 
 def module_name(path: Path) -> str:
@@ -31,8 +42,11 @@ GRAPH = {name: {m for m in imports(path) if m in MODULES and m != name} for name
 
 
 def test_core_imports_no_adapter_and_reads_no_clock():
-    offenders = {name: sorted(m for m in imports(path) if m.startswith(ADAPTERS) or m.split(".")[0] in FOREIGN_TO_CORE)
-                 for name, path in MODULES.items() if name.startswith("roll_monitor.core")}
+    offenders = {
+        name: sorted(m for m in imports(path) if m.startswith(ADAPTERS) or m.split(".")[0] in FOREIGN_TO_CORE)
+        for name, path in MODULES.items()
+        if name.startswith("roll_monitor.core")
+    }
     assert not {k: v for k, v in offenders.items() if v}
 
 
@@ -43,7 +57,7 @@ def test_no_import_cycle():
         state[name] = "open"
         for target in sorted(GRAPH[name]):
             if state.get(target) == "open":
-                raise AssertionError("import cycle: " + " -> ".join([*stack[stack.index(target):], target]))
+                raise AssertionError("import cycle: " + " -> ".join([*stack[stack.index(target) :], target]))
             if target not in state:
                 visit(target, [*stack, target])
         state[name] = "done"
@@ -60,5 +74,6 @@ NOT_YET_SPLIT = {"roll_monitor.sim.simulate"}
 def test_no_module_over_500_lines():
     long = {name: n for name, path in MODULES.items() if (n := len(path.read_text().splitlines())) > 500}
     assert not {name: n for name, n in long.items() if name not in NOT_YET_SPLIT}, long
-    assert NOT_YET_SPLIT <= set(long) | (NOT_YET_SPLIT - set(MODULES)), \
+    assert NOT_YET_SPLIT <= set(long) | (NOT_YET_SPLIT - set(MODULES)), (
         f"split: remove {sorted(NOT_YET_SPLIT & set(MODULES) - set(long))} from NOT_YET_SPLIT"
+    )

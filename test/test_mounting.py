@@ -1,4 +1,5 @@
 """IMU mounting: a sensor turned on the ship reads the ship's roll back once the mounting is given."""
+
 import math
 
 import numpy as np
@@ -86,8 +87,15 @@ def turned_imu(sensor_mount_deg, duration_s=30.0):
 
 def engine(mount_deg=(0.0, 0.0, 0.0), **extra):
     roll, pitch, yaw = mount_deg
-    return RollMonitor({"imu.mount_roll_deg": roll, "imu.mount_pitch_deg": pitch, "imu.mount_yaw_deg": yaw,
-                        "imu.gravity_check_s": 10.0, **extra})
+    return RollMonitor(
+        {
+            "imu.mount_roll_deg": roll,
+            "imu.mount_pitch_deg": pitch,
+            "imu.mount_yaw_deg": yaw,
+            "imu.gravity_check_s": 10.0,
+            **extra,
+        }
+    )
 
 
 def mounting_alerts(monitor):

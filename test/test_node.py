@@ -6,6 +6,7 @@ a 10 s IMU gap costs no wall time, and each sample is published only after the n
 the previous one (no loss from the depth-5 sensor queue). Truth: a linear free decay
 phi(t) = phi_a exp(-D w0 t) cos(wd t), wd = w0 sqrt(1 - D^2) (docs/method.md), T0 = 2.0 s, D = 0.03.
 """
+
 import math
 import os
 import re
@@ -53,8 +54,7 @@ G = 9.80665
 def decay_roll(t):
     """Free decay about the start of the synthetic record: roll (rad) and roll rate (rad/s)."""
     envelope = AMPLITUDE * math.exp(-DAMPING * W0 * t)
-    return (envelope * math.cos(WD * t),
-            envelope * (-DAMPING * W0 * math.cos(WD * t) - WD * math.sin(WD * t)))
+    return (envelope * math.cos(WD * t), envelope * (-DAMPING * W0 * math.cos(WD * t) - WD * math.sin(WD * t)))
 
 
 def stamp(t_s):
@@ -94,23 +94,33 @@ class Harness:
     """The node under test, a probe node, one executor thread, and a synthetic clock."""
 
     def __init__(self, context):
-        overrides = [Parameter("use_sim_time", value=True), Parameter("ship.beam_m", value=BEAM),
-                     Parameter("ship.rolling_coefficient", value=COEFFICIENT),
-                     Parameter("ship.gm_minimum_m", value=0.05),
-                     Parameter("node.imu_poll_period_s", value=0.002)]  # the lockstep probe waits for each sample
+        overrides = [
+            Parameter("use_sim_time", value=True),
+            Parameter("ship.beam_m", value=BEAM),
+            Parameter("ship.rolling_coefficient", value=COEFFICIENT),
+            Parameter("ship.gm_minimum_m", value=0.05),
+            Parameter("node.imu_poll_period_s", value=0.002),
+        ]  # the lockstep probe waits for each sample
         self.node = RollMonitorNode(context=context, parameter_overrides=overrides)
         self.probe = rclpy.create_node("roll_monitor_probe", context=context)
         self.imu = self.probe.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
         self.clock = self.probe.create_publisher(Clock, "/clock", 10)
         self.speed = self.probe.create_publisher(TwistStamped, "/speed", 10)
-        self.floats = {name: self.probe.create_publisher(Float64, topic, 10) for name, topic in (
-            ("heading", "/heading"), ("wave_period", "/wave/period"), ("wave_direction", "/wave/direction"))}
+        self.floats = {
+            name: self.probe.create_publisher(Float64, topic, 10)
+            for name, topic in (
+                ("heading", "/heading"),
+                ("wave_period", "/wave/period"),
+                ("wave_direction", "/wave/direction"),
+            )
+        }
         self.diagnostics = []
         self.probe.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
         self.estimates = {}
         for name in ("natural_period", "damping", "gm", "encounter_period", "roll_amplitude"):
-            self.probe.create_subscription(Float64, f"/roll_monitor/{name}",
-                                           lambda msg, name=name: self.estimates.__setitem__(name, msg.data), 10)
+            self.probe.create_subscription(
+                Float64, f"/roll_monitor/{name}", lambda msg, name=name: self.estimates.__setitem__(name, msg.data), 10
+            )
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
@@ -118,8 +128,9 @@ class Harness:
         self.thread.start()
         for publisher in (self.imu, self.clock, self.speed, *self.floats.values()):
             wait_for(lambda p=publisher: p.get_subscription_count() > 0, f"a subscriber on {publisher.topic_name}")
-        wait_for(lambda: self.node.count_publishers("/diagnostics") and self.diagnostics_subscribed(),
-                 "/diagnostics matched")
+        wait_for(
+            lambda: self.node.count_publishers("/diagnostics") and self.diagnostics_subscribed(), "/diagnostics matched"
+        )
         self.t = self.clock_t = EPOCH
         self.set_clock(EPOCH)
 
@@ -131,8 +142,10 @@ class Harness:
         t_s = max(t_s, self.clock_t)
         self.clock_t = t_s
         self.clock.publish(Clock(clock=stamp(t_s)))
-        wait_for(lambda: self.node.get_clock().now().nanoseconds >= stamp(t_s).sec * 10**9 + stamp(t_s).nanosec,
-                 f"node clock at {t_s}")
+        wait_for(
+            lambda: self.node.get_clock().now().nanoseconds >= stamp(t_s).sec * 10**9 + stamp(t_s).nanosec,
+            f"node clock at {t_s}",
+        )
 
     def publish_imu(self, msg):
         before = self.node.inputs["imu"].count
@@ -164,6 +177,7 @@ class Harness:
                 if s.sec + s.nanosec * 1e-9 > since + 1e-6:
                     return statuses(array)
             return None
+
         period = self.node.settings["node.publish_period_s"]
         if imu:
             for _ in range(round(2 * period * RATE_HZ)):
@@ -273,9 +287,12 @@ def publish_seaway(ros, speed_mps, heading_deg, wave_period_s, waves_from_deg):
     ros.speed.publish(twist)
     for name, value in (("heading", heading_deg), ("wave_period", wave_period_s), ("wave_direction", waves_from_deg)):
         ros.floats[name].publish(Float64(data=value))
-    wait_for(lambda: all(ros.node.inputs[n].count > counts[n] for n in ("speed", "heading", "wave_period",
-                                                                        "wave_direction")),
-             "speed, heading and waves handled")
+    wait_for(
+        lambda: all(
+            ros.node.inputs[n].count > counts[n] for n in ("speed", "heading", "wave_period", "wave_direction")
+        ),
+        "speed, heading and waves handled",
+    )
 
 
 def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
@@ -288,8 +305,9 @@ def test_stale_speed_heading_and_waves_degrade_the_encounter_period(ros):
     assert values["encounter_source"] == "waves", message
     assert number(values, "encounter_period_s") == pytest.approx(3.0, rel=1e-6)
     assert number(values, "tuning_ratio") == pytest.approx(T0 / 3.0, rel=0.01)
-    results = set_parameters(ros, Parameter("inputs.timeout_s", value=0.5),
-                             Parameter("node.imu_timeout_s", value=5.0))  # the IMU pause is not the point
+    results = set_parameters(
+        ros, Parameter("inputs.timeout_s", value=0.5), Parameter("node.imu_timeout_s", value=5.0)
+    )  # the IMU pause is not the point
     assert all(r.successful for r in results), results
     assert ros.node.engine.parameters["inputs.timeout_s"] == 0.5
     status = ros.status(imu=False)  # one more publish period on the node clock
@@ -357,6 +375,7 @@ def test_nan_storm_and_bad_stamps_are_counted_and_survived(ros):
 
     def delta(*keys):
         return sum(int(after[k]) - int(before[k]) for k in keys)
+
     assert delta("rejected_nonfinite", "rejected_bad_quaternion") == 110
     assert delta("rejected_duplicate") == 5
     assert delta("rejected_time_backwards") == 5
@@ -391,10 +410,17 @@ def test_a_burst_beyond_the_sensor_queue_is_survived(ros):
 def test_a_queue_too_shallow_for_the_poll_period_is_named_on_diagnostics(ros):
     """A second node (namespace burst, /diagnostics remapped) whose 5-deep IMU queue is taken
     every 0.5 s: 40 samples at once overfill it, and its inputs status says so and what to change."""
-    overrides = [Parameter("node.imu_queue_depth", value=5), Parameter("node.imu_poll_period_s", value=0.5),
-                 Parameter("node.publish_period_s", value=0.25)]
-    node = RollMonitorNode(context=ros.node.context, namespace="burst", parameter_overrides=overrides,
-                           cli_args=["--ros-args", "-r", "/diagnostics:=/burst/diagnostics"])
+    overrides = [
+        Parameter("node.imu_queue_depth", value=5),
+        Parameter("node.imu_poll_period_s", value=0.5),
+        Parameter("node.publish_period_s", value=0.25),
+    ]
+    node = RollMonitorNode(
+        context=ros.node.context,
+        namespace="burst",
+        parameter_overrides=overrides,
+        cli_args=["--ros-args", "-r", "/diagnostics:=/burst/diagnostics"],
+    )
     imu = ros.probe.create_publisher(Imu, "/burst/imu/data", qos_profile_sensor_data)
     seen = []
     listener = ros.probe.create_subscription(DiagnosticArray, "/burst/diagnostics", seen.append, 10)
@@ -407,9 +433,11 @@ def test_a_queue_too_shallow_for_the_poll_period_is_named_on_diagnostics(ros):
         for i in range(40):
             imu.publish(imu_msg(EPOCH + i / RATE_HZ, *decay_roll(i / RATE_HZ)))
         wait_for(lambda: node.imu_queue_full > 0, "a poll that finds the queue full", timeout=3.0)
+
         def queue_full_status():
             found = (statuses(a)["roll_monitor: inputs"] for a in seen)
             return next((status for status in found if "IMU queue found full" in status[1]), None)
+
         level, message, values = wait_for(queue_full_status, "the inputs status naming it", timeout=3.0)
         assert level == DiagnosticStatus.WARN[0] and "node.imu_queue_depth" in message, message
         assert int(values["imu_queue_full"]) >= 1 and 5 <= node.inputs["imu"].count < 40
@@ -424,6 +452,7 @@ def test_a_queue_too_shallow_for_the_poll_period_is_named_on_diagnostics(ros):
 def test_a_callback_exception_is_logged_counted_and_survived(ros, monkeypatch):
     def broken(**_):
         raise RuntimeError("engine fault injected by the test")
+
     monkeypatch.setattr(ros.node.engine, "add_imu", broken)
     ros.publish_imu(imu_msg(ros.t + 1.0 / RATE_HZ, 0.0))
     monkeypatch.undo()
@@ -461,21 +490,29 @@ def test_a_publisher_the_node_cannot_hear_is_named_on_diagnostics(ros):
     wrong_node = rclpy.create_node("roll_monitor_wrong_type", context=other)
     wrong_node.create_publisher(Float32, "/heading", 10)
     try:
+
         def flagged():
             level, message, _ = ros.status()["roll_monitor: inputs"]
-            return level == DiagnosticStatus.WARN[0] and "incompatible QoS" in message \
-                and "std_msgs/msg/Float32" in message and message
+            return (
+                level == DiagnosticStatus.WARN[0]
+                and "incompatible QoS" in message
+                and "std_msgs/msg/Float32" in message
+                and message
+            )
+
         message = wait_for(flagged, "the mismatched publishers on /diagnostics", timeout=20.0)
         # the publisher's node name may show only once discovery has it: not asserted
-        assert re.search(r"/speed from \S+: incompatible QoS \(Best effort publisher and reliable subscription\)",
-                         message), message
+        assert re.search(
+            r"/speed from \S+: incompatible QoS \(Best effort publisher and reliable subscription\)", message
+        ), message
         assert re.search(r"/heading from \S+ is std_msgs/msg/Float32, expected std_msgs/msg/Float64", message), message
     finally:
         ros.probe.destroy_publisher(best_effort)
         wrong_node.destroy_node()
         rclpy.try_shutdown(context=other)
-    wait_for(lambda: "incompatible" not in ros.status()["roll_monitor: inputs"][1], "the warning to clear",
-             timeout=20.0)
+    wait_for(
+        lambda: "incompatible" not in ros.status()["roll_monitor: inputs"][1], "the warning to clear", timeout=20.0
+    )
 
 
 def test_imu_without_orientation_falls_back_to_gyro_and_gravity(ros):
@@ -496,14 +533,27 @@ def test_latched_levels_raise_their_status_with_the_reason():
     """snap.alert_levels drives the statuses; the latest alert of each kind says why (in the
     message and as alert_<kind> KeyValues), and a one-off input notice counts only for node.event_hold_s."""
     parts = {name: ros_convert.Part(name, OK, "fine", {}) for name in ("stability", "roll", "resonance", "inputs")}
-    alerts = [Alert(1.0, AlertKind.LOW_GM, WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
-              Alert(1.0, AlertKind.ENCOUNTER_CHECK, WARN, "encounter period from waves 9.0 s and from pitch 5.0 s "
-                    "disagree", {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0}),
-              Alert(2.0, AlertKind.INPUT, WARN, "gap of 3.000 s in the IMU samples", {})]
+    alerts = [
+        Alert(1.0, AlertKind.LOW_GM, WARN, "GM 0.12 m below the minimum 0.15 m", {"gm_m": 0.12}),
+        Alert(
+            1.0,
+            AlertKind.ENCOUNTER_CHECK,
+            WARN,
+            "encounter period from waves 9.0 s and from pitch 5.0 s disagree",
+            {"encounter_period_waves_s": 9.0, "encounter_period_pitch_s": 5.0},
+        ),
+        Alert(2.0, AlertKind.INPUT, WARN, "gap of 3.000 s in the IMU samples", {}),
+    ]
     assert [a.kind.latched for a in alerts] == [True, True, False]
     messages = {AlertKind.LOW_GM: alerts[0].message, AlertKind.ENCOUNTER_CHECK: alerts[1].message}
-    levels = {AlertKind.LOW_GM: WARN, AlertKind.GM_LOSS: OK, AlertKind.ROLL_LIMIT: ERROR,
-              AlertKind.SYNCHRONOUS_RISK: ERROR, AlertKind.PARAMETRIC_ONSET: OK, AlertKind.ENCOUNTER_CHECK: WARN}
+    levels = {
+        AlertKind.LOW_GM: WARN,
+        AlertKind.GM_LOSS: OK,
+        AlertKind.ROLL_LIMIT: ERROR,
+        AlertKind.SYNCHRONOUS_RISK: ERROR,
+        AlertKind.PARAMETRIC_ONSET: OK,
+        AlertKind.ENCOUNTER_CHECK: WARN,
+    }
     ros_convert.apply_levels(parts, levels, messages)
     assert (parts["stability"].level, parts["stability"].message) == (WARN, "low_gm: " + alerts[0].message)
     assert alerts_in(parts["stability"].values) == {AlertKind.LOW_GM: ("WARN", alerts[0].message)}
@@ -524,13 +574,22 @@ def test_latched_levels_raise_their_status_with_the_reason():
 def test_an_imu_clock_far_ahead_of_the_node_clock_is_flagged():
     """The engine ages speed, heading and waves against the newest stamp it saw: IMU stamps 40 s
     ahead of the node clock (Float64 inputs carry node-clock times) make them stale at 30 s."""
-    inputs = {name: ros_convert.InputState() for name in
-              ("imu", "speed", "heading", "wave_period", "wave_direction")}
+    inputs = {name: ros_convert.InputState() for name in ("imu", "speed", "heading", "wave_period", "wave_direction")}
     inputs["imu"].last_rx_s = 99.9
 
     def part(lag_s):
-        return ros_convert.inputs_part(InputHealth(samples=1), inputs, 100.0, 0.0, 2.0, 30.0, {},
-                                       {"callback_errors": 0, "imu_queue_full": 0}, lag_s)
+        return ros_convert.inputs_part(
+            InputHealth(samples=1),
+            inputs,
+            100.0,
+            0.0,
+            2.0,
+            30.0,
+            {},
+            {"callback_errors": 0, "imu_queue_full": 0},
+            lag_s,
+        )
+
     assert part(-40.0).level == WARN and "40 s ahead" in part(-40.0).message
     assert part(-20.0).level == OK and part(+3600.0).level == OK  # an IMU clock behind harms nothing
 
@@ -547,14 +606,21 @@ def test_params_file_holds_every_parameter_with_its_default():
 
 def test_launch_file_byte_compiles(tmp_path):
     import py_compile
+
     py_compile.compile(str(ROOT / "launch" / "roll_monitor.launch.py"), cfile=str(tmp_path / "l.pyc"), doraise=True)
 
 
 def run_node(*args, domain):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     executable = Path(sys.executable).with_name("roll_monitor_node")
-    return subprocess.Popen([str(executable), "--ros-args", *args], env=env, cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [str(executable), "--ros-args", *args],
+        env=env,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def test_console_script_publishes_diagnostics_and_exits_cleanly_on_sigint():
@@ -572,6 +638,7 @@ def test_console_script_publishes_diagnostics_and_exits_cleanly_on_sigint():
 
         def inputs_level():
             return received and statuses(received[-1])["roll_monitor: inputs"][0]
+
         while inputs_level() != DiagnosticStatus.ERROR[0] and time.monotonic() < deadline and process.poll() is None:
             executor.spin_once(timeout_sec=0.1)
         assert received, f"no /diagnostics; node exit {process.poll()}"
@@ -634,13 +701,18 @@ class ExtraNode:
     def __init__(self, ros, namespace, overrides):
         self.ros, self.namespace = ros, namespace
         overrides = [Parameter("node.publish_period_s", value=0.2), *overrides]
-        self.node = RollMonitorNode(context=ros.node.context, namespace=namespace, parameter_overrides=overrides,
-                                    cli_args=["--ros-args", "-r", f"/diagnostics:=/{namespace}/diagnostics"])
+        self.node = RollMonitorNode(
+            context=ros.node.context,
+            namespace=namespace,
+            parameter_overrides=overrides,
+            cli_args=["--ros-args", "-r", f"/diagnostics:=/{namespace}/diagnostics"],
+        )
         self.imu = ros.probe.create_publisher(Imu, f"/{namespace}/imu/data", qos_profile_sensor_data)
         self.speed = ros.probe.create_publisher(TwistStamped, f"/{namespace}/speed", 10)
         self.seen = []
-        self.listener = ros.probe.create_subscription(DiagnosticArray, f"/{namespace}/diagnostics",
-                                                      self.seen.append, 10)
+        self.listener = ros.probe.create_subscription(
+            DiagnosticArray, f"/{namespace}/diagnostics", self.seen.append, 10
+        )
         self.executor = SingleThreadedExecutor(context=ros.node.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -654,12 +726,14 @@ class ExtraNode:
 
     def status_where(self, predicate, what, timeout=10.0, after=0):
         """The latest status array (of those from index `after` on) that satisfies `predicate`."""
+
         def found():
             for array in reversed(self.seen[after:]):
                 status = statuses(array)
                 if predicate(status):
                     return status
             return None
+
         return wait_for(found, what, timeout)
 
     def close(self):
@@ -683,8 +757,7 @@ def turned_imu_msg(t_s, roll, rate, sensor_mount_deg):
     q_ws = Rotation.from_euler("x", roll) * r_bs
     msg = imu_msg(t_s, roll, rate, quaternion=tuple(q_ws.as_quat()))
     (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z) = r_bs.inv().apply([rate, 0.0, 0.0])
-    (msg.linear_acceleration.x, msg.linear_acceleration.y,
-     msg.linear_acceleration.z) = q_ws.inv().apply([0.0, 0.0, G])
+    (msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z) = q_ws.inv().apply([0.0, 0.0, G])
     return msg
 
 
@@ -705,12 +778,14 @@ def test_an_imu_turned_90_degrees_reads_roll_as_roll_once_its_mounting_is_given(
     """IMU turned 90 deg about its vertical (its x axis to port), imu.mount_yaw_deg 90: /diagnostics'
     roll is the ship's roll and pitch stays 0; without the mounting the same IMU gives the roll as
     pitch (gravity cannot tell a turn about the vertical, so no warning there)."""
-    mounted = ExtraNode(ros, "mounted", [Parameter("imu.mount_yaw_deg", value=90.0),
-                                         Parameter("imu.gravity_check_s", value=1.0)])
+    mounted = ExtraNode(
+        ros, "mounted", [Parameter("imu.mount_yaw_deg", value=90.0), Parameter("imu.gravity_check_s", value=1.0)]
+    )
     try:
         last_roll = publish_turned_decay(mounted, (0.0, 0.0, 90.0))
-        status = mounted.status_where(lambda s: abs(roll_angle(s, "roll_deg") - math.degrees(last_roll)) < 1e-3,
-                                      "the last roll on /diagnostics")
+        status = mounted.status_where(
+            lambda s: abs(roll_angle(s, "roll_deg") - math.degrees(last_roll)) < 1e-3, "the last roll on /diagnostics"
+        )
         assert abs(roll_angle(status, "pitch_deg")) < 1e-6
         inputs = mounted.status_where(lambda s: True, "a status")["roll_monitor: inputs"]
         assert "mounting disagrees" not in inputs[1], inputs
@@ -719,8 +794,9 @@ def test_an_imu_turned_90_degrees_reads_roll_as_roll_once_its_mounting_is_given(
     unmounted = ExtraNode(ros, "unmounted", [Parameter("imu.gravity_check_s", value=1.0)])
     try:
         last_roll = publish_turned_decay(unmounted, (0.0, 0.0, 90.0))
-        status = unmounted.status_where(lambda s: abs(roll_angle(s, "pitch_deg") + math.degrees(last_roll)) < 1e-3,
-                                        "the roll read as pitch")
+        status = unmounted.status_where(
+            lambda s: abs(roll_angle(s, "pitch_deg") + math.degrees(last_roll)) < 1e-3, "the roll read as pitch"
+        )
         assert abs(roll_angle(status, "roll_deg")) < 1e-6
     finally:
         unmounted.close()
@@ -734,19 +810,23 @@ def test_an_imu_on_its_side_without_its_mounting_is_named_on_the_inputs_status(r
     try:
         publish_turned_decay(sideways, (90.0, 0.0, 0.0))
         level, message, values = sideways.status_where(
-            lambda s: "mounting disagrees" in s["roll_monitor: inputs"][1],
-            "the mounting warning")["roll_monitor: inputs"]
+            lambda s: "mounting disagrees" in s["roll_monitor: inputs"][1], "the mounting warning"
+        )["roll_monitor: inputs"]
         assert level >= DiagnosticStatus.WARN[0], message
         assert re.search(r"mean specific force 9[01] deg from the body's up axis", message), message
         assert values["alert_mounting_check_level"] == "WARN"
     finally:
         sideways.close()
-    mounted = ExtraNode(ros, "sideways_mounted", [Parameter("imu.mount_roll_deg", value=90.0),
-                                                  Parameter("imu.gravity_check_s", value=1.0)])
+    mounted = ExtraNode(
+        ros,
+        "sideways_mounted",
+        [Parameter("imu.mount_roll_deg", value=90.0), Parameter("imu.gravity_check_s", value=1.0)],
+    )
     try:
         last_roll = publish_turned_decay(mounted, (90.0, 0.0, 0.0))
-        status = mounted.status_where(lambda s: abs(roll_angle(s, "roll_deg") - math.degrees(last_roll)) < 1e-3,
-                                      "the roll")
+        status = mounted.status_where(
+            lambda s: abs(roll_angle(s, "roll_deg") - math.degrees(last_roll)) < 1e-3, "the roll"
+        )
         assert "mounting disagrees" not in status["roll_monitor: inputs"][1]
         assert mounted.node.engine.snapshot().alert_levels[AlertKind.MOUNTING_CHECK] == OK
     finally:
@@ -756,11 +836,19 @@ def test_an_imu_on_its_side_without_its_mounting_is_named_on_the_inputs_status(r
 def test_speed_and_heading_that_never_arrive_are_named_after_the_timeout(ros):
     """inputs.timeout_s 0.5 s: no speed and no heading since start make the inputs status say so;
     a speed then clears its line (heading stays named)."""
-    bare = ExtraNode(ros, "bare", [Parameter("inputs.timeout_s", value=0.5), Parameter("ship.beam_m", value=BEAM),
-                                   Parameter("node.imu_timeout_s", value=3600.0)])  # no IMU: WARN, not ERROR
+    bare = ExtraNode(
+        ros,
+        "bare",
+        [
+            Parameter("inputs.timeout_s", value=0.5),
+            Parameter("ship.beam_m", value=BEAM),
+            Parameter("node.imu_timeout_s", value=3600.0),
+        ],
+    )  # no IMU: WARN, not ERROR
     try:
-        level, message, _ = bare.status_where(lambda s: "no speed received" in s["roll_monitor: inputs"][1],
-                                              "the never-received inputs")["roll_monitor: inputs"]
+        level, message, _ = bare.status_where(
+            lambda s: "no speed received" in s["roll_monitor: inputs"][1], "the never-received inputs"
+        )["roll_monitor: inputs"]
         assert level >= DiagnosticStatus.WARN[0]
         assert "no speed received on /bare/speed since start" in message, message
         assert "no heading received on /bare/heading since start" in message, message
@@ -768,8 +856,11 @@ def test_speed_and_heading_that_never_arrive_are_named_after_the_timeout(ros):
         twist.twist.linear.x = 3.0
         bare.speed.publish(twist)
         wait_for(lambda: bare.node.inputs["speed"].count > 0, "the speed handled")
-        level, message, _ = bare.status_where(lambda s: "no speed received" not in s["roll_monitor: inputs"][1],
-                                              "the speed line cleared", after=len(bare.seen))["roll_monitor: inputs"]
+        level, message, _ = bare.status_where(
+            lambda s: "no speed received" not in s["roll_monitor: inputs"][1],
+            "the speed line cleared",
+            after=len(bare.seen),
+        )["roll_monitor: inputs"]
         assert "no heading received" in message
     finally:
         bare.close()
@@ -780,8 +871,14 @@ def test_console_script_without_a_params_file_says_it_runs_on_defaults():
     says both."""
     domain = DOMAIN + 3
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    process = subprocess.Popen([str(Path(sys.executable).with_name("roll_monitor_node"))], env=env, cwd=ROOT,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        [str(Path(sys.executable).with_name("roll_monitor_node"))],
+        env=env,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
     try:
@@ -808,12 +905,23 @@ def test_console_script_without_a_params_file_says_it_runs_on_defaults():
     assert "ship.beam_m is 0 (unknown): no GM possible" in err, err
 
 
-@pytest.mark.parametrize("args", [["--params-file", "config/roll_monitor.yaml"],
-                                  ["--ros-args", "-p", "ship.beam_m:=20.0", "--", "--params-file=x.yaml"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--params-file", "config/roll_monitor.yaml"],
+        ["--ros-args", "-p", "ship.beam_m:=20.0", "--", "--params-file=x.yaml"],
+    ],
+)
 def test_console_script_refuses_a_params_file_outside_ros_args(args):
     """rclpy ignores --params-file outside --ros-args: the node would run on the defaults. Exit 2, saying why."""
     executable = Path(sys.executable).with_name("roll_monitor_node")
-    shown = subprocess.run([str(executable), *args], capture_output=True, text=True, timeout=20, cwd=ROOT,
-                           env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN + 4)))
+    shown = subprocess.run(
+        [str(executable), *args],
+        capture_output=True,
+        text=True,
+        timeout=20,
+        cwd=ROOT,
+        env=dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN + 4)),
+    )
     assert shown.returncode == 2, (shown.stdout, shown.stderr)
     assert "outside --ros-args would be ignored" in shown.stderr and "--ros-args --params-file FILE" in shown.stderr

@@ -1,5 +1,6 @@
 """Parametric onset on synthetic roll: damped Mathieu (fires before 10 deg), synchronous build-up and
 irregular non-resonant roll (never fire)."""
+
 import math
 
 import numpy as np
@@ -23,8 +24,9 @@ def half_cycles(t, phi):
     sign = np.signbit(phi)
     idx = np.nonzero(sign[1:] != sign[:-1])[0]
     tz = t[idx] - phi[idx] * (t[idx + 1] - t[idx]) / (phi[idx + 1] - phi[idx])
-    return [(tz[k], float(np.abs(phi[idx[k - 1] + 1:idx[k] + 1]).max()), tz[k] - tz[k - 1])
-            for k in range(1, len(idx))]
+    return [
+        (tz[k], float(np.abs(phi[idx[k - 1] + 1 : idx[k] + 1]).max()), tz[k] - tz[k - 1]) for k in range(1, len(idx))
+    ]
 
 
 def feed(t, phi, te, source, te_noise=0.0, seed=0):
@@ -42,13 +44,14 @@ def mathieu(h, we, duration=300.0, phi0_deg=0.3):
     t = np.arange(0.0, duration, 0.05)
 
     def rhs(time, y):
-        return [y[1], -2 * D * W0 * y[1] - W0 ** 2 * (1 + h * math.cos(we * time)) * y[0]]
+        return [y[1], -2 * D * W0 * y[1] - W0**2 * (1 + h * math.cos(we * time)) * y[0]]
+
     return t, solve_ivp(rhs, (0, duration), [math.radians(phi0_deg), 0.0], t_eval=t, rtol=1e-8, atol=1e-12).y[0]
 
 
 def forced(t, moment):
     """phi'' + 2 D w0 phi' + w0^2 phi = w0^2 moment(t), from rest."""
-    return lsim(([W0 ** 2], [1.0, 2 * D * W0, W0 ** 2]), moment, t)[1]
+    return lsim(([W0**2], [1.0, 2 * D * W0, W0**2]), moment, t)[1]
 
 
 @pytest.mark.parametrize("source, noise", [("waves", 0.0), ("pitch", 0.03)])
@@ -65,12 +68,15 @@ def test_mathieu_build_up_fires_before_10_deg(source, noise):
     assert 1.2 < event.inputs["growth_per_cycle"] < 1.45  # averaging theory: 1.33
 
 
-@pytest.mark.parametrize("t0, h, phi0_deg, noise_deg", [
-    (10.0, 0.2, 0.3, 0.0),  # weak: exp(2 pi (0.05 - 0.03)) = 1.13 per cycle
-    (25.0, 0.3, 0.1, 0.0),  # full-scale boxship period
-    (1.2, 0.3, 0.3, 0.0),  # towing-tank model period: no constant assumes a scale
-    (10.0, 0.3, 0.0, 0.5),  # from rest, seeded by small irregular roll (0.5 deg quasi-static moment)
-])
+@pytest.mark.parametrize(
+    "t0, h, phi0_deg, noise_deg",
+    [
+        (10.0, 0.2, 0.3, 0.0),  # weak: exp(2 pi (0.05 - 0.03)) = 1.13 per cycle
+        (25.0, 0.3, 0.1, 0.0),  # full-scale boxship period
+        (1.2, 0.3, 0.3, 0.0),  # towing-tank model period: no constant assumes a scale
+        (10.0, 0.3, 0.0, 0.5),  # from rest, seeded by small irregular roll (0.5 deg quasi-static moment)
+    ],
+)
 def test_mathieu_fires_before_10_deg_at_any_scale_and_with_irregular_seed(t0, h, phi0_deg, noise_deg):
     w0, d = 2 * math.pi / t0, 0.03
     t = np.arange(0.0, 40 * t0, t0 / 200)
@@ -79,10 +85,14 @@ def test_mathieu_fires_before_10_deg_at_any_scale_and_with_irregular_seed(t0, h,
         moment *= math.radians(noise_deg) * 2 * d / np.abs(moment).max()
 
     def rhs(time, y):
-        return [y[1], -2 * d * w0 * y[1] - w0 ** 2 * (1 + h * math.cos(2 * w0 * time)) * y[0]
-                + w0 ** 2 * np.interp(time, t, moment)]
-    phi = solve_ivp(rhs, (0, t[-1]), [math.radians(phi0_deg), 0.0], t_eval=t, rtol=1e-8, atol=1e-12,
-                    max_step=t0 / 50).y[0]
+        return [
+            y[1],
+            -2 * d * w0 * y[1] - w0**2 * (1 + h * math.cos(2 * w0 * time)) * y[0] + w0**2 * np.interp(time, t, moment),
+        ]
+
+    phi = solve_ivp(
+        rhs, (0, t[-1]), [math.radians(phi0_deg), 0.0], t_eval=t, rtol=1e-8, atol=1e-12, max_step=t0 / 50
+    ).y[0]
     t10 = t[np.argmax(np.abs(phi) > math.radians(10.0))]
     event, amplitude = feed(t, phi, te=t0 / 2, source="pitch", te_noise=0.03)[0]
     assert event.level == ERROR and math.degrees(amplitude) < 10.0 and event.time_s < t10
@@ -105,7 +115,7 @@ def irregular_waves(t, peak_period, rng):
     """Unit-peak Pierson-Moskowitz-shaped random process (120 components, random phases)."""
     wp = 2 * math.pi / peak_period
     omegas = np.linspace(0.4, 2.5, 120) * wp
-    spectrum = omegas ** -5 * np.exp(-1.25 * (wp / omegas) ** 4)
+    spectrum = omegas**-5 * np.exp(-1.25 * (wp / omegas) ** 4)
     amplitudes = np.sqrt(spectrum / spectrum.max())
     phases = rng.uniform(0, 2 * math.pi, omegas.size)
     return (amplitudes[:, None] * np.cos(omegas[:, None] * t + phases[:, None])).sum(axis=0)
@@ -179,9 +189,9 @@ def test_max_lagged_correlation_closed_forms():
 def test_clears_when_growth_stops_and_rejects_bad_input():
     detector = OnsetDetector(V)
     te = 5.0
-    events = [detector.update(i * te, math.radians(0.5) * 1.15 ** i, te, te, "waves") for i in range(8)]
+    events = [detector.update(i * te, math.radians(0.5) * 1.15**i, te, te, "waves") for i in range(8)]
     assert [e.level for e in events if e] == [ERROR]
-    later = [detector.update((8 + i) * te, math.radians(3.0) * 0.9 ** i, te, te, "waves") for i in range(8)]
+    later = [detector.update((8 + i) * te, math.radians(3.0) * 0.9**i, te, te, "waves") for i in range(8)]
     assert [e.level for e in later if e] == [OK]
     assert detector.update(float("nan"), 0.1, te, te) is None and detector.rejected == 1
     assert detector.update(100.0, 0.1, te, None) is None  # no Te: no onset claim
@@ -193,16 +203,16 @@ def test_an_onset_over_while_the_roll_limit_stands_keeps_its_level_and_says_why(
     limit does."""
     detector = OnsetDetector(V)
     te = 5.0
-    events = [detector.update(i * te, math.radians(0.5) * 1.15 ** i, te, te, "waves") for i in range(8)]
+    events = [detector.update(i * te, math.radians(0.5) * 1.15**i, te, te, "waves") for i in range(8)]
     assert [e.level for e in events if e] == [ERROR]
     detector.latches.update(AlertKind.ROLL_LIMIT, 40.0, WARN, lambda _: ("roll amplitude 21 deg", {}))
-    steady = [detector.update((8 + i) * te, math.radians(21.0) * 0.99 ** i, te, te, "waves") for i in range(8)]
+    steady = [detector.update((8 + i) * te, math.radians(21.0) * 0.99**i, te, te, "waves") for i in range(8)]
     said = [e for e in steady if e]
     assert [(e.level, e.kind) for e in said] == [(ERROR, AlertKind.PARAMETRIC_ONSET)]
     assert said[0].message.startswith("onset over, parametric roll continues") and "roll_limit WARN" in said[0].message
     assert detector.latches.level(AlertKind.PARAMETRIC_ONSET) == ERROR
     detector.latches.update(AlertKind.ROLL_LIMIT, 90.0, OK, lambda _: ("roll amplitude 8 deg", {}))
-    calm = [detector.update((16 + i) * te, math.radians(8.0) * 0.9 ** i, te, te, "waves") for i in range(2)]
+    calm = [detector.update((16 + i) * te, math.radians(8.0) * 0.9**i, te, te, "waves") for i in range(2)]
     assert [e.level for e in calm if e] == [OK]
 
 
@@ -220,7 +230,7 @@ def test_in_a_mathieu_build_up_the_band_warns_at_small_roll_and_onset_fires_belo
         event = detector.update(time_s, amplitude, half, te, "pitch")
         if event:
             onset_events.append((event, amplitude))
-    (risk, risk_amplitude), = risk_events
+    ((risk, risk_amplitude),) = risk_events
     (onset, onset_amplitude), *_ = onset_events
     assert (risk.kind, risk.level, onset.level) == ("parametric_risk", ERROR, ERROR)
     assert math.degrees(risk_amplitude) < 0.5 and risk.time_s < onset.time_s

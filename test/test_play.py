@@ -1,4 +1,5 @@
 """roll-monitor play: a subprocess publishes a bag; an in-process rclpy node receives it."""
+
 import argparse
 import os
 import signal
@@ -48,9 +49,14 @@ def ros():
 
 
 def _start(path, *options):
-    return subprocess.Popen([sys.executable, "-m", "roll_monitor.cli.play", str(path), *options],
-                            cwd=REPO, env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "roll_monitor.cli.play", str(path), *options],
+        cwd=REPO,
+        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _spin_until(executor, done, timeout_s=30.0):
@@ -78,8 +84,12 @@ def test_play_delivers_every_message_with_its_values(small_bag, ros):
 
     process = _start(small_bag, "--wait-for-subscribers", "--clock", "100")
     try:
-        assert _spin_until(executor, lambda: len(got["imu"]) == N_IMU and len(got["heading"]) == N_IMU // 10
-                           and len(got["speed"]) == N_IMU // 10), {k: len(v) for k, v in got.items()}
+        assert _spin_until(
+            executor,
+            lambda: (
+                len(got["imu"]) == N_IMU and len(got["heading"]) == N_IMU // 10 and len(got["speed"]) == N_IMU // 10
+            ),
+        ), {k: len(v) for k, v in got.items()}
         assert process.wait(timeout=20) == 0, process.stderr.read()
     finally:
         process.kill()
@@ -136,10 +146,11 @@ def _split(bag, folder, names):
             writer = Writer(file)
             writer.start(profile="ros2", library="test")
             schemas, channels = {}, {}
-            for m in messages[number * size:(number + 1) * size]:
+            for m in messages[number * size : (number + 1) * size]:
                 if m.type_name not in schemas:
                     schemas[m.type_name] = writer.register_schema(
-                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode())
+                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode()
+                    )
                 if m.topic not in channels:
                     channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
                 writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
@@ -173,8 +184,10 @@ def test_not_a_bag_fails_before_ros_starts(tmp_path, capsys):
 
 
 def test_selected_applies_topics_and_start_offset():
-    messages = [records.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
-                for i, topic in enumerate(["/a", "/b"] * 10)]
+    messages = [
+        records.RawMessage(topic, "std_msgs/msg/Float64", "cdr", int(1e9) * 100 + i * 10**8, b"")
+        for i, topic in enumerate(["/a", "/b"] * 10)
+    ]
     chosen = list(play.selected(iter(messages), {"/a"}, start_offset_s=0.5))
     assert [m.log_time_ns for m in chosen] == [100 * 10**9 + i * 10**8 for i in range(6, 20, 2)]
     assert list(play.selected(iter(messages), None, 0.0)) == messages

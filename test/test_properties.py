@@ -15,6 +15,7 @@ or applied exactly (all or none).
 The example counts are moderate (the suite stays fast) and derandomized (CI is
 reproducible); ROLL_MONITOR_FUZZ_SCALE=20 runs 20 times as many, randomized.
 """
+
 import math
 import os
 import struct
@@ -37,9 +38,12 @@ SCALE = float(os.environ.get("ROLL_MONITOR_FUZZ_SCALE", "1"))
 
 
 def examples(n):
-    return settings(max_examples=max(1, int(n * SCALE)), deadline=None, derandomize=SCALE == 1,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                           HealthCheck.function_scoped_fixture])
+    return settings(
+        max_examples=max(1, int(n * SCALE)),
+        deadline=None,
+        derandomize=SCALE == 1,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+    )
 
 
 T_EPOCH = 1_700_000_000.0
@@ -51,8 +55,11 @@ gap_s = st.floats(1e-4, 1e7).map(lambda x: x)  # "gaps of every length": up to 1
 fault = st.one_of(
     st.tuples(st.just("quat_value"), st.integers(0, 3), any_float),  # one component NaN/inf/huge/tiny
     st.tuples(st.just("quat_zero"), st.just(0), st.just(0.0)),
-    st.tuples(st.just("quat_scale"), st.just(0), st.one_of(st.sampled_from([1e-300, 1e-10, 0.5, 2.0, 1e10, 1e300]),
-                                                           st.floats(1e-6, 1e6))),
+    st.tuples(
+        st.just("quat_scale"),
+        st.just(0),
+        st.one_of(st.sampled_from([1e-300, 1e-10, 0.5, 2.0, 1e10, 1e300]), st.floats(1e-6, 1e6)),
+    ),
     st.tuples(st.just("stamp"), st.just(0), any_float),  # the stamp itself replaced
     st.tuples(st.just("back"), st.just(0), st.floats(1e-9, 1e9)),  # one sample behind
     st.tuples(st.just("duplicate"), st.just(0), st.just(0.0)),
@@ -65,8 +72,12 @@ fault = st.one_of(
     st.tuples(st.just("wave_period"), st.just(0), any_float),
     st.tuples(st.just("wave_direction"), st.just(0), any_float),
 )
-SLOW = {"speed": "set_speed", "heading": "set_heading", "wave_period": "set_wave_period",
-        "wave_direction": "set_wave_direction"}
+SLOW = {
+    "speed": "set_speed",
+    "heading": "set_heading",
+    "wave_period": "set_wave_period",
+    "wave_direction": "set_wave_direction",
+}
 
 
 @st.composite
@@ -88,11 +99,18 @@ def streams(draw):
             dt *= value
         t += dt
         elapsed = t - T_EPOCH
-        roll = (amplitude * math.exp(-damping * 2 * math.pi / period_s * max(elapsed, 0.0))
-                * math.cos(2 * math.pi * elapsed / period_s))
+        roll = (
+            amplitude
+            * math.exp(-damping * 2 * math.pi / period_s * max(elapsed, 0.0))
+            * math.cos(2 * math.pi * elapsed / period_s)
+        )
         pitch = 0.3 * amplitude * math.sin(4 * math.pi * elapsed / period_s)
-        q = [math.sin(roll / 2) * math.cos(pitch / 2), math.cos(roll / 2) * math.sin(pitch / 2),
-             -math.sin(roll / 2) * math.sin(pitch / 2), math.cos(roll / 2) * math.cos(pitch / 2)]
+        q = [
+            math.sin(roll / 2) * math.cos(pitch / 2),
+            math.cos(roll / 2) * math.sin(pitch / 2),
+            -math.sin(roll / 2) * math.sin(pitch / 2),
+            math.cos(roll / 2) * math.cos(pitch / 2),
+        ]
         gyro_accel = [0.0, 0.0, 0.0, 0.0, 9.81 * math.sin(roll), 9.81 * math.cos(roll)]
         stamp = t
         if kind == "quat_value":
@@ -140,8 +158,13 @@ def run_batched(calls):
     def flush():
         if run:
             q = np.array([c[2] if c[2] is not None else (math.nan,) * 4 for c in run], float)
-            engine.add_imu_batch(np.array([c[1] for c in run], float), q, np.array([c[2] is not None for c in run]),
-                                 np.array([c[3] for c in run], float), np.array([c[4] for c in run], float))
+            engine.add_imu_batch(
+                np.array([c[1] for c in run], float),
+                q,
+                np.array([c[2] is not None for c in run]),
+                np.array([c[3] for c in run], float),
+                np.array([c[4] for c in run], float),
+            )
             run.clear()
 
     for call in calls:
@@ -167,16 +190,25 @@ def non_finite(value, where="snapshot"):
     return []
 
 
-REJECTIONS = ("rejected_nonfinite", "rejected_bad_quaternion", "rejected_time_backwards", "rejected_duplicate",
-              "rejected_time_jump")
+REJECTIONS = (
+    "rejected_nonfinite",
+    "rejected_bad_quaternion",
+    "rejected_time_backwards",
+    "rejected_duplicate",
+    "rejected_time_jump",
+)
 
 
 def assert_finite_estimates(engine):
     snapshot = engine.snapshot()
     assert non_finite(snapshot) == []
     assert non_finite(engine.pop_events(), "events") == []
-    for value in (snapshot.natural_period_s, snapshot.damped_period_s, snapshot.encounter_period_s,
-                  snapshot.stability.gm_m):
+    for value in (
+        snapshot.natural_period_s,
+        snapshot.damped_period_s,
+        snapshot.encounter_period_s,
+        snapshot.stability.gm_m,
+    ):
         assert value is None or value > 0
     return snapshot
 
@@ -217,6 +249,7 @@ def test_batch_equals_per_sample_under_bad_input(calls):
 
 # --- the IMU decoder ------------------------------------------------------------------------
 
+
 def imu_payload(sec, nsec, frame_id: bytes, values) -> bytes:
     """sensor_msgs/Imu in little-endian XCDR1, built by hand from the IDL layout."""
     head = b"\x00\x01\x00\x00" + struct.pack("<iII", sec, nsec, len(frame_id) + 1) + frame_id + b"\x00"
@@ -227,9 +260,13 @@ def imu_payload(sec, nsec, frame_id: bytes, values) -> bytes:
 # gyro and accelerometer marked absent (their covariance[0], words 16 and 28, = -1; REP-145)
 NO_GYRO_NO_ACCEL = imu_payload(0, 0, b"", [0.0] * 16 + [-1.0] + [0.0] * 11 + [-1.0] + [0.0] * 8)
 float64_bits = st.integers(0, 2**64 - 1).map(lambda bits: struct.unpack("<d", struct.pack("<Q", bits))[0])
-payloads = st.builds(imu_payload, st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1),
-                     st.text(max_size=40).map(lambda s: s.replace("\x00", "").encode()),
-                     st.lists(st.one_of(float64_bits, any_float), min_size=37, max_size=37))
+payloads = st.builds(
+    imu_payload,
+    st.integers(-(2**31), 2**31 - 1),
+    st.integers(0, 2**32 - 1),
+    st.text(max_size=40).map(lambda s: s.replace("\x00", "").encode()),
+    st.lists(st.one_of(float64_bits, any_float), min_size=37, max_size=37),
+)
 
 
 @pytest.fixture(scope="module")
@@ -261,9 +298,10 @@ def test_bulk_decoder_reads_what_rclpy_reads(decoding, batch):
         assert arrays["t_s"][i] == m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
         q, w, a = m.orientation, m.angular_velocity, m.linear_acceleration
         for name, values, covariance in (
-                ("orientation", [q.x, q.y, q.z, q.w], m.orientation_covariance),
-                ("angular_velocity", [w.x, w.y, w.z], m.angular_velocity_covariance),
-                ("linear_acceleration", [a.x, a.y, a.z], m.linear_acceleration_covariance)):
+            ("orientation", [q.x, q.y, q.z, q.w], m.orientation_covariance),
+            ("angular_velocity", [w.x, w.y, w.z], m.angular_velocity_covariance),
+            ("linear_acceleration", [a.x, a.y, a.z], m.linear_acceleration_covariance),
+        ):
             has = covariance[0] != -1.0  # REP-145: -1 = not provided, read as NaN
             assert arrays[f"has_{name}"][i] == has
             assert _equal_nan(arrays[name][i], values if has else [math.nan] * len(values))
@@ -277,8 +315,13 @@ damage = st.one_of(
 
 
 @examples(40)
-@given(st.lists(st.one_of(st.tuples(payloads, st.lists(damage, max_size=3)),
-                          st.tuples(st.binary(max_size=400), st.just([]))), min_size=1, max_size=12))
+@given(
+    st.lists(
+        st.one_of(st.tuples(payloads, st.lists(damage, max_size=3)), st.tuples(st.binary(max_size=400), st.just([]))),
+        min_size=1,
+        max_size=12,
+    )
+)
 @example(items=[(NO_GYRO_NO_ACCEL, [])])
 def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
     decoder, channel = decoding
@@ -289,7 +332,7 @@ def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
             if how == "truncate":
                 data = data[:at]
             elif how == "overwrite":
-                data[at:at + len(extra)] = extra
+                data[at : at + len(extra)] = extra
             else:
                 data += extra
         batch.append((channel, 0, memoryview(bytes(data))))
@@ -299,9 +342,11 @@ def test_damaged_payloads_never_raise_and_both_decoders_agree(decoding, items):
     assert len(arrays["t_s"]) == len(records) and decoded.tolist() == [r is not None for r in singles]
     for i, record in enumerate(records):
         assert arrays["t_s"][i] == record.t_s
-        for name, vector, width in (("orientation", record.orientation_xyzw, 4),
-                                    ("angular_velocity", record.angular_velocity, 3),
-                                    ("linear_acceleration", record.linear_acceleration, 3)):
+        for name, vector, width in (
+            ("orientation", record.orientation_xyzw, 4),
+            ("angular_velocity", record.angular_velocity, 3),
+            ("linear_acceleration", record.linear_acceleration, 3),
+        ):
             assert arrays[f"has_{name}"][i] == (vector is not None)  # None (REP-145 absent) is NaN in bulk
             assert _equal_nan(arrays[name][i], [math.nan] * width if vector is None else vector)
 
@@ -322,17 +367,19 @@ def small_bag(tmp_path_factory):
 
 
 @examples(25)
-@given(st.lists(st.tuples(st.floats(0.0, 1.0), st.binary(min_size=1, max_size=16)), min_size=1, max_size=6),
-       st.floats(0.05, 1.0))
+@given(
+    st.lists(st.tuples(st.floats(0.0, 1.0), st.binary(min_size=1, max_size=16)), min_size=1, max_size=6),
+    st.floats(0.05, 1.0),
+)
 # a length of 2**63 (found at scale 10)
 @example(hits=[(0.25399408260704665, b"\x00\x00\x00\x00\x00\x00\x00\x80")], keep=1.0)
 def test_damaged_files_never_raise_and_batched_equals_per_record(small_bag, tmp_path_factory, hits, keep):
     data = bytearray(small_bag.read_bytes())
     for where, extra in hits:
         at = int(where * (len(data) - 1))
-        data[at:at + len(extra)] = extra
+        data[at : at + len(extra)] = extra
     path = tmp_path_factory.mktemp("damaged") / "damaged.mcap"
-    path.write_bytes(bytes(data[:max(1, int(len(data) * keep))]))
+    path.write_bytes(bytes(data[: max(1, int(len(data) * keep))]))
     try:
         batched = replay.replay([path], params.defaults())
     except mcap_reader.BagError:
@@ -351,9 +398,15 @@ def test_damaged_files_never_raise_and_batched_equals_per_record(small_bag, tmp_
 # --- parameters -----------------------------------------------------------------------------
 
 NAMES = sorted(params.SPECS)
-any_value = st.one_of(any_float, st.integers(), st.booleans(), st.text(max_size=12), st.none(),
-                      st.lists(st.integers(), max_size=3),
-                      st.sampled_from([0, 1, -1, 0.0, 1.0, 2.0, 5.0, 30.0, 100.0, 200.0, 1e6, "", "/imu/data"]))
+any_value = st.one_of(
+    any_float,
+    st.integers(),
+    st.booleans(),
+    st.text(max_size=12),
+    st.none(),
+    st.lists(st.integers(), max_size=3),
+    st.sampled_from([0, 1, -1, 0.0, 1.0, 2.0, 5.0, 30.0, 100.0, 200.0, 1e6, "", "/imu/data"]),
+)
 
 
 def acceptable(spec, value) -> bool:
@@ -368,19 +421,27 @@ def acceptable(spec, value) -> bool:
     if not isinstance(value, kind):
         return False
     if kind in (int, float):
-        return math.isfinite(value) and (spec.minimum is None or value >= spec.minimum) \
+        return (
+            math.isfinite(value)
+            and (spec.minimum is None or value >= spec.minimum)
             and (spec.maximum is None or value <= spec.maximum)
+        )
     return True
 
 
-changes = st.dictionaries(st.one_of(st.sampled_from(NAMES), st.sampled_from(NAMES).map(lambda n: n + "x"),
-                                    st.text(max_size=10)), any_value, min_size=1, max_size=4)
+changes = st.dictionaries(
+    st.one_of(st.sampled_from(NAMES), st.sampled_from(NAMES).map(lambda n: n + "x"), st.text(max_size=10)),
+    any_value,
+    min_size=1,
+    max_size=4,
+)
 
 
 def expected_outcome(base, values):
     """(True, result) or (False, names that may be blamed)."""
-    bad = [name for name, value in values.items()
-           if name not in params.SPECS or not acceptable(params.SPECS[name], value)]
+    bad = [
+        name for name, value in values.items() if name not in params.SPECS or not acceptable(params.SPECS[name], value)
+    ]
     if bad:
         return False, bad
     result = {**base, **{k: float(v) if type(params.SPECS[k].default) is float else v for k, v in values.items()}}
@@ -407,8 +468,10 @@ def test_validate_rejects_with_the_name_or_applies_exactly(values):
 def warmed_engine_calls():
     t = np.arange(2000) / 20.0
     roll = 0.08 * np.exp(-0.02 * t) * np.cos(2 * np.pi * t / 7.0)
-    return [(T_EPOCH + ti, (math.sin(r / 2), 0.0, 0.0, math.cos(r / 2)))
-            for ti, r in zip(t.tolist(), roll.tolist(), strict=True)]
+    return [
+        (T_EPOCH + ti, (math.sin(r / 2), 0.0, 0.0, math.cos(r / 2)))
+        for ti, r in zip(t.tolist(), roll.tolist(), strict=True)
+    ]
 
 
 @examples(60)
@@ -432,18 +495,30 @@ def test_set_parameters_all_or_none(warmed_engine_calls, values):
     assert non_finite(engine.snapshot()) == []
 
 
-yaml_trees = st.recursive(any_value, lambda children: st.dictionaries(
-    st.one_of(st.sampled_from(["ship", "beam_m", "estimation", "min_cycles", "limits", "roll_warn_deg", "waves"]),
-              st.text(max_size=6), st.integers(-3, 3)), children, max_size=4), max_leaves=12)
+yaml_trees = st.recursive(
+    any_value,
+    lambda children: st.dictionaries(
+        st.one_of(
+            st.sampled_from(["ship", "beam_m", "estimation", "min_cycles", "limits", "roll_warn_deg", "waves"]),
+            st.text(max_size=6),
+            st.integers(-3, 3),
+        ),
+        children,
+        max_size=4,
+    ),
+    max_leaves=12,
+)
 
 
 @examples(150)
-@given(st.one_of(
-    st.builds(lambda tree: {"roll_monitor": {"ros__parameters": tree}}, yaml_trees),
-    st.builds(lambda tree: {"roll_monitor": tree}, yaml_trees),
-    yaml_trees,
-    st.text(max_size=80),
-))
+@given(
+    st.one_of(
+        st.builds(lambda tree: {"roll_monitor": {"ros__parameters": tree}}, yaml_trees),
+        st.builds(lambda tree: {"roll_monitor": tree}, yaml_trees),
+        yaml_trees,
+        st.text(max_size=80),
+    )
+)
 def test_params_file_fuzz(tmp_path_factory, document):
     path = tmp_path_factory.mktemp("params") / "fuzz.yaml"
     text = document if isinstance(document, str) else yaml.safe_dump(document)

@@ -1,4 +1,5 @@
 """`roll-monitor analyze --report` and the report's data preparation (roll_monitor.report.report)."""
+
 from __future__ import annotations
 
 import functools

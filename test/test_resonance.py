@@ -1,4 +1,5 @@
 """Risk bands at and around their edges, the Mathieu danger band, the prior T0, the latch."""
+
 import math
 
 import numpy as np
@@ -18,34 +19,55 @@ T0 = 20.0
 EPS = 1e-6
 
 
-@pytest.mark.parametrize("tuning, level", [
-    (1.0, ERROR), (1.10 - EPS, ERROR), (1.10 + EPS, WARN), (0.90 + EPS, ERROR), (0.90 - EPS, WARN),
-    (1.25 - EPS, WARN), (1.25 + EPS, OK), (0.75 + EPS, WARN), (0.75 - EPS, OK), (3.0, OK),
-])
+@pytest.mark.parametrize(
+    "tuning, level",
+    [
+        (1.0, ERROR),
+        (1.10 - EPS, ERROR),
+        (1.10 + EPS, WARN),
+        (0.90 + EPS, ERROR),
+        (0.90 - EPS, WARN),
+        (1.25 - EPS, WARN),
+        (1.25 + EPS, OK),
+        (0.75 + EPS, WARN),
+        (0.75 - EPS, OK),
+        (3.0, OK),
+    ],
+)
 def test_synchronous_band_edges_any_heading(tuning, level):
     risk = assess(T0, tuning * T0, V, mu_rad=BEAM)
     assert risk.synchronous_level == level
     assert risk.parametric_level == OK  # beam seas: no parametric roll
 
 
-@pytest.mark.parametrize("ratio, level", [  # ratio = 2 Te / T0
-    (1.0, ERROR), (1.10 - EPS, ERROR), (1.10 + EPS, WARN), (0.90 - EPS, WARN),
-    (1.20 - EPS, WARN), (1.20 + EPS, OK), (0.80 - EPS, OK),
-])
+@pytest.mark.parametrize(
+    "ratio, level",
+    [  # ratio = 2 Te / T0
+        (1.0, ERROR),
+        (1.10 - EPS, ERROR),
+        (1.10 + EPS, WARN),
+        (0.90 - EPS, WARN),
+        (1.20 - EPS, WARN),
+        (1.20 + EPS, OK),
+        (0.80 - EPS, OK),
+    ],
+)
 def test_parametric_principal_band_edges_head_seas(ratio, level):
     risk = assess(T0, ratio * T0 / 2, V, mu_rad=HEAD)  # no D: default alarm band
     assert risk.parametric_level == level
     assert risk.synchronous_level == OK
 
 
-@pytest.mark.parametrize("tuning, level", [
-    (1.05 - EPS, ERROR), (1.05 + EPS, WARN), (1.10 - EPS, WARN), (1.10 + EPS, OK), (0.90 - EPS, OK)])
+@pytest.mark.parametrize(
+    "tuning, level", [(1.05 - EPS, ERROR), (1.05 + EPS, WARN), (1.10 - EPS, WARN), (1.10 + EPS, OK), (0.90 - EPS, OK)]
+)
 def test_parametric_second_zone_edges_following_seas(tuning, level):
     assert assess(T0, tuning * T0, V, mu_rad=0.0).parametric_level == level
 
 
-@pytest.mark.parametrize("alpha_off_bow_deg, applies", [(0.0, True), (45.0, True), (60.0, True),
-                                                        (61.0, False), (90.0, False), (135.0, True)])
+@pytest.mark.parametrize(
+    "alpha_off_bow_deg, applies", [(0.0, True), (45.0, True), (60.0, True), (61.0, False), (90.0, False), (135.0, True)]
+)
 def test_parametric_heading_sector(alpha_off_bow_deg, applies):
     mu = math.radians(180.0 - alpha_off_bow_deg)
     risk = assess(T0, T0 / 2, V, mu_rad=mu)
@@ -55,11 +77,11 @@ def test_parametric_heading_sector(alpha_off_bow_deg, applies):
 
 def test_mathieu_danger_band_from_damping():
     # Damped Mathieu (first-order averaging): |2Te/T0 - 1| < sqrt((h/4)^2 - D^2), growth only if h > 4D.
-    assert mathieu_half_width(0.03, 0.6) == pytest.approx(math.sqrt(0.15 ** 2 - 0.03 ** 2))  # 0.1470
+    assert mathieu_half_width(0.03, 0.6) == pytest.approx(math.sqrt(0.15**2 - 0.03**2))  # 0.1470
     assert mathieu_half_width(0.08, 0.3) == 0.0  # h = 0.3 < 4 D = 0.32
     assert mathieu_half_width(None, 0.3) is None
     values = replace(V, gm_variation_fraction=0.6)
-    width = math.sqrt(0.15 ** 2 - 0.02 ** 2)  # 0.1487 > default alarm band 0.10
+    width = math.sqrt(0.15**2 - 0.02**2)  # 0.1487 > default alarm band 0.10
     assert assess(T0, (1 + width - EPS) * T0 / 2, values, damping=0.02, mu_rad=HEAD).parametric_level == ERROR
     assert assess(T0, (1 + width + EPS) * T0 / 2, values, damping=0.02, mu_rad=HEAD).parametric_level == WARN
     heavy = assess(T0, T0 / 2, V, damping=0.1, mu_rad=HEAD)

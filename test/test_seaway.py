@@ -1,5 +1,6 @@
 """The seaway T0 estimator, the GM-change test and the seaway simulator, against the simulator's
 truth and closed forms (JONSWAP/PM moments, stochastic linearisation, GM = (2CB/T0)²)."""
+
 import math
 
 import numpy as np
@@ -10,8 +11,16 @@ from scipy.signal import coherence
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
 from roll_monitor.core.risk.encounter import KNOT
-from roll_monitor.sim.seaway import (Leg, Sensors, Ship, WaveSystem, linear_roll_std, scale_to_roll,
-                                     simulate_seaway, simulate_voyage)
+from roll_monitor.sim.seaway import (
+    Leg,
+    Sensors,
+    Ship,
+    WaveSystem,
+    linear_roll_std,
+    scale_to_roll,
+    simulate_seaway,
+    simulate_voyage,
+)
 from roll_monitor.sim.simulate import jonswap
 
 DEG = math.pi / 180
@@ -23,15 +32,18 @@ def run(rec, **config):
     return est.estimate()
 
 
-def seaway(t0, ratio, mu, gamma=3.3, spreading=0.0, heave=True, roll_deg=2.0, minutes=30, speed_kn=0.0, seed=1,
-           ship=None):
+def seaway(
+    t0, ratio, mu, gamma=3.3, spreading=0.0, heave=True, roll_deg=2.0, minutes=30, speed_kn=0.0, seed=1, ship=None
+):
     ship = ship or Ship(beam_m=1.6 * t0, length_m=9 * t0, zeta=0.03, b2_per_rad=0.1)
-    leg = scale_to_roll(Leg(minutes * 60.0, t0, (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),), speed_kn),
-                        ship, roll_deg * DEG)
+    leg = scale_to_roll(
+        Leg(minutes * 60.0, t0, (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),), speed_kn), ship, roll_deg * DEG
+    )
     return simulate_voyage([leg], ship, Sensors(heave=heave), seed=seed)
 
 
 # ------------------------------------------------------------ estimator
+
 
 def test_heave_seaway_gives_t0_within_2_percent_and_truth_within_2_sigma():
     """Bow-quarter JONSWAP sea, Tp/T0 0.9, heave in the IMU: the roll/heave frequency response."""
@@ -81,7 +93,7 @@ def test_encounter_fold_is_the_maximum_of_the_encounter_frequency():
     g = 9.80665
     omega = np.linspace(0.05, 3.0, 20000)
     mu = math.radians(75.0)
-    peak = np.max(omega - omega ** 2 * 6.0 * math.cos(mu - math.radians(30)) / g)
+    peak = np.max(omega - omega**2 * 6.0 * math.cos(mu - math.radians(30)) / g)
     assert fold_omega(6.0, [mu]) == pytest.approx(peak, rel=1e-4)
     assert fold_omega(6.0, [math.pi, math.radians(130.0)]) == math.inf  # head and bow seas never fold
     assert fold_omega(0.0, [0.0]) == math.inf
@@ -115,10 +127,16 @@ def test_ring_buffer_is_bounded_and_batching_does_not_change_the_answer():
     whole.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
     pieces = SeawayEstimator(config)
     for part in np.array_split(np.arange(rec.t_s.size), 97):
-        pieces.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
-                   rec.heave_accel_m_s2[part])
-    pieces.add(rec.t_s[:10], rec.roll_rad[:10], rec.roll_rate_rad_s[:10], rec.pitch_rad[:10],
-               rec.heave_accel_m_s2[:10])  # stale samples: dropped and counted
+        pieces.add(
+            rec.t_s[part],
+            rec.roll_rad[part],
+            rec.roll_rate_rad_s[part],
+            rec.pitch_rad[part],
+            rec.heave_accel_m_s2[part],
+        )
+    pieces.add(
+        rec.t_s[:10], rec.roll_rad[:10], rec.roll_rate_rad_s[:10], rec.pitch_rad[:10], rec.heave_accel_m_s2[:10]
+    )  # stale samples: dropped and counted
     assert pieces.dropped_out_of_order == 10
     assert whole._values.shape[0] == int(config.window_s * config.analysis_rate_hz)
     a, b = whole.estimate(), pieces.estimate()
@@ -131,7 +149,7 @@ def test_update_estimates_once_per_update_period_of_sample_time():
     est = SeawayEstimator(config)
     t = np.arange(0.0, 400.0, 0.1)
     roll = 0.05 * np.sin(2 * np.pi * t / 10.0)
-    results = [est.update(t[i:i + 10], roll[i:i + 10], np.nan, np.nan, np.nan) for i in range(0, t.size, 10)]
+    results = [est.update(t[i : i + 10], roll[i : i + 10], np.nan, np.nan, np.nan) for i in range(0, t.size, 10)]
     produced = [r for r in results if r is not None]
     assert len(produced) == 7  # at t = 0, 60, …, 360 s of sample time, never from a clock
     assert "min of roll" in produced[0].no_estimate_reason
@@ -139,6 +157,7 @@ def test_update_estimates_once_per_update_period_of_sample_time():
 
 
 # ------------------------------------------------------------ GM change
+
 
 def _estimate(t0, std, k, window_s=1800.0):
     return SeawayEstimate(t0, std, None, None, "frf_heave", k * window_s, (k + 1) * window_s, 0.03, 0.9, None)
@@ -167,8 +186,9 @@ def test_change_test_is_quiet_on_a_steady_ship_and_flags_a_5_percent_t0_step_wit
 
 
 def _in_sea(t0, std, random_std, signature, k, window_s=1800.0):
-    return SeawayEstimate(t0, std, None, None, "frf_heave", k * window_s, (k + 1) * window_s, 0.03, 0.9, None,
-                          random_std, signature)
+    return SeawayEstimate(
+        t0, std, None, None, "frf_heave", k * window_s, (k + 1) * window_s, 0.03, 0.9, None, random_std, signature
+    )
 
 
 def test_in_one_sea_the_change_test_uses_the_statistical_sigma_and_stays_quiet_on_its_scatter():
@@ -178,16 +198,19 @@ def test_in_one_sea_the_change_test_uses_the_statistical_sigma_and_stays_quiet_o
     rng = np.random.default_rng(5)
     t0, sea = 12.0, (8.0, 9.0, -3.0)
     detector = GmChangeDetector()
-    flags = [detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k))
-             for k in range(200)]
+    flags = [
+        detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k))
+        for k in range(200)
+    ]
     assert not any(flags)
     detector = GmChangeDetector()
     flags = []
     for k in range(200):
         other = (sea[0] * (1 + 0.3 * k % 1.0), sea[1], sea[2] + 0.5 * (k % 3))
         bias = 0.01 * rng.standard_normal()
-        flags.append(detector.update(_in_sea(t0 * (1 + bias + 0.005 * rng.standard_normal()), 0.02 * t0,
-                                             0.005 * t0, other, k)))
+        flags.append(
+            detector.update(_in_sea(t0 * (1 + bias + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, other, k))
+        )
     assert not any(flags)
     detector = GmChangeDetector()
     for k in range(3):
@@ -222,8 +245,13 @@ def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():
     for w in range(4):
         part = slice(w * per_window, (w + 1) * per_window)
         est = SeawayEstimator()
-        est.add(rec.t_s[part], rec.roll_rad[part], rec.roll_rate_rad_s[part], rec.pitch_rad[part],
-                rec.heave_accel_m_s2[part])
+        est.add(
+            rec.t_s[part],
+            rec.roll_rad[part],
+            rec.roll_rate_rad_s[part],
+            rec.pitch_rad[part],
+            rec.heave_accel_m_s2[part],
+        )
         flags.append(detector.update(est.estimate()))
     assert flags[:2] == [None, None]
     change = next(f for f in flags[2:] if f is not None)
@@ -231,6 +259,7 @@ def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():
 
 
 # ------------------------------------------------------------ simulator
+
 
 @pytest.mark.parametrize("gamma", [1.0, 3.3])
 def test_spectrum_zeroth_moment_gives_hs(gamma):
@@ -244,10 +273,16 @@ def test_spectrum_zeroth_moment_gives_hs(gamma):
 def test_heave_in_long_waves_follows_the_surface():
     """Small ship, long waves, at rest: σ(z'') = √(∫ ω⁴ S(ω) dω) (heave RAO → 1)."""
     ship = Ship(beam_m=6.0, length_m=20.0)
-    rec = simulate_seaway(1800.0, 8.0, [WaveSystem(2.0, 16.0, 1.0, 90.0)], ship,
-                          Sensors(accel_noise_m_s2=0.0, accel_bias_m_s2=0.0), seed=2)
+    rec = simulate_seaway(
+        1800.0,
+        8.0,
+        [WaveSystem(2.0, 16.0, 1.0, 90.0)],
+        ship,
+        Sensors(accel_noise_m_s2=0.0, accel_bias_m_s2=0.0),
+        seed=2,
+    )
     omega = np.linspace(0.5, 4.0, 20_000) * 2 * math.pi / 16.0
-    expected = math.sqrt(trapezoid(omega ** 4 * jonswap(omega, 2.0, 16.0, 1.0), omega))
+    expected = math.sqrt(trapezoid(omega**4 * jonswap(omega, 2.0, 16.0, 1.0), omega))
     assert np.std(rec.heave_accel_m_s2) == pytest.approx(expected, rel=0.06)
 
 

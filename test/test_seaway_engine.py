@@ -1,5 +1,6 @@
 """The seaway estimator inside the engine: one code path from the IMU message to T0, GM and a GM
 change, offline (analyze) and live (the node over real DDS), against the simulator's truth."""
+
 import json
 import math
 import os
@@ -65,8 +66,9 @@ def test_analyze_takes_t0_d_and_gm_from_a_seaway(tmp_path, capsys):
 def test_the_trap_never_gives_the_wave_period(tmp_path, capsys):
     """A single-peaked sea at Tp/T0 0.55 and no accelerometer: T0 within 2 % or no estimate with its
     reason, never the waves' 0.55 T0."""
-    bag, params, legs = voyage(tmp_path, "trap", [leg(30, 12.0, SHIP, tp_over_t0=0.55, mu_deg=90.0)], SHIP,
-                               heave=False, seed=7)
+    bag, params, legs = voyage(
+        tmp_path, "trap", [leg(30, 12.0, SHIP, tp_over_t0=0.55, mu_deg=90.0)], SHIP, heave=False, seed=7
+    )
     result = analyze(tmp_path, bag, params, capsys)
     truth_t0 = legs[0]["natural_period_s"]
     if result["period_source"] == "seaway":
@@ -84,8 +86,10 @@ def test_a_gm_drop_at_sea_raises_gm_change_with_t0_and_gm_before_and_after(tmp_p
     docs/seaway.md), with T0 and GM before and after."""
     ship = Ship(beam_m=16.0, length_m=90.0, zeta=0.03, b2_per_rad=0.1)
     waves = (WaveSystem(1.0, 11.0, 3.3, 110.0, 2.0),)
-    legs = [scale_to_roll(Leg(duration_s, t0, waves, 5.0), ship, 2.0 * DEG)
-            for duration_s, t0 in ((3600.0, 10.0), (7200.0, 10.0 / math.sqrt(0.9)))]
+    legs = [
+        scale_to_roll(Leg(duration_s, t0, waves, 5.0), ship, 2.0 * DEG)
+        for duration_s, t0 in ((3600.0, 10.0), (7200.0, 10.0 / math.sqrt(0.9)))
+    ]
     bag, params, truth = voyage(tmp_path, "gm_drop", legs, ship, seed=21)
     result = analyze(tmp_path, bag, params, capsys)
     changes = [e for e in result["events"] if e["kind"] == "gm_change" and e["level"] == "WARN"]
@@ -94,7 +98,8 @@ def test_a_gm_drop_at_sea_raises_gm_change_with_t0_and_gm_before_and_after(tmp_p
     assert 3600.0 < first["time_s"] <= 3600.0 + 3 * 1800.0
     inputs = first["inputs"]
     assert inputs["natural_period_after_s"] / inputs["natural_period_before_s"] == pytest.approx(
-        1 / math.sqrt(0.9), abs=0.03)
+        1 / math.sqrt(0.9), abs=0.03
+    )
     assert inputs["gm_after_m"] < inputs["gm_before_m"]
     gm_before = truth[0]["gm_m"]
     assert abs(inputs["gm_before_m"] - gm_before) < 2 * inputs["gm_before_std_m"]
@@ -104,8 +109,14 @@ def test_a_gm_drop_at_sea_raises_gm_change_with_t0_and_gm_before_and_after(tmp_p
 def test_the_live_node_publishes_the_seaway_t0_on_diagnostics(tmp_path):
     """20 min of a beam sea played at 60x into the real node: its stability status on /diagnostics
     carries period_source seaway and T0 within 2 % of the truth."""
-    bag, params, legs = voyage(tmp_path, "beam", [leg(20, 8.0, SHIP, tp_over_t0=1.0, mu_deg=90.0)], SHIP,
-                               seed=11, params={"seaway": {"update_period_s": 60.0}})
+    bag, params, legs = voyage(
+        tmp_path,
+        "beam",
+        [leg(20, 8.0, SHIP, tp_over_t0=1.0, mu_deg=90.0)],
+        SHIP,
+        seed=11,
+        params={"seaway": {"update_period_s": 60.0}},
+    )
     result = demo.run_live(bag, params, rate=60.0, domain_id=DOMAIN, out=lambda _: None, log_dir=tmp_path)
     assert result.error is None, result.error
     stability = result.view.latest["stability"].values

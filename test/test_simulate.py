@@ -1,4 +1,5 @@
 """The roll simulator against closed-form physics, and its bags, sidecars and CLI."""
+
 import argparse
 import hashlib
 import math
@@ -24,22 +25,28 @@ def extremes(t, x):
 
 
 def decay(t0=8.0, zeta=0.05, b2=0.0, c3=0.0, roll_deg=4.0, duration=200.0, rate=20.0):
-    return simulate.simulate({
-        "duration_s": duration,
-        "ship": {"natural_period_s": t0, "zeta": zeta, "b2_per_rad": b2, "c3_per_rad2": c3},
-        "initial": {"roll_deg": roll_deg}, "sensors": {"rate_hz": rate}})
+    return simulate.simulate(
+        {
+            "duration_s": duration,
+            "ship": {"natural_period_s": t0, "zeta": zeta, "b2_per_rad": b2, "c3_per_rad2": c3},
+            "initial": {"roll_deg": roll_deg},
+            "sensors": {"rate_hz": rate},
+        }
+    )
 
 
 # ------------------------------------------------------------ physics
+
 
 def test_linear_decay_matches_closed_form():
     """φ = φ0 e^(−ζω0t)(cos ωd t + ζ/√(1−ζ²) sin ωd t), ωd = ω0√(1−ζ²): measured error 9e-9 φ0."""
     zeta, t0, phi0 = 0.05, 8.0, 4 * DEG
     rec = decay(t0, zeta)
     w0 = 2 * math.pi / t0
-    wd = w0 * math.sqrt(1 - zeta ** 2)
-    exact = (phi0 * np.exp(-zeta * w0 * rec.t)
-             * (np.cos(wd * rec.t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * rec.t)))
+    wd = w0 * math.sqrt(1 - zeta**2)
+    exact = (
+        phi0 * np.exp(-zeta * w0 * rec.t) * (np.cos(wd * rec.t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * rec.t))
+    )
     assert np.max(np.abs(rec.roll - exact)) < 1e-6 * phi0
 
 
@@ -50,7 +57,7 @@ def test_damped_period_from_zero_crossings():
     i = np.flatnonzero(np.sign(x[:-1]) != np.sign(x[1:]))
     crossings = t[i] - x[i] * (t[i + 1] - t[i]) / (x[i + 1] - x[i])
     measured = 2 * np.mean(np.diff(crossings))
-    assert measured == pytest.approx(10.0 / math.sqrt(1 - 0.1 ** 2), rel=1e-4)
+    assert measured == pytest.approx(10.0 / math.sqrt(1 - 0.1**2), rel=1e-4)
     assert rec.truth["damped_period_s"] == pytest.approx(10.050378, abs=1e-5)
 
 
@@ -63,7 +70,7 @@ def test_quadratic_damping_half_cycle_ratio_matches_equivalent_linearisation():
     assert amplitude.size > 20
     measured = np.log(amplitude[:-1] / amplitude[1:])
     d_eq = zeta + 4 * b2 / (3 * math.pi) * 0.5 * (amplitude[:-1] + amplitude[1:])
-    np.testing.assert_allclose(measured, math.pi * d_eq / np.sqrt(1 - d_eq ** 2), rtol=0.005)
+    np.testing.assert_allclose(measured, math.pi * d_eq / np.sqrt(1 - d_eq**2), rtol=0.005)
     # The quadratic part is significant: at 10° it is more than the linear part.
     assert 4 * b2 / (3 * math.pi) * 10 * DEG > zeta
     assert rec.truth["damping_D2_per_rad"] == pytest.approx(4 * b2 / (3 * math.pi), rel=1e-6)
@@ -71,12 +78,21 @@ def test_quadratic_damping_half_cycle_ratio_matches_equivalent_linearisation():
 
 def parametric(h, zeta=0.02, t0=20.0, detuning=0.0, duration=1000.0):
     """Head seas at zero speed: ωe = ω = 2ω0(1 + detuning), no direct roll moment (sin 180° = 0)."""
-    return simulate.simulate({
-        "duration_s": duration,
-        "ship": {"natural_period_s": t0, "zeta": zeta},
-        "waves": {"kind": "regular", "mu_deg": 180.0, "period_s": t0 / 2 / (1 + detuning), "height_m": 1.0,
-                  "parametric_h": h},
-        "initial": {"roll_deg": 1.0}, "sensors": {"rate_hz": 10.0}})
+    return simulate.simulate(
+        {
+            "duration_s": duration,
+            "ship": {"natural_period_s": t0, "zeta": zeta},
+            "waves": {
+                "kind": "regular",
+                "mu_deg": 180.0,
+                "period_s": t0 / 2 / (1 + detuning),
+                "height_m": 1.0,
+                "parametric_h": h,
+            },
+            "initial": {"roll_deg": 1.0},
+            "sensors": {"rate_hz": 10.0},
+        }
+    )
 
 
 def growth_rate(rec):
@@ -141,17 +157,26 @@ def test_a749_rolling_period():
 
 # ------------------------------------------------------------ sensor model
 
+
 def sensor_run(**sensors):
-    return simulate.simulate({"duration_s": 600.0, "ship": {"natural_period_s": 10.0, "zeta": 0.05},
-                              "voyage": {"heading_deg": 30.0}, "initial": {"roll_deg": 5.0},
-                              "sensors": {"rate_hz": 20.0, **sensors}})
+    return simulate.simulate(
+        {
+            "duration_s": 600.0,
+            "ship": {"natural_period_s": 10.0, "zeta": 0.05},
+            "voyage": {"heading_deg": 30.0},
+            "initial": {"roll_deg": 5.0},
+            "sensors": {"rate_hz": 20.0, **sensors},
+        }
+    )
 
 
 def rpy(q):
     x, y, z, w = q.T
-    return (np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
-            np.arcsin(2 * (w * y - z * x)),
-            np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    return (
+        np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+        np.arcsin(2 * (w * y - z * x)),
+        np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)),
+    )
 
 
 def test_sensor_model_list_noise_drops_jitter_bias():
@@ -191,8 +216,9 @@ def test_inputs_at_1hz_and_wave_sensor_optional():
     assert np.allclose(rec.heading_deg, 300.0)
     assert np.allclose(rec.wave_from_deg, 300.0)  # head seas come from ahead
     assert np.allclose(rec.wave_period_s, 13.39)
-    quartering = simulate.simulate(simulate.apply_overrides(
-        simulate.load_scenario("quartering_sea_parametric"), ["duration_s=30"]))
+    quartering = simulate.simulate(
+        simulate.apply_overrides(simulate.load_scenario("quartering_sea_parametric"), ["duration_s=30"])
+    )
     assert quartering.wave_t_s.size == 0 and "waves.period_s" not in quartering.params
     assert np.ptp(quartering.pitch) > 1 * DEG  # the encounter period is there, in pitch
 
@@ -203,8 +229,14 @@ SCENARIOS = simulate.bundled()
 
 
 def test_bundled_scenarios_exist():
-    assert set(SCENARIOS) >= {"harbour_decay", "large_ship_decay", "beam_sea_synchronous", "head_sea_parametric",
-                              "quartering_sea_parametric", "irregular_seaway"}
+    assert set(SCENARIOS) >= {
+        "harbour_decay",
+        "large_ship_decay",
+        "beam_sea_synchronous",
+        "head_sea_parametric",
+        "quartering_sea_parametric",
+        "irregular_seaway",
+    }
 
 
 def test_scenarios_do_what_they_say():
@@ -251,9 +283,12 @@ def test_overrides_and_errors():
     with pytest.raises(simulate.ScenarioError):
         simulate.load_scenario("no_such_scenario")
     with pytest.raises(simulate.ScenarioError, match="capsizes"):  # h = 0.8 ≫ 4ζ, linear GZ: unbounded growth
-        simulate.simulate(simulate.apply_overrides(
-            simulate.load_scenario("head_sea_parametric"),
-            ["waves.parametric_h=0.8", "ship.c3_per_rad2=0", "ship.b2_per_rad=0"]))
+        simulate.simulate(
+            simulate.apply_overrides(
+                simulate.load_scenario("head_sea_parametric"),
+                ["waves.parametric_h=0.8", "ship.c3_per_rad2=0", "ship.b2_per_rad=0"],
+            )
+        )
 
 
 def test_fixed_seed_is_deterministic_and_seed_matters():
@@ -265,6 +300,7 @@ def test_fixed_seed_is_deterministic_and_seed_matters():
 
 
 # ------------------------------------------------------------ bags
+
 
 def test_written_bag_sidecars_and_bytes(tmp_path):
     pytest.importorskip("rclpy")
@@ -278,8 +314,10 @@ def test_written_bag_sidecars_and_bytes(tmp_path):
     assert digest[0] == digest[1]
     loaded = params.load_yaml(tmp_path / "a.params.yaml")
     assert loaded["ship.beam_m"] == 48.0 and loaded["ship.gm_reference_m"] == pytest.approx(2.0)
-    assert isinstance(yaml.safe_load((tmp_path / "a.params.yaml").read_text())
-                      ["/**"]["ros__parameters"]["ship"]["max_speed_kn"], float)
+    assert isinstance(
+        yaml.safe_load((tmp_path / "a.params.yaml").read_text())["/**"]["ros__parameters"]["ship"]["max_speed_kn"],
+        float,
+    )
     assert yaml.safe_load((tmp_path / "a.truth.yaml").read_text()) == rec.truth
     problems = []
     records = list(bag.read_bag(tmp_path / "a.mcap", problems=problems))
@@ -304,6 +342,7 @@ def test_bundled_bags_load(tmp_path):
 
 
 # ------------------------------------------------------------ CLI
+
 
 def cli(*argv):
     from roll_monitor.cli import simulate as command

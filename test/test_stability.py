@@ -1,11 +1,17 @@
 """Rolling-period GM (IMO A.749(18)) on particulars from the reference documents and the KVLCC2 data."""
+
 import math
 
 import pytest
 
 from roll_monitor.core.monitor import RollMonitor
-from roll_monitor.core.estimation.stability import (RollingCoefficient, coefficient_from_gm, gm_from_period,
-                                                   imo_rolling_coefficient, period_from_gm)
+from roll_monitor.core.estimation.stability import (
+    RollingCoefficient,
+    coefficient_from_gm,
+    gm_from_period,
+    imo_rolling_coefficient,
+    period_from_gm,
+)
 from roll_monitor.core.config import ShipConfig
 
 
@@ -30,7 +36,7 @@ def test_cruise_ship_of_seed_002():
 
 
 def test_weiss_factor_for_coasters():
-    """Taylan (2010) and IMO A.749(18) Annex 3: Weiss GM = (f B / T0)² with f = 2C of 0.73–0.88: the same as (2CB/T0)²."""
+    """Taylan (2010), IMO A.749(18) Annex 3: Weiss GM = (f B / T0)² with f = 2C of 0.73–0.88 is (2CB/T0)²."""
     for f in (0.73, 0.78, 0.88):
         assert gm_from_period(8.0, 12.0, f / 2) == pytest.approx((f * 12.0 / 8.0) ** 2)
 
@@ -42,8 +48,9 @@ def test_gm_uncertainty_propagation():
     s = given.stability(12.0, 0.12)
     assert s.gm_std_m / s.gm_m == pytest.approx(0.02)  # an exact C: only the period's 2 σT0/T0
     assert s.rolling_coefficient_source == "given" and s.gm_basis == "measured"
-    formula = RollingCoefficient(ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0,
-                                            formula_coefficient_relative_std=0.10))
+    formula = RollingCoefficient(
+        ShipConfig(beam_m=30.0, draught_m=10.0, length_m=180.0, formula_coefficient_relative_std=0.10)
+    )
     s = formula.stability(12.0, 0.12)
     assert s.rolling_coefficient_source == "formula"
     assert s.gm_std_m / s.gm_m == pytest.approx(math.hypot(0.02, 0.20))

@@ -3,15 +3,25 @@
 A user has only the clone; a test, a script or a docstring that points at the developers' shared
 folder beside the repository, or at a design note not in it, works (or reads) only on their machines.
 """
+
 import subprocess
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-OUTSIDE = ("../" + "shared", "shared" + "/data", "DESIGN" + ".md", "DESIGN" + "'s", "seed" + " lecture",
-           "seed" + " notes", "seed" + " convention", "seed" + "-convention", "seed" + " worked",
-           "not in this" + " repository")
+OUTSIDE = (
+    "../" + "shared",
+    "shared" + "/data",
+    "DESIGN" + ".md",
+    "DESIGN" + "'s",
+    "seed" + " lecture",
+    "seed" + " notes",
+    "seed" + " convention",
+    "seed" + "-convention",
+    "seed" + " worked",
+    "not in this" + " repository",
+)
 
 
 def tracked_files() -> list[Path]:

@@ -8,6 +8,7 @@ order of arrival), as `ros2 bag record` does. Truth is the clean voyage's replay
 simulator's parameters: the tolerances are the decay tolerances of test_bags_truth (T0 0.5 %,
 D 10 %, GM 2 %). The rule under test is core/timebase.py's vote (docs/timebase.md).
 """
+
 from __future__ import annotations
 
 import functools
@@ -56,8 +57,12 @@ def write_bag(path, imu_stamps):
     with BagWriter(path) as writer:
         for _, _, kind, i in order:
             if kind == "imu":
-                writer.write_imu(float(imu_stamps[i]), tuple(rec.imu_orientation_xyzw[i]),
-                                 tuple(rec.imu_angular_velocity[i]), tuple(rec.imu_linear_acceleration[i]))
+                writer.write_imu(
+                    float(imu_stamps[i]),
+                    tuple(rec.imu_orientation_xyzw[i]),
+                    tuple(rec.imu_angular_velocity[i]),
+                    tuple(rec.imu_linear_acceleration[i]),
+                )
             elif kind == "speed":
                 writer.write_speed(float(rec.speed_t_s[i]), float(rec.speed_mps[i]))
             else:
@@ -103,9 +108,12 @@ def assert_same_estimates(result, clean):
 
 
 RATE = 20.0
-BURSTS = {"1970": lambda: EPOCH_1970_S, "2038": lambda: YEAR_2038_S,
-          "+1 day": lambda: voyage().imu_t_s[0] + BURST_AT_S + DAY_S,
-          "-1 h": lambda: voyage().imu_t_s[0] + BURST_AT_S - HOUR_S}
+BURSTS = {
+    "1970": lambda: EPOCH_1970_S,
+    "2038": lambda: YEAR_2038_S,
+    "+1 day": lambda: voyage().imu_t_s[0] + BURST_AT_S + DAY_S,
+    "-1 h": lambda: voyage().imu_t_s[0] + BURST_AT_S - HOUR_S,
+}
 
 
 @pytest.mark.parametrize("where", BURSTS)
@@ -125,13 +133,16 @@ def test_a_burst_of_wrong_stamps_costs_at_most_a_few_seconds(tmp_path, clean, wh
     assert result["rejected_fraction"] == pytest.approx(lost / result["imu_messages"], abs=1e-6)
     assert "behind" in result["rejected_reason"] or "ahead" in result["rejected_reason"]
     # The level while the stamps are wrong: an input WARN at the burst's start, on the voyage's time.
-    warned = [e for e in result["events"] if e["kind"] == "input" and e["level"] == "WARN"
-              and "timeline" in e["message"]]
+    warned = [
+        e for e in result["events"] if e["kind"] == "input" and e["level"] == "WARN" and "timeline" in e["message"]
+    ]
     assert warned and abs(warned[0]["time_s"] - BURST_AT_S) <= 1.0, result["events"]
-    print(f"{where:>6} {duration_s:.0f} s: lost {lost} samples ({lost / RATE:.2f} s), "
-          f"T0 {result['natural_period_s']:.4f} (clean {clean['natural_period_s']:.4f}), "
-          f"D {result['damping']['D']:.4f} (clean {clean['damping']['D']:.4f}), GM {result['gm_m']:.4f} "
-          f"(clean {clean['gm_m']:.4f}), duration {result['duration_s']} s, steps {result['clock_steps']}")
+    print(
+        f"{where:>6} {duration_s:.0f} s: lost {lost} samples ({lost / RATE:.2f} s), "
+        f"T0 {result['natural_period_s']:.4f} (clean {clean['natural_period_s']:.4f}), "
+        f"D {result['damping']['D']:.4f} (clean {clean['damping']['D']:.4f}), GM {result['gm_m']:.4f} "
+        f"(clean {clean['gm_m']:.4f}), duration {result['duration_s']} s, steps {result['clock_steps']}"
+    )
 
 
 def run_analyze(capsys, bag, params, out):
@@ -154,8 +165,12 @@ def test_sixty_epoch_stamped_samples_mid_voyage_are_named_and_the_rest_used(tmp_
     assert result["imu_messages"] - result["samples_used"] <= 60
     assert result["clock_steps"] == 2
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "warning" in lines[0] and "samples rejected: stamps 1.7e9 s behind the timeline" \
-        in lines[0] and "IMU clock stepped 2 times" in lines[0], err
+    assert (
+        len(lines) == 1
+        and "warning" in lines[0]
+        and "samples rejected: stamps 1.7e9 s behind the timeline" in lines[0]
+        and "IMU clock stepped 2 times" in lines[0]
+    ), err
     assert result["rejected_fraction"] == pytest.approx(60 / result["imu_messages"], abs=1e-6)
     assert result["rejected_fraction"] > 0.01
 
@@ -180,8 +195,13 @@ def test_stamps_that_go_backwards_for_good_are_followed(tmp_path, clean, capsys)
 def test_a_clean_voyage_warns_of_nothing(tmp_path, clean, capsys):
     _, _, bag, params = analyze(tmp_path, "clean2", voyage().imu_t_s)
     code, err, result = run_analyze(capsys, bag, params, tmp_path / "out.json")
-    assert (code, err, result["rejected_fraction"], result["rejected_reason"], result["clock_steps"]) == \
-        (0, "", 0.0, None, 0)
+    assert (code, err, result["rejected_fraction"], result["rejected_reason"], result["clock_steps"]) == (
+        0,
+        "",
+        0.0,
+        None,
+        0,
+    )
 
 
 # --- live: a real node over real DDS on localhost (test_node's harness: simulated time) -------------
@@ -204,7 +224,8 @@ class LiveVoyage:
         self.published = 0
         self.estimate_times = []  # node clock when a ~/natural_period message arrived
         self.harness.probe.create_subscription(
-            Float64, "/roll_monitor/natural_period", lambda _: self.estimate_times.append(self.harness.clock_t), 10)
+            Float64, "/roll_monitor/natural_period", lambda _: self.estimate_times.append(self.harness.clock_t), 10
+        )
         self.arrays: list[DiagnosticArray] = self.harness.diagnostics
 
     def run(self, seconds, stamp=None):
@@ -244,8 +265,9 @@ def assert_decay_estimates(stability_values):
     assert abs(float(stability_values["damping_D"]) - 0.03) <= 0.1 * 0.03, stability_values
 
 
-@pytest.mark.parametrize("where, duration_s", [("1970", 1.0), ("2038", 1.0), ("+1 day", 1.0), ("-1 h", 1.0),
-                                                ("1970", 5.0)])
+@pytest.mark.parametrize(
+    "where, duration_s", [("1970", 1.0), ("2038", 1.0), ("+1 day", 1.0), ("-1 h", 1.0), ("1970", 5.0)]
+)
 def test_live_a_burst_of_wrong_stamps_warns_and_costs_at_most_a_few_seconds(where, duration_s):
     index = list(BURSTS).index(where) + (4 if duration_s > 1 else 0)
     live = LiveVoyage(LIVE_DOMAIN + index)
@@ -263,8 +285,11 @@ def test_live_a_burst_of_wrong_stamps_warns_and_costs_at_most_a_few_seconds(wher
             inputs = status["roll_monitor: inputs"]
             assert inputs[0] == WARN, inputs
             assert status["roll_monitor: stability"][0] == OK
-        assert any("IMU stamps going backwards" in s["roll_monitor: inputs"][1]
-                   or "IMU stamps far ahead" in s["roll_monitor: inputs"][1] for _, s in during), during
+        assert any(
+            "IMU stamps going backwards" in s["roll_monitor: inputs"][1]
+            or "IMU stamps far ahead" in s["roll_monitor: inputs"][1]
+            for _, s in during
+        ), during
         every = live.statuses_between(LIVE_VOYAGE_S, live.t)
         assert all(s["roll_monitor: inputs"][0] < ERROR for _, s in every[1:])  # never blind
         assert level == OK, message
@@ -275,9 +300,11 @@ def test_live_a_burst_of_wrong_stamps_warns_and_costs_at_most_a_few_seconds(wher
             assert lost == round(duration_s * 50)
         else:
             assert lost <= 2 * (confirm.confirm_s * 50 + 1)
-        print(f"live {where:>6} {duration_s:.0f} s: lost {lost} samples ({lost / 50:.2f} s), "
-              f"T0 {float(values['natural_period_s']):.4f} s, D {float(values['damping_D']):.4f}, "
-              f"inputs during: {[s['roll_monitor: inputs'][1][:90] for _, s in during]}")
+        print(
+            f"live {where:>6} {duration_s:.0f} s: lost {lost} samples ({lost / 50:.2f} s), "
+            f"T0 {float(values['natural_period_s']):.4f} s, D {float(values['damping_D']):.4f}, "
+            f"inputs during: {[s['roll_monitor: inputs'][1][:90] for _, s in during]}"
+        )
     finally:
         live.close()
 
@@ -298,8 +325,9 @@ def test_live_no_sample_used_for_the_timeout_is_error_named_and_the_estimates_go
         for _, status in stale:
             level, message, values = status["roll_monitor: inputs"]
             assert level == ERROR and "no IMU sample used for" in message, message
-            assert re.search(r"\d[\d,]* samples rejected: stamps (1\.8e9 s behind|3\.8e8 s ahead of) the timeline",
-                             message), message
+            assert re.search(
+                r"\d[\d,]* samples rejected: stamps (1\.8e9 s behind|3\.8e8 s ahead of) the timeline", message
+            ), message
             for name in ("stability", "roll", "resonance", "advisory"):
                 assert status[f"roll_monitor: {name}"][0] == STALE, status[f"roll_monitor: {name}"]
             assert status["roll_monitor: stability"][1].startswith("stale: no IMU sample used for")
@@ -332,10 +360,12 @@ def test_live_a_wrong_type_on_the_imu_topic_is_named_when_no_good_imu_arrives():
     executor.add_node(node)
     executor.add_node(probe)
     try:
+
         def named():
             executor.spin_once(timeout_sec=0.05)
             found = [statuses(a)["roll_monitor: inputs"] for a in seen]
             return next((s for s in found if s[0] == ERROR and "std_msgs/msg/String" in s[1]), None)
+
         level, message, _ = wait_for(named, "the wrong type named on an ERROR status", timeout=20.0)
         assert message.startswith("no IMU data since start"), message
         assert re.search(r"/imu/data from \S+ is std_msgs/msg/String, expected sensor_msgs/msg/Imu", message), message
@@ -349,6 +379,7 @@ def test_live_a_wrong_type_on_the_imu_topic_is_named_when_no_good_imu_arrives():
 
 
 # --- status that tells the truth (issue 12, section 3) --------------------------------------------
+
 
 def test_imu_rate_is_the_rate_of_the_last_second_of_stamps():
     """A 10 kHz flood with 40 us of stamp jitter, then 50 Hz. Before: an exponential average of
@@ -375,5 +406,7 @@ def test_a_status_keeps_every_reason_when_its_level_rises():
     part.raise_to(ERROR, "no IMU data since start (5.0 s)")
     part.raise_to(WARN, "stale: speed 40 s")
     assert part.level == ERROR
-    assert part.message == ("no IMU data since start (5.0 s); /imu/data from /x is std_msgs/msg/String, "
-                            "expected sensor_msgs/msg/Imu; stale: speed 40 s")
+    assert part.message == (
+        "no IMU data since start (5.0 s); /imu/data from /x is std_msgs/msg/String, "
+        "expected sensor_msgs/msg/Imu; stale: speed 40 s"
+    )

@@ -1,4 +1,5 @@
 """The IMU time base: bursts of wrong stamps cost only themselves; real clock steps are followed."""
+
 import numpy as np
 import pytest
 
@@ -18,8 +19,7 @@ def stamps_with_burst(burst_at_s, burst_s, burst_value_s):
     return t, burst
 
 
-@pytest.mark.parametrize("burst_value_s", [EPOCH_1970_S, YEAR_2038_S, VOYAGE_S + 60 + 86400.0,
-                                           VOYAGE_S + 60 - 3600.0])
+@pytest.mark.parametrize("burst_value_s", [EPOCH_1970_S, YEAR_2038_S, VOYAGE_S + 60 + 86400.0, VOYAGE_S + 60 - 3600.0])
 def test_a_one_second_burst_costs_only_its_own_samples(burst_value_s):
     t, burst = stamps_with_burst(60.0, 1.0, burst_value_s)
     base = TimeBase()
@@ -44,7 +44,7 @@ def test_a_real_clock_step_is_followed_after_the_confirmation(step_s):
     # confirmed by the first sample that makes both the count and the span
     needed = max(config.confirm_samples, int(np.ceil(config.confirm_s * RATE_HZ)) + 1)
     assert first == 3000 + needed - 1
-    assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1:])
+    assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1 :])
     assert all(v is Stamp.ACCEPTED for v in verdicts[1:3000])
 
 
@@ -95,5 +95,5 @@ def test_the_majority_of_recent_stamps_wins_over_a_sparse_timeline():
             base.accept(EPOCH_1970_S + k / RATE_HZ)
     first = verdicts.index(Stamp.REANCHORED)
     assert first + 1 <= config.confirm_s * RATE_HZ + 2
-    assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1:])
+    assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1 :])
     assert base.accept(EPOCH_1970_S + 11.0) is Stamp.BEHIND

@@ -1,4 +1,5 @@
 """`roll-monitor` command line: one subcommand per module in this package."""
+
 import argparse
 import importlib
 import os

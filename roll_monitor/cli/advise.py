@@ -1,4 +1,5 @@
 """`roll-monitor advise`: resonance risk now, the smallest safe change, and a what-if check."""
+
 from __future__ import annotations
 
 import argparse
@@ -23,26 +24,48 @@ NEED_DIRECTION = "--wave-from-deg is needed with --wave-period: the direction th
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
-        "advise", help="resonance risk for a heading and speed, and the smallest change that leaves it",
+        "advise",
+        help="resonance risk for a heading and speed, and the smallest change that leaves it",
         description="Synchronous/parametric roll and surf-riding risk (MSC.1/Circ.1228) for the given state; "
-        "recommends the least heading/speed change that leaves every band with margin.")
+        "recommends the least heading/speed change that leaves every band with margin.",
+    )
     parser.add_argument("--params", metavar="FILE", help="ROS 2 params YAML (ship particulars, bands)")
-    parser.add_argument("--natural-period", type=float, metavar="S",
-                        help=f"natural roll period T0, s, {MIN_PERIOD_S:g} to {MAX_PERIOD_S:g} (the largest ships roll "
-                        "at about 40 s) (default: prior from ship.gm_reference_m)")
+    parser.add_argument(
+        "--natural-period",
+        type=float,
+        metavar="S",
+        help=f"natural roll period T0, s, {MIN_PERIOD_S:g} to {MAX_PERIOD_S:g} (the largest ships roll "
+        "at about 40 s) (default: prior from ship.gm_reference_m)",
+    )
     parser.add_argument("--damping", type=float, metavar="D", help="non-dimensional roll damping D, in [0, 1)")
     parser.add_argument("--speed-kn", type=float, required=True, help=f"ship speed, kn, 0 to {MAX_SPEED_KN:g}")
     parser.add_argument("--heading-deg", type=float, required=True, help="ship heading, deg true (taken mod 360)")
-    parser.add_argument("--wave-period", type=float, metavar="S",
-                        help=f"wave period Tw, s, {MIN_PERIOD_S:g} to {MAX_PERIOD_S:g} (ocean waves are shorter "
-                        "than 30 s) (default waves.period_s)")
-    parser.add_argument("--wave-from-deg", type=float, metavar="DEG",
-                        help="direction the waves come from, deg true (taken mod 360); needed unless --params "
-                        "gives waves.period_s > 0 (then its waves.from_deg is used)")
-    parser.add_argument("--propose-heading-deg", type=float, metavar="DEG",
-                        help="proposed heading to check, deg true (default: the current heading)")
-    parser.add_argument("--propose-speed-kn", type=float, metavar="KN",
-                        help=f"proposed speed to check, kn, 0 to {MAX_SPEED_KN:g} (default: the current speed)")
+    parser.add_argument(
+        "--wave-period",
+        type=float,
+        metavar="S",
+        help=f"wave period Tw, s, {MIN_PERIOD_S:g} to {MAX_PERIOD_S:g} (ocean waves are shorter "
+        "than 30 s) (default waves.period_s)",
+    )
+    parser.add_argument(
+        "--wave-from-deg",
+        type=float,
+        metavar="DEG",
+        help="direction the waves come from, deg true (taken mod 360); needed unless --params "
+        "gives waves.period_s > 0 (then its waves.from_deg is used)",
+    )
+    parser.add_argument(
+        "--propose-heading-deg",
+        type=float,
+        metavar="DEG",
+        help="proposed heading to check, deg true (default: the current heading)",
+    )
+    parser.add_argument(
+        "--propose-speed-kn",
+        type=float,
+        metavar="KN",
+        help=f"proposed speed to check, kn, 0 to {MAX_SPEED_KN:g} (default: the current speed)",
+    )
     parser.add_argument("--json", metavar="OUT", help="write the result as JSON")
     parser.add_argument("--plot", metavar="FILE.png", help="write a polar risk diagram")
     parser.set_defaults(run=run)
@@ -62,8 +85,11 @@ def _out_of_range(args) -> str | None:
     for name, value in (("--speed-kn", args.speed_kn), ("--propose-speed-kn", args.propose_speed_kn)):
         if value is not None and not 0.0 <= value <= MAX_SPEED_KN:
             return f"{name} must be 0 to {MAX_SPEED_KN:g} kn, got {value:g}"
-    for name, value in (("--heading-deg", args.heading_deg), ("--wave-from-deg", args.wave_from_deg),
-                        ("--propose-heading-deg", args.propose_heading_deg)):
+    for name, value in (
+        ("--heading-deg", args.heading_deg),
+        ("--wave-from-deg", args.wave_from_deg),
+        ("--propose-heading-deg", args.propose_heading_deg),
+    ):
         if value is not None and not math.isfinite(value):
             return f"{name} must be a finite number, got {value:g}"
     if args.damping is not None and not 0.0 <= args.damping < 1.0:
@@ -80,8 +106,9 @@ def _state(args, config: EngineConfig) -> State | str:
     if t0 is None:
         t0, source = prior_natural_period(config.ship), "prior"
         if t0 is None:
-            return ("give --natural-period, or ship.gm_reference_m with ship.beam_m (and C or draught, length) "
-                    "in --params")
+            return (
+                "give --natural-period, or ship.gm_reference_m with ship.beam_m (and C or draught, length) in --params"
+            )
     tw = args.wave_period if args.wave_period is not None else config.waves.period_s
     if not tw > 0:
         return "give a positive --wave-period (or waves.period_s in --params)"
@@ -117,6 +144,7 @@ def run(args) -> int:
             return _fail(f"cannot write {args.json}: {error}")
     if args.plot:
         from roll_monitor.report import polar_plot
+
         try:
             polar_plot.plot(args.plot, state, advice, settings)
         except OSError as error:
@@ -125,10 +153,16 @@ def run(args) -> int:
 
 
 def _describe(option: Option) -> str:
-    te = "infinite (riding with the waves)" if math.isinf(option.encounter_period_s) \
+    te = (
+        "infinite (riding with the waves)"
+        if math.isinf(option.encounter_period_s)
         else f"{option.encounter_period_s:.1f} s"
-    parts = [f"{option.heading_deg:05.1f}° {option.speed_kn:.1f} kn: Te {te}",
-             f"synchronous {LEVELS[option.synchronous_level]}", f"parametric {LEVELS[option.parametric_level]}"]
+    )
+    parts = [
+        f"{option.heading_deg:05.1f}° {option.speed_kn:.1f} kn: Te {te}",
+        f"synchronous {LEVELS[option.synchronous_level]}",
+        f"parametric {LEVELS[option.parametric_level]}",
+    ]
     if option.level == OK and not option.safe:
         parts.append("inside the safety margin of a band")
     if option.surf_riding:
@@ -140,9 +174,11 @@ def _describe(option: Option) -> str:
 
 def summary(state: State, advice: Advice) -> str:
     source = " (prior from GM_ref)" if state.natural_period_source == "prior" else ""
-    lines = [f"T0 {state.natural_period_s:.1f} s{source}, waves {state.wave_period_s:.1f} s from "
-             f"{state.waves_from_deg:03.0f}°",
-             f"Now       {LEVELS[advice.current.level]:5s} {_describe(advice.current)}"]
+    lines = [
+        f"T0 {state.natural_period_s:.1f} s{source}, waves {state.wave_period_s:.1f} s from "
+        f"{state.waves_from_deg:03.0f}°",
+        f"Now       {LEVELS[advice.current.level]:5s} {_describe(advice.current)}",
+    ]
     rec = advice.recommendation
     if rec is None:
         lines.append("Advice    no heading/speed within the limits leaves every band")
@@ -151,8 +187,11 @@ def summary(state: State, advice: Advice) -> str:
     else:
         lines.append(f"Advice    {_describe(rec)}")
     if advice.proposal is not None:
-        verdict = "SAFE" if advice.proposal.safe and advice.proposal.path_level == OK else (
-            "SAFE once steady, but the turn crosses a band" if advice.proposal.safe else "NOT SAFE")
+        verdict = (
+            "SAFE"
+            if advice.proposal.safe and advice.proposal.path_level == OK
+            else ("SAFE once steady, but the turn crosses a band" if advice.proposal.safe else "NOT SAFE")
+        )
         lines.append(f"Proposal  {verdict}: {_describe(advice.proposal)}")
     lines += [f"Note      {note}" for note in advice.notes]
     return "\n".join(lines)
@@ -161,15 +200,29 @@ def summary(state: State, advice: Advice) -> str:
 def _option_json(option: Option | None) -> dict | None:
     if option is None:
         return None
-    return {"heading_deg": option.heading_deg, "speed_kn": option.speed_kn,
-            "encounter_period_s": None if math.isinf(option.encounter_period_s) else option.encounter_period_s,
-            "level": option.level, "synchronous_level": option.synchronous_level,
-            "parametric_level": option.parametric_level, "surf_riding": option.surf_riding,
-            "safe": option.safe, "cost": option.cost, "path_level": option.path_level}
+    return {
+        "heading_deg": option.heading_deg,
+        "speed_kn": option.speed_kn,
+        "encounter_period_s": None if math.isinf(option.encounter_period_s) else option.encounter_period_s,
+        "level": option.level,
+        "synchronous_level": option.synchronous_level,
+        "parametric_level": option.parametric_level,
+        "surf_riding": option.surf_riding,
+        "safe": option.safe,
+        "cost": option.cost,
+        "path_level": option.path_level,
+    }
 
 
 def to_json(state: State, advice: Advice) -> dict:
-    return {"natural_period_s": state.natural_period_s, "natural_period_source": state.natural_period_source,
-            "damping": state.damping, "wave_period_s": state.wave_period_s, "waves_from_deg": state.waves_from_deg,
-            "current": _option_json(advice.current), "recommendation": _option_json(advice.recommendation),
-            "proposal": _option_json(advice.proposal), "notes": list(advice.notes)}
+    return {
+        "natural_period_s": state.natural_period_s,
+        "natural_period_source": state.natural_period_source,
+        "damping": state.damping,
+        "wave_period_s": state.wave_period_s,
+        "waves_from_deg": state.waves_from_deg,
+        "current": _option_json(advice.current),
+        "recommendation": _option_json(advice.recommendation),
+        "proposal": _option_json(advice.proposal),
+        "notes": list(advice.notes),
+    }

@@ -7,6 +7,7 @@ Exit codes: 0 = estimates written, 1 = nothing usable in the bag(s), 2 = bad arg
 (missing file, bad parameters, a JSON or report that cannot be written), 141 = stdout closed
 by its reader (`| head`). Hostile files: docs/robustness.md.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,24 +29,39 @@ EXIT_OK, EXIT_NOTHING_USABLE, EXIT_BAD_ARGUMENTS = 0, 1, 2
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "analyze", help="replay MCAP bags: T0, damping, GM and the warnings that would have been raised",
+        "analyze",
+        help="replay MCAP bags: T0, damping, GM and the warnings that would have been raised",
         description="Replay rosbag2 MCAP recordings (sensor_msgs/Imu, and optionally speed, heading and waves) "
         "through the same engine the ROS node runs, print a summary and write the analyze JSON.",
-        epilog="Exit codes: 0 ok, 1 nothing usable was read, 2 bad arguments or parameters.")
+        epilog="Exit codes: 0 ok, 1 nothing usable was read, 2 bad arguments or parameters.",
+    )
     parser.add_argument("bags", nargs="+", metavar="BAG", help="MCAP file(s) or folder(s) of them")
-    parser.add_argument("--params", metavar="FILE", help="ROS 2 params YAML (roll_monitor: ros__parameters:) "
-                        "with the ship's particulars; the node's own config/roll_monitor.yaml works "
-                        "(default: <bag>.params.yaml beside each bag, when there is one)")
-    parser.add_argument("--json", metavar="OUT", help="write the result as JSON (one file; with several bags "
-                        "and no --merge, a list)")
+    parser.add_argument(
+        "--params",
+        metavar="FILE",
+        help="ROS 2 params YAML (roll_monitor: ros__parameters:) "
+        "with the ship's particulars; the node's own config/roll_monitor.yaml works "
+        "(default: <bag>.params.yaml beside each bag, when there is one)",
+    )
+    parser.add_argument(
+        "--json", metavar="OUT", help="write the result as JSON (one file; with several bags and no --merge, a list)"
+    )
     parser.add_argument("--merge", action="store_true", help="treat the bags as one voyage split over files")
     for key, spec in TopicsConfig.specs().items():
         name = key.split(".", 1)[1].replace("_", "-")
-        parser.add_argument(f"--{name}-topic", dest=f"topic_{key.split('.', 1)[1]}", metavar="TOPIC",
-                            help=f"{spec.description} (default {spec.default}, or the params file's {key})")
-    parser.add_argument("--report", metavar="FILE.png", help="write a one-page PNG report (roll, decrement fit, "
-                        "T0 and GM over time, Te/T0 against the risk bands, events); with several bags and no "
-                        "--merge, one PNG per bag named FILE-<bag>.png")
+        parser.add_argument(
+            f"--{name}-topic",
+            dest=f"topic_{key.split('.', 1)[1]}",
+            metavar="TOPIC",
+            help=f"{spec.description} (default {spec.default}, or the params file's {key})",
+        )
+    parser.add_argument(
+        "--report",
+        metavar="FILE.png",
+        help="write a one-page PNG report (roll, decrement fit, "
+        "T0 and GM over time, Te/T0 against the risk bands, events); with several bags and no "
+        "--merge, one PNG per bag named FILE-<bag>.png",
+    )
     parser.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
     parser.set_defaults(run=run)
     return parser
@@ -66,16 +82,25 @@ def summary(name: str, result: dict) -> str:
         f"  natural roll period T0  {_fmt(result['natural_period_s'], 's')}"
         f" ± {_fmt(result['natural_period_std_s'], 's')}"
         f"  ({result['period_source']}, {result['cycles_used']} cycles)",
-        "  damping D               " + ("n/a" if damping is None else
-                                        f"{damping['D']:.4f} ± {damping['D_std']:.4f}"
-                                        f" at {damping['at_amplitude_deg']:.1f} deg"
-                                        f"  (D(phi) = {damping['D1']:.4f} + {damping['D2_per_rad']:.4f}·phi[rad])"),
-        ("  GM                      n/a  (T0 is the prior from ship.gm_reference_m: no measured GM)"
-         if result["gm_m"] is None and result["period_source"] == "prior" else
-         f"  GM                      {_fmt(result['gm_m'], 'm')} ± {_fmt(result['gm_std_m'], 'm')}"
-         f"  (C = {_fmt(result['rolling_coefficient'], '', 3).strip()}, {result['rolling_coefficient_source']}"
-         + ("; a calibrated reference, not a measurement)" if result.get("gm_basis") == "calibrated_reference"
-            else ")")),
+        "  damping D               "
+        + (
+            "n/a"
+            if damping is None
+            else f"{damping['D']:.4f} ± {damping['D_std']:.4f}"
+            f" at {damping['at_amplitude_deg']:.1f} deg"
+            f"  (D(phi) = {damping['D1']:.4f} + {damping['D2_per_rad']:.4f}·phi[rad])"
+        ),
+        (
+            "  GM                      n/a  (T0 is the prior from ship.gm_reference_m: no measured GM)"
+            if result["gm_m"] is None and result["period_source"] == "prior"
+            else f"  GM                      {_fmt(result['gm_m'], 'm')} ± {_fmt(result['gm_std_m'], 'm')}"
+            f"  (C = {_fmt(result['rolling_coefficient'], '', 3).strip()}, {result['rolling_coefficient_source']}"
+            + (
+                "; a calibrated reference, not a measurement)"
+                if result.get("gm_basis") == "calibrated_reference"
+                else ")"
+            )
+        ),
         f"  encounter period Te     {_fmt(result['encounter_period_s'], 's')}  ({result['encounter_source']})",
     ]
     warnings = [e for e in result["events"] if e["level"] != "OK"]
@@ -101,8 +126,15 @@ class _Progress:
     def __init__(self, name: str, quiet: bool):
         from tqdm import tqdm
 
-        self.bar = tqdm(desc=name, unit=" msg", unit_scale=True, leave=False, dynamic_ncols=True,
-                        disable=quiet or not sys.stderr.isatty(), file=sys.stderr)
+        self.bar = tqdm(
+            desc=name,
+            unit=" msg",
+            unit_scale=True,
+            leave=False,
+            dynamic_ncols=True,
+            disable=quiet or not sys.stderr.isatty(),
+            file=sys.stderr,
+        )
         self._done = self._total = 0  # files finished so far
         self._last = (0, None)
 
@@ -130,8 +162,15 @@ def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
         from roll_monitor.report.report import Recorder  # matplotlib is imported only when a report is asked for
 
         engine, recorder = RollMonitor(parameters, keep_history=True), Recorder()
-    outcome = replay(voyage, parameters, topics, progress=progress.file_done, progress_records=progress.records,
-                     engine=engine, on_record=recorder)
+    outcome = replay(
+        voyage,
+        parameters,
+        topics,
+        progress=progress.file_done,
+        progress_records=progress.records,
+        engine=engine,
+        on_record=recorder,
+    )
     return outcome, engine, recorder
 
 
@@ -155,8 +194,10 @@ def _timeline_warning(result: dict) -> str | None:
     if fraction is not None and fraction > REJECTED_WARNING_FRACTION:
         parts.append(f"{fraction:.1%} of {result['imu_messages']:,} IMU samples unused ({result['rejected_reason']})")
     if steps:
-        parts.append(f"the IMU clock stepped {steps} time{'s' if steps > 1 else ''} (timeline re-anchored; "
-                     "times are on the accepted timeline)")
+        parts.append(
+            f"the IMU clock stepped {steps} time{'s' if steps > 1 else ''} (timeline re-anchored; "
+            "times are on the accepted timeline)"
+        )
     return "; ".join(parts) or None
 
 
@@ -183,7 +224,7 @@ def _unwritable(path: str) -> str | None:
 def _topics(node_settings: dict, args) -> dict:
     """Input topics: the params file's topics.*, then the --*-topic options."""
     topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
-    topics.update({k[len("topic_"):]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
+    topics.update({k[len("topic_") :]: v for k, v in vars(args).items() if k.startswith("topic_") and v})
     return topics
 
 
@@ -195,17 +236,22 @@ def _params_beside_the_bag(bag: Path, args):
         print(f"roll-monitor analyze: {bag.name}: no --params: using {beside} beside the bag", file=sys.stderr)
         parameters, node_settings = params.load_file(beside, NODE_SPECS)
     else:
-        print(f"roll-monitor analyze: {bag.name}: no --params and no {beside.name} beside the bag: GM needs the "
-              "ship's particulars (ship.beam_m, and ship.rolling_coefficient or B, d, L); running on the defaults",
-              file=sys.stderr)
+        print(
+            f"roll-monitor analyze: {bag.name}: no --params and no {beside.name} beside the bag: GM needs the "
+            "ship's particulars (ship.beam_m, and ship.rolling_coefficient or B, d, L); running on the defaults",
+            file=sys.stderr,
+        )
         parameters, node_settings = params.defaults(), params.validate({}, specs=NODE_SPECS)
     return parameters, _topics(node_settings, args)
 
 
 def run(args) -> int:
     try:
-        parameters, node_settings = (params.load_file(args.params, NODE_SPECS) if args.params
-                                     else (params.defaults(), params.validate({}, specs=NODE_SPECS)))
+        parameters, node_settings = (
+            params.load_file(args.params, NODE_SPECS)
+            if args.params
+            else (params.defaults(), params.validate({}, specs=NODE_SPECS))
+        )
         files = _bag_files(args.bags)
     except (params.ParameterError, FileNotFoundError) as error:
         print(f"roll-monitor analyze: {error}", file=sys.stderr)
@@ -241,8 +287,11 @@ def run(args) -> int:
         if timeline_warning:
             print(f"roll-monitor analyze: {name}: warning: {timeline_warning}", file=sys.stderr)
         if outcome.snapshot.health.samples == 0:
-            print(f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}"
-                  f"{bag_files.imu_topics_note(voyage, topics['imu'])}", file=sys.stderr)
+            print(
+                f"roll-monitor analyze: {name}: no usable IMU samples on {topics['imu']}"
+                f"{bag_files.imu_topics_note(voyage, topics['imu'])}",
+                file=sys.stderr,
+            )
         else:
             usable = True
         results.append(result)

@@ -8,6 +8,7 @@ reads the latched ~/risk and ~/advisory as a late subscriber would, prints a sum
 both processes (SIGINT, then kill) and writes the offline report of the same bag with
 `roll-monitor analyze --report` (the same engine).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -71,6 +72,7 @@ def key_numbers(latest: dict[str, Status]) -> str:
 
     Te/T0 near 0.5 is the principal parametric zone, near 1 synchronous roll and the second
     parametric zone (MSC.1/Circ.1228 §4.2.3; docs/method.md)."""
+
     def value(part, key):
         return _number(latest[part].values, key) if part in latest else None
 
@@ -84,9 +86,13 @@ def key_numbers(latest: dict[str, Status]) -> str:
     gm_field = shown("GM", gm, " m") if gm is None or gm_std is None else f"GM {gm:.2f} ± {gm_std:.2f} m"
     if gm is not None and latest["stability"].values.get("gm_basis") == "calibrated_reference":
         gm_field += " (calibrated reference)"
-    fields = [shown("T0", t0, " s") + (f" ({source})" if source else ""), gm_field,
-              shown("Te", te, " s"), shown("Te/T0", ratio),
-              shown("roll", value("roll", "roll_amplitude_deg"), " deg", 1)]
+    fields = [
+        shown("T0", t0, " s") + (f" ({source})" if source else ""),
+        gm_field,
+        shown("Te", te, " s"),
+        shown("Te/T0", ratio),
+        shown("roll", value("roll", "roll_amplitude_deg"), " deg", 1),
+    ]
     return "  ".join(fields) + "  advice: " + advice(latest.get("advisory"))
 
 
@@ -114,9 +120,9 @@ class ConsoleView:
     its source or value; and, when nothing happened for HEARTBEAT_S of voyage, the key numbers."""
 
     heartbeat_s: float = HEARTBEAT_S
-    latest: dict = field(default_factory=dict)        # name -> Status
-    seen_events: set = field(default_factory=set)     # (name, event text)
-    warnings: list = field(default_factory=list)      # (t_s, Status, detail) of each WARN/ERROR line
+    latest: dict = field(default_factory=dict)  # name -> Status
+    seen_events: set = field(default_factory=set)  # (name, event text)
+    warnings: list = field(default_factory=list)  # (t_s, Status, detail) of each WARN/ERROR line
     _last_line_t: float | None = None
 
     def update(self, t_s: float, statuses: list[Status]) -> list[str]:
@@ -192,13 +198,29 @@ def domain_id(text: str) -> int:
 
 
 def node_command(params_file: Path) -> list[str]:
-    return [sys.executable, "-m", "roll_monitor.ros.node", "--ros-args",
-            "--params-file", str(params_file), "-p", "use_sim_time:=true"]
+    return [
+        sys.executable,
+        "-m",
+        "roll_monitor.ros.node",
+        "--ros-args",
+        "--params-file",
+        str(params_file),
+        "-p",
+        "use_sim_time:=true",
+    ]
 
 
 def play_command(bag_file: Path, rate: float) -> list[str]:
-    return [sys.executable, "-m", "roll_monitor.cli.play", str(bag_file), "--rate", f"{rate:g}",
-            "--clock", "--wait-for-subscribers"]
+    return [
+        sys.executable,
+        "-m",
+        "roll_monitor.cli.play",
+        str(bag_file),
+        "--rate",
+        f"{rate:g}",
+        "--clock",
+        "--wait-for-subscribers",
+    ]
 
 
 def stop(process: subprocess.Popen | None, timeout_s: float = STOP_TIMEOUT_S) -> int | None:
@@ -220,13 +242,13 @@ class LiveResult:
     """What a live run produced."""
 
     view: ConsoleView
-    imu_times_ns: list                                # log times of the bag's IMU messages, sorted
-    node_samples: int | None = None                   # "samples" of the last inputs status
-    last_status_ns: int | None = None                 # its stamp (simulated time)
-    latched: dict = field(default_factory=dict)       # "risk"/"advisory" -> Status
-    diagnostics: int = 0                              # DiagnosticArrays received
-    error: str | None = None                          # why the run failed, or None
-    interrupted: bool = False                         # Ctrl-C: the result so far
+    imu_times_ns: list  # log times of the bag's IMU messages, sorted
+    node_samples: int | None = None  # "samples" of the last inputs status
+    last_status_ns: int | None = None  # its stamp (simulated time)
+    latched: dict = field(default_factory=dict)  # "risk"/"advisory" -> Status
+    diagnostics: int = 0  # DiagnosticArrays received
+    error: str | None = None  # why the run failed, or None
+    interrupted: bool = False  # Ctrl-C: the result so far
     node_exit: int | None = None
     wall_s: float = 0.0
 
@@ -273,15 +295,26 @@ def read_latched(listener, executor, into: dict, timeout_s: float = 3.0) -> None
 
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     for name in ("risk", "advisory"):
-        listener.create_subscription(DiagnosticStatus, f"/{params.NODE_NAME}/{name}",
-                                     lambda msg, name=name: into.__setitem__(name, _status(msg)), qos)
+        listener.create_subscription(
+            DiagnosticStatus,
+            f"/{params.NODE_NAME}/{name}",
+            lambda msg, name=name: into.__setitem__(name, _status(msg)),
+            qos,
+        )
     deadline = time.monotonic() + timeout_s
     while len(into) < 2 and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
 
 
-def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out=print,
-             log_dir: Path | None = None, command: list[str] | None = None) -> LiveResult:
+def run_live(
+    bag_file: Path,
+    params_file: Path,
+    rate: float,
+    domain_id: int,
+    out=print,
+    log_dir: Path | None = None,
+    command: list[str] | None = None,
+) -> LiveResult:
     """Play `bag_file` into a node started with `params_file`; feed the view; return the result.
 
     `command` replaces the node's command line (tests). Printing goes through `out`. The
@@ -292,8 +325,9 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
     start_ns, imu_times_ns = bag_facts(bag_file, imu_topic)
     result = LiveResult(ConsoleView(), imu_times_ns)
     env = ros_environment(domain_id)
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION",
-                                             "AMENT_PREFIX_PATH", "ROS_LOG_DIR")})
+    os.environ.update(
+        {k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "AMENT_PREFIX_PATH", "ROS_LOG_DIR")}
+    )
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
@@ -332,10 +366,14 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
         deadline = time.monotonic() + START_TIMEOUT_S
         while listener.count_publishers("/diagnostics") == 0:
             if node.poll() is not None or time.monotonic() > deadline:
-                why = (f"exited with code {node.returncode}" if node.poll() is not None else
-                       f"not on /diagnostics within {START_TIMEOUT_S:.0f} s")
-                result.error = (f"the roll_monitor node failed to start ({why}); "
-                                f"its log ({node_log}):\n{_tail(node_log)}")
+                why = (
+                    f"exited with code {node.returncode}"
+                    if node.poll() is not None
+                    else f"not on /diagnostics within {START_TIMEOUT_S:.0f} s"
+                )
+                result.error = (
+                    f"the roll_monitor node failed to start ({why}); its log ({node_log}):\n{_tail(node_log)}"
+                )
                 return result
             executor.spin_once(timeout_sec=0.05)
         out(f"node up (ROS_DOMAIN_ID {domain_id}); playing {bag_file.name} at {rate:g}x with /clock ...")
@@ -344,8 +382,10 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
         while player.poll() is None:
             executor.spin_once(timeout_sec=0.05)
             if node.poll() is not None:
-                result.error = (f"the roll_monitor node stopped during the playback (code {node.returncode}); "
-                                f"its log ({node_log}):\n{_tail(node_log)}")
+                result.error = (
+                    f"the roll_monitor node stopped during the playback (code {node.returncode}); "
+                    f"its log ({node_log}):\n{_tail(node_log)}"
+                )
                 return result
         if player.returncode != 0:
             result.error = f"roll-monitor play failed (code {player.returncode}):\n{_tail(play_log)}"
@@ -370,18 +410,29 @@ def run_live(bag_file: Path, params_file: Path, rate: float, domain_id: int, out
 # -- the command --------------------------------------------------------------------------------
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "demo", help="play a recorded voyage into the live node and print its warnings and advice",
-        description=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Exit codes: 0 ok, 1 the node or the player failed, 2 bad arguments, 130 interrupted.")
-    parser.add_argument("bag", nargs="?", default=str(DEFAULT_BAG),
-                        help=f"MCAP bag (default {DEFAULT_BAG.relative_to(REPO)})")
+        "demo",
+        help="play a recorded voyage into the live node and print its warnings and advice",
+        description=__doc__.split("\n\n", 1)[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Exit codes: 0 ok, 1 the node or the player failed, 2 bad arguments, 130 interrupted.",
+    )
+    parser.add_argument(
+        "bag", nargs="?", default=str(DEFAULT_BAG), help=f"MCAP bag (default {DEFAULT_BAG.relative_to(REPO)})"
+    )
     parser.add_argument("--params", metavar="FILE", help="params YAML (default: the bag's <name>.params.yaml)")
-    parser.add_argument("--rate", type=positive_float, default=DEFAULT_RATE,
-                        help=f"playback speed factor in simulated time (default {DEFAULT_RATE:g})")
+    parser.add_argument(
+        "--rate",
+        type=positive_float,
+        default=DEFAULT_RATE,
+        help=f"playback speed factor in simulated time (default {DEFAULT_RATE:g})",
+    )
     parser.add_argument("--report", metavar="OUT.png", help="report PNG (default out/<bag name>.png)")
     parser.add_argument("--no-report", action="store_true", help="skip the report PNG")
-    parser.add_argument("--domain-id", type=domain_id,
-                        help="ROS_DOMAIN_ID, 0 to 232 (default: a private one from the pid, not the shell's)")
+    parser.add_argument(
+        "--domain-id",
+        type=domain_id,
+        help="ROS_DOMAIN_ID, 0 to 232 (default: a private one from the pid, not the shell's)",
+    )
     parser.set_defaults(run=run)
     return parser
 
@@ -390,8 +441,18 @@ def write_report(bag_file: Path, params_file: Path, report: Path) -> int:
     """`roll-monitor analyze BAG --params P --report OUT.png --json OUT.json` in this process
     (the same engine, offline): prints its summary, writes the PNG and the analyze JSON."""
     print("Offline replay of the same bag through the same engine (roll-monitor analyze):")
-    code = run_subcommand("analyze", [str(bag_file), "--params", str(params_file), "--report", str(report),
-                                      "--json", str(report.with_suffix(".json"))])
+    code = run_subcommand(
+        "analyze",
+        [
+            str(bag_file),
+            "--params",
+            str(params_file),
+            "--report",
+            str(report),
+            "--json",
+            str(report.with_suffix(".json")),
+        ],
+    )
     if code == EXIT_OK:
         print(f"report written: {report} (and {report.with_suffix('.json').name})")
     return code
@@ -421,10 +482,14 @@ def run(args) -> int:
         print(f"  ~/{name} (latched, read by a late subscriber): {LEVELS.get(status.level, '?')} {status.message}")
     due = result.imu_due()
     if due is not None and result.node_samples is not None:
-        print(f"  IMU samples: the node used {result.node_samples} of the {due} stamped up to its last status"
-              f" ({due - result.node_samples} lost; the bag has {result.bag_imu})")
-    print(f"  {result.diagnostics} /diagnostics messages in {result.wall_s:.1f} s wall clock;"
-          f" node exit code {result.node_exit}")
+        print(
+            f"  IMU samples: the node used {result.node_samples} of the {due} stamped up to its last status"
+            f" ({due - result.node_samples} lost; the bag has {result.bag_imu})"
+        )
+    print(
+        f"  {result.diagnostics} /diagnostics messages in {result.wall_s:.1f} s wall clock;"
+        f" node exit code {result.node_exit}"
+    )
     print()
     if result.interrupted:
         print("roll-monitor demo: interrupted; node and player stopped", file=sys.stderr)

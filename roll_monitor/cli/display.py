@@ -8,6 +8,7 @@ demo` does (its node_command, play_command and ros_environment), and keeps the p
 the playback has ended (the page then shows STALE) until Ctrl-C.
 The page is read-only: the display subscribes and serves GETs, nothing else.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,23 +46,38 @@ def port(text: str) -> int:
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "display", help="serve the bridge page (live from the node, or replaying a bag)",
-        description=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Exit codes: 0 stopped by Ctrl-C or SIGTERM, 1 the node or the port failed, 2 bad arguments.")
-    parser.add_argument("--port", type=port, default=DEFAULT_PORT,
-                        help=f"HTTP port (default {DEFAULT_PORT}; 0: any free)")
-    parser.add_argument("--bind", type=address, default="127.0.0.1",
-                        help="address to serve on (default 127.0.0.1, this computer only)")
+        "display",
+        help="serve the bridge page (live from the node, or replaying a bag)",
+        description=__doc__.split("\n\n", 1)[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Exit codes: 0 stopped by Ctrl-C or SIGTERM, 1 the node or the port failed, 2 bad arguments.",
+    )
+    parser.add_argument(
+        "--port", type=port, default=DEFAULT_PORT, help=f"HTTP port (default {DEFAULT_PORT}; 0: any free)"
+    )
+    parser.add_argument(
+        "--bind", type=address, default="127.0.0.1", help="address to serve on (default 127.0.0.1, this computer only)"
+    )
     parser.add_argument("--bag", metavar="MCAP", help="replay this bag into a node started here")
-    parser.add_argument("--params", metavar="FILE",
-                        help="params YAML for --bag (default: the bag's <name>.params.yaml)")
-    parser.add_argument("--rate", type=positive_float, default=demo.DEFAULT_RATE,
-                        help=f"--bag playback speed factor (default {demo.DEFAULT_RATE:g})")
-    parser.add_argument("--domain-id", type=demo.domain_id,
-                        help="ROS_DOMAIN_ID (default: the shell's live; a private one with --bag)")
-    parser.add_argument("--stale-after", type=positive_float, default=DEFAULT_STALE_S, metavar="S",
-                        help="show a status STALE when the node has said nothing for S s "
-                             f"(default {DEFAULT_STALE_S:g})")
+    parser.add_argument(
+        "--params", metavar="FILE", help="params YAML for --bag (default: the bag's <name>.params.yaml)"
+    )
+    parser.add_argument(
+        "--rate",
+        type=positive_float,
+        default=demo.DEFAULT_RATE,
+        help=f"--bag playback speed factor (default {demo.DEFAULT_RATE:g})",
+    )
+    parser.add_argument(
+        "--domain-id", type=demo.domain_id, help="ROS_DOMAIN_ID (default: the shell's live; a private one with --bag)"
+    )
+    parser.add_argument(
+        "--stale-after",
+        type=positive_float,
+        default=DEFAULT_STALE_S,
+        metavar="S",
+        help=f"show a status STALE when the node has said nothing for S s (default {DEFAULT_STALE_S:g})",
+    )
     parser.set_defaults(run=run)
     return parser
 
@@ -75,13 +91,15 @@ class Replay:
 
     def start_node(self) -> None:
         with (self.log_dir / "node.log").open("w") as log:
-            self.node = subprocess.Popen(demo.node_command(self.params_file), env=self.env,
-                                         stdout=log, stderr=subprocess.STDOUT)
+            self.node = subprocess.Popen(
+                demo.node_command(self.params_file), env=self.env, stdout=log, stderr=subprocess.STDOUT
+            )
 
     def start_player(self) -> None:
         with (self.log_dir / "play.log").open("w") as log:
-            self.player = subprocess.Popen(demo.play_command(self.bag_file, self.rate), env=self.env,
-                                           stdout=log, stderr=subprocess.STDOUT)
+            self.player = subprocess.Popen(
+                demo.play_command(self.bag_file, self.rate), env=self.env, stdout=log, stderr=subprocess.STDOUT
+            )
 
     def stop(self) -> None:
         demo.stop(self.player)
@@ -166,12 +184,17 @@ def run_replay(replay: Replay, listener) -> int:
     print(f"node up; playing {replay.bag_file.name} at {replay.rate:g}x (logs in {replay.log_dir})", flush=True)
     while replay.player.poll() is None:
         if replay.node.poll() is not None:
-            print(f"roll-monitor display: the node stopped (code {replay.node.returncode}); "
-                  f"its log: {replay.log_dir / 'node.log'}", file=sys.stderr)
+            print(
+                f"roll-monitor display: the node stopped (code {replay.node.returncode}); "
+                f"its log: {replay.log_dir / 'node.log'}",
+                file=sys.stderr,
+            )
             return EXIT_FAILED
         time.sleep(0.2)
-    print(f"playback finished (player exit code {replay.player.returncode}); the page stays up, Ctrl-C to stop",
-          flush=True)
+    print(
+        f"playback finished (player exit code {replay.player.returncode}); the page stays up, Ctrl-C to stop",
+        flush=True,
+    )
     while replay.node.poll() is None:
         time.sleep(0.5)
     print(f"roll-monitor display: the node stopped (code {replay.node.returncode})", file=sys.stderr)

@@ -11,6 +11,7 @@ and named on stderr), or ROOT holds no voyage; 2 = bad arguments (no ROOT, an OU
 written, an existing table that cannot be read, a scheduler that cannot be reached) or a report
 that cannot be drawn.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,20 +36,29 @@ def _worker_count(text: str) -> int:
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "fleet", help="analyse every voyage under a folder of ships on Dask: Parquet/CSV tables and a fleet report",
+        "fleet",
+        help="analyse every voyage under a folder of ships on Dask: Parquet/CSV tables and a fleet report",
         description="Walk ROOT (one folder per ship with its params.yaml; a voyage is one .mcap or a folder of "
         "split .mcap files), replay every voyage through the engine as one Dask task, and write the tables "
         "voyages, windows and events (Parquet and CSV) and fleet_report.png into OUT. Voyages already in "
         "the tables (same content hash of bags and params) are skipped.",
         epilog="Exit codes: 0 ok, 1 a voyage failed, had no usable data or was read with problems (or none "
-        "found), 2 bad arguments, unreachable scheduler, unreadable table or report not drawn.")
+        "found), 2 bad arguments, unreachable scheduler, unreadable table or report not drawn.",
+    )
     parser.add_argument("root", metavar="ROOT", help="folder with one sub-folder per ship")
     parser.add_argument("--out", required=True, metavar="DIR", help="folder of the tables and the report")
     cluster = parser.add_mutually_exclusive_group()
-    cluster.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, "
-                         "e.g. tcp://host:8786 (default: start a local cluster)")
-    cluster.add_argument("--workers", type=_worker_count, metavar="N",
-                         help="worker processes of the local cluster (default: this machine's cores)")
+    cluster.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of a running Dask scheduler, e.g. tcp://host:8786 (default: start a local cluster)",
+    )
+    cluster.add_argument(
+        "--workers",
+        type=_worker_count,
+        metavar="N",
+        help="worker processes of the local cluster (default: this machine's cores)",
+    )
     parser.add_argument("--force", action="store_true", help="analyse every voyage again, even those in the tables")
     parser.add_argument("--no-report", action="store_true", help="write the tables only")
     parser.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
@@ -79,9 +89,17 @@ def cluster_client(scheduler: str | None, workers: int | None):
         with Client(scheduler, timeout=CONNECT_TIMEOUT_S) as client:
             yield client
         return
-    with LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=workers or default_workers(),
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         yield client
 
 
@@ -96,8 +114,14 @@ class _ProgressBar:
     def start(self, total: int):
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, desc="voyages", unit=" voyage", dynamic_ncols=True, file=sys.stderr,
-                        disable=self.quiet or not sys.stderr.isatty())
+        self.bar = tqdm(
+            total=total,
+            desc="voyages",
+            unit=" voyage",
+            dynamic_ncols=True,
+            file=sys.stderr,
+            disable=self.quiet or not sys.stderr.isatty(),
+        )
         return self.bar.update
 
     def write(self, line: str) -> None:
@@ -155,8 +179,10 @@ def run(args) -> int:
             bar.close()
     if not args.quiet:
         done = ", ".join(f"{count} {status}" for status, count in sorted(summary.analysed.items())) or "none"
-        print(f"{summary.found} voyages found: {summary.skipped} already in the tables, analysed now: {done}; "
-              f"tables in {out}")
+        print(
+            f"{summary.found} voyages found: {summary.skipped} already in the tables, analysed now: {done}; "
+            f"tables in {out}"
+        )
     if summary.found == 0:
         log(f"{root}: no voyages found (expected ROOT/SHIP/*.mcap or ROOT/SHIP/VOYAGE/*.mcap)")
     if not args.no_report:

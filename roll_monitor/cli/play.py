@@ -8,6 +8,7 @@ plays its files in recording order (roll_monitor.io.bag_files).
 Exit codes: 0 played (or stopped by Ctrl-C or SIGTERM), 1 nothing to publish, 2 bad arguments
 (a missing file or one that is not a bag, a bad option value).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,20 +51,32 @@ def seconds(text: str) -> float:
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "play", help="publish a bag's messages on their ROS topics", description=DESCRIPTION,
+        "play",
+        help="publish a bag's messages on their ROS topics",
+        description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Exit codes: 0 ok (or stopped by Ctrl-C / SIGTERM), 1 nothing to publish, 2 bad arguments "
-        "(missing or not a bag).")
+        "(missing or not a bag).",
+    )
     parser.add_argument("bag", help="MCAP or .db3 file, or a rosbag2 folder")
     parser.add_argument("--rate", type=positive_float, default=1.0, help="playback speed factor (default 1.0)")
-    parser.add_argument("--clock", nargs="?", type=positive_float, const=40.0, default=None, metavar="HZ",
-                        help="publish /clock at HZ wall-clock rate (default 40 Hz when given)")
+    parser.add_argument(
+        "--clock",
+        nargs="?",
+        type=positive_float,
+        const=40.0,
+        default=None,
+        metavar="HZ",
+        help="publish /clock at HZ wall-clock rate (default 40 Hz when given)",
+    )
     parser.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
-    parser.add_argument("--start-offset", type=seconds, default=0.0, metavar="S",
-                        help="skip the first S seconds of the bag (default 0)")
-    parser.add_argument("--wait-for-subscribers", action="store_true",
-                        help="start only when every topic has at least one subscriber")
+    parser.add_argument(
+        "--start-offset", type=seconds, default=0.0, metavar="S", help="skip the first S seconds of the bag (default 0)"
+    )
+    parser.add_argument(
+        "--wait-for-subscribers", action="store_true", help="start only when every topic has at least one subscriber"
+    )
     parser.set_defaults(run=run)
     return parser
 
@@ -91,12 +104,17 @@ class Player:
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         self.node, self.args, self.files = node, args, files
-        self.qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
-                              reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        self.qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=QUEUE_DEPTH,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
         self.publishers = {}
         self.clock = None
         if args.clock:
             from rosgraph_msgs.msg import Clock
+
             self.clock = node.create_publisher(Clock, "/clock", self.qos)
 
     def add_topics(self, problems) -> None:

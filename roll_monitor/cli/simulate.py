@@ -1,4 +1,5 @@
 """`roll-monitor simulate`: write a simulated roll bag with its truth and params files."""
+
 import argparse
 import os
 import sys
@@ -38,14 +39,23 @@ def seed(text: str) -> int:
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "simulate", help="simulate ship roll (decay, synchronous, parametric, irregular seas) into a bag",
+        "simulate",
+        help="simulate ship roll (decay, synchronous, parametric, irregular seas) into a bag",
         description="Simulate 1-DOF nonlinear ship roll (linear + quadratic damping, cubic GZ, GM varying in "
         "waves, beam-sea moment from regular or JONSWAP waves) and an IMU, and write a rosbag2 MCAP bag.",
-        epilog=EPILOG + _keys_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog=EPILOG + _keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("scenario", nargs="?", help="bundled scenario name or path to a scenario YAML")
     parser.add_argument("--out", type=Path, help="output bag FILE.mcap")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a scenario key, e.g. --set waves.mu_deg=150 (repeatable)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set waves.mu_deg=150 (repeatable)",
+    )
     parser.add_argument("--seed", type=seed, help="random seed, an integer >= 0 (default: the scenario's)")
     parser.add_argument("--list", action="store_true", help="list the bundled scenarios and exit")
     parser.set_defaults(run=run)
@@ -72,8 +82,11 @@ def run(args) -> int:
         recording = simulate.simulate(scenario, seed=args.seed)
     except simulate.ScenarioError as error:
         return _fail(str(error))
-    for name, value in (("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"), ("AMENT_PREFIX_PATH", sys.prefix),
-                        ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog"))):
+    for name, value in (
+        ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
+        ("AMENT_PREFIX_PATH", sys.prefix),
+        ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog")),
+    ):
         os.environ.setdefault(name, value)
     try:
         written = simulate.write_recording(recording, args.out)
@@ -82,9 +95,11 @@ def run(args) -> int:
     except OSError as error:
         return _fail(f"cannot write {args.out}: {error}")
     truth = recording.truth
-    print(f"{truth['scenario'] or args.scenario}: T0 {truth['natural_period_s']:.2f} s, D {truth['zeta']:.3f}, "
-          f"GM {truth['gm_m']:.2f} m, max roll {truth['max_abs_roll_deg']:.1f} deg, "
-          f"{truth['imu_samples']} IMU samples")
+    print(
+        f"{truth['scenario'] or args.scenario}: T0 {truth['natural_period_s']:.2f} s, D {truth['zeta']:.3f}, "
+        f"GM {truth['gm_m']:.2f} m, max roll {truth['max_abs_roll_deg']:.1f} deg, "
+        f"{truth['imu_samples']} IMU samples"
+    )
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -8,6 +8,7 @@ stayed below it for `clear_hold_s`. The resonance risks pass a clear hold of
 the other kinds pass their own level and no hold, so they follow it both ways at once.
 Times are the samples' stamps; nothing here reads a clock.
 """
+
 from __future__ import annotations
 
 import math
@@ -81,8 +82,9 @@ class LevelLatch:
         self._down_since: float | None = None
         self._down_max = OK
 
-    def update(self, time_s: float, level: int, hold_level: int | None = None,
-               clear_hold_s: float | None = None) -> int | None:
+    def update(
+        self, time_s: float, level: int, hold_level: int | None = None, clear_hold_s: float | None = None
+    ) -> int | None:
         """Feed one evaluation; return the new latched level when it changed, else None."""
         if not math.isfinite(time_s) or (self.ordered and self._last_time is not None and time_s < self._last_time):
             self.rejected_times += 1
@@ -121,8 +123,15 @@ class AlertLatches:
     def __init__(self):
         self.latches = {kind: LevelLatch(ordered=kind in HELD_KINDS) for kind in LATCHED_KINDS}
 
-    def update(self, kind: AlertKind, time_s: float, level: int, describe: Describe,
-               hold_level: int | None = None, clear_hold_s: float = 0.0) -> Alert | None:
+    def update(
+        self,
+        kind: AlertKind,
+        time_s: float,
+        level: int,
+        describe: Describe,
+        hold_level: int | None = None,
+        clear_hold_s: float = 0.0,
+    ) -> Alert | None:
         new = self.latches[kind].update(time_s, level, hold_level, clear_hold_s)
         if new is None:
             return None
@@ -153,5 +162,8 @@ def alert_values(kind: AlertKind, level: int, message: str) -> dict[str, str]:
 def alerts_in(values: dict) -> dict[AlertKind, tuple[str, str]]:
     """The alerts named in key-values written by `alert_values`: kind -> (level name, message)."""
     kinds = {f"{ALERT_KEY}{kind.value}": kind for kind in AlertKind}
-    return {kinds[key]: (values.get(f"{key}{ALERT_LEVEL_SUFFIX}", ""), message)
-            for key, message in values.items() if key in kinds}
+    return {
+        kinds[key]: (values.get(f"{key}{ALERT_LEVEL_SUFFIX}", ""), message)
+        for key, message in values.items()
+        if key in kinds
+    }

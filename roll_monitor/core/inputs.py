@@ -7,6 +7,7 @@ field the sensor does not provide has element 0 of its covariance matrix set to 
 Speed over ground from a geometry_msgs/TwistStamped: the magnitude of the horizontal velocity,
 V = sqrt(vx^2 + vy^2), m/s (REP-103 body frame: x forward, y to port).
 """
+
 from __future__ import annotations
 
 import math
@@ -66,8 +67,14 @@ def feed_input(engine, name: str, t_s: float, value: float) -> None:
 RATE_WINDOW_S = 1.0  # imu_rate_hz: the accepted stamps of the last second ...
 RATE_WINDOW_SAMPLES = 4096  # ... at most this many (a flood cannot grow the window)
 OFF_TIMELINE_NOTICE_S = 10.0  # a run of stamps off the timeline is noticed at most this often (timeline time)
-IMU_REJECTIONS = ("rejected_nonfinite", "rejected_bad_quaternion", "rejected_time_backwards",
-                  "rejected_duplicate", "rejected_time_jump", "rejected_no_attitude")
+IMU_REJECTIONS = (
+    "rejected_nonfinite",
+    "rejected_bad_quaternion",
+    "rejected_time_backwards",
+    "rejected_duplicate",
+    "rejected_time_jump",
+    "rejected_no_attitude",
+)
 
 
 REJECTION_CAUSES = {
@@ -90,8 +97,8 @@ def seconds_text(value_s: float) -> str:
 
 
 def rejection_summary(health, run: bool = False) -> str | None:
-    """"2,431 samples rejected: stamps 1.7e9 s behind the timeline": the IMU samples rejected
-    (over the voyage, or with `run` since the last one used) and their main cause."""
+    """Say why IMU samples were rejected, e.g. "2,431 samples rejected: stamps 1.7e9 s behind the timeline":
+    the samples rejected (over the voyage, or with `run` since the last one used) and their main cause."""
     if run:
         count, cause = health.unused_run, health.unused_run_cause
     else:
@@ -174,13 +181,21 @@ class InputGate:
             self.health["time_offset_s"] = offset
             where = "behind" if verdict is Stamp.BEHIND else "ahead of"
             last_t, noticed_at = self.last_t, self._off_noticed_at
-            if not self._run.get("rejected_time_backwards") and not self._run.get("rejected_time_jump") and (
-                    noticed_at is None or last_t is None or abs(last_t - noticed_at) >= OFF_TIMELINE_NOTICE_S):
+            if (
+                not self._run.get("rejected_time_backwards")
+                and not self._run.get("rejected_time_jump")
+                and (noticed_at is None or last_t is None or abs(last_t - noticed_at) >= OFF_TIMELINE_NOTICE_S)
+            ):
                 self._off_noticed_at = last_t
-                self._notice(self.last_t, f"IMU stamp {seconds_text(offset)} s {where} the timeline: rejected "
-                             f"(followed only if such stamps go on for {self._base.config.confirm_s:g} s)")
-            self.reject("rejected_time_backwards" if verdict is Stamp.BEHIND else "rejected_time_jump",
-                        f"IMU stamp(s) off the timeline rejected (last {seconds_text(offset)} s {where} it)")
+                self._notice(
+                    self.last_t,
+                    f"IMU stamp {seconds_text(offset)} s {where} the timeline: rejected "
+                    f"(followed only if such stamps go on for {self._base.config.confirm_s:g} s)",
+                )
+            self.reject(
+                "rejected_time_backwards" if verdict is Stamp.BEHIND else "rejected_time_jump",
+                f"IMU stamp(s) off the timeline rejected (last {seconds_text(offset)} s {where} it)",
+            )
         return False
 
     def _reanchor(self, t_s: float) -> None:
@@ -190,9 +205,12 @@ class InputGate:
         rate = health["imu_rate_hz"]
         health["timeline_shift_s"] += step - (1.0 / rate if rate else 0.0)
         health["reanchors"] += 1
-        self._notice(t_s, f"IMU clock stepped by {'-' if step < 0 else '+'}{seconds_text(step)} s: "
-                     f"timeline re-anchored after {sum(self._run.values())} samples rejected",
-                     {"clock_step_s": step, "timeline_shift_s": health["timeline_shift_s"]})
+        self._notice(
+            t_s,
+            f"IMU clock stepped by {'-' if step < 0 else '+'}{seconds_text(step)} s: "
+            f"timeline re-anchored after {sum(self._run.values())} samples rejected",
+            {"clock_step_s": step, "timeline_shift_s": health["timeline_shift_s"]},
+        )
         self.last_t = self.now = None
         self.values.clear()
         self._window.clear()
@@ -234,8 +252,10 @@ class InputGate:
         if not ok:
             to_unit = math.degrees if unit == "deg" else float
             last = f"{to_unit(value):.6g} {unit}" if isinstance(value, (int, float)) else repr(value)
-            self.reject("rejected_input_values", f"{name} value(s) rejected (last {last}, expected "
-                        f"{to_unit(low):g} to {to_unit(high):g} {unit})")
+            self.reject(
+                "rejected_input_values",
+                f"{name} value(s) rejected (last {last}, expected {to_unit(low):g} to {to_unit(high):g} {unit})",
+            )
         return ok
 
     def store(self, name: str, t_s: float, value: float, **health) -> None:

@@ -11,6 +11,7 @@ Per sample (O(1)): validate, attitude, the roll and pitch half-cycle detectors, 
 decrement grid. Per completed half cycle (every T/2): the period estimate, GM and the risk
 checks. Outputs (`snapshot`, `pop_events`) change nothing: `advance(now_s)` is the clock input.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,8 +22,14 @@ import numpy as np
 from roll_monitor.core import config as params_module
 from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
 from roll_monitor.core.config import EngineConfig
-from roll_monitor.core.estimation.attitude import (NORMALISED, REJECTED, GyroRollFilter, gravity_roll_pitch,
-                                                   quaternion_to_rpy, quaternions_to_rpy)
+from roll_monitor.core.estimation.attitude import (
+    NORMALISED,
+    REJECTED,
+    GyroRollFilter,
+    gravity_roll_pitch,
+    quaternion_to_rpy,
+    quaternions_to_rpy,
+)
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
@@ -156,23 +163,35 @@ class RollMonitor:
         if not concluded:
             return
         if self._gravity.misalignment_rad is None:
-            self._notice(t_s, f"IMU mounting not checked: the mean accelerometer reading over the first "
-                         f"{self.config.imu.gravity_check_s:g} s shows no gravity (below 1 m/s²; REP-145 marks an "
-                         "absent linear_acceleration with covariance -1)")
+            self._notice(
+                t_s,
+                f"IMU mounting not checked: the mean accelerometer reading over the first "
+                f"{self.config.imu.gravity_check_s:g} s shows no gravity (below 1 m/s²; REP-145 marks an "
+                "absent linear_acceleration with covariance -1)",
+            )
             return
         angle_deg = math.degrees(self._gravity.misalignment_rad)
         imu = self.config.imu
-        mounting = (f"imu.mount_roll_deg {imu.mount_roll_deg:g}, imu.mount_pitch_deg {imu.mount_pitch_deg:g}, "
-                    f"imu.mount_yaw_deg {imu.mount_yaw_deg:g}")
+        mounting = (
+            f"imu.mount_roll_deg {imu.mount_roll_deg:g}, imu.mount_pitch_deg {imu.mount_pitch_deg:g}, "
+            f"imu.mount_yaw_deg {imu.mount_yaw_deg:g}"
+        )
         if self._gravity.disagrees:
-            level, message = WARN, (f"IMU mounting disagrees with gravity: mean specific force {angle_deg:.0f} deg "
-                                    f"from the body's up axis ({mounting}; tolerance "
-                                    f"{imu.gravity_tolerance_deg:g} deg): roll and pitch are not the ship's. "
-                                    "Set imu.mount_* (REP-103) or check the IMU reports +g up at rest (REP-145)")
+            level, message = (
+                WARN,
+                (
+                    f"IMU mounting disagrees with gravity: mean specific force {angle_deg:.0f} deg "
+                    f"from the body's up axis ({mounting}; tolerance "
+                    f"{imu.gravity_tolerance_deg:g} deg): roll and pitch are not the ship's. "
+                    "Set imu.mount_* (REP-103) or check the IMU reports +g up at rest (REP-145)"
+                ),
+            )
         else:
             level, message = OK, f"IMU mounting agrees with gravity within {angle_deg:.1f} deg ({mounting})"
-        self._latch(t_s, checks.Check(AlertKind.MOUNTING_CHECK, level, message,
-                                      {"gravity_misalignment_deg": round(angle_deg, 3)}))
+        self._latch(
+            t_s,
+            checks.Check(AlertKind.MOUNTING_CHECK, level, message, {"gravity_misalignment_deg": round(angle_deg, 3)}),
+        )
 
     def _add_imu_body(self, t_s, orientation_xyzw=None, angular_velocity=None, linear_acceleration=None) -> bool:
         """`add_imu` in the body frame."""
@@ -200,13 +219,23 @@ class RollMonitor:
         # no yaw from gyro + gravity: keep the last one, if any
         return self._add(t_s, roll, pitch_acc, self._yaw, heave_acceleration(roll, pitch_acc, values[3:]))
 
-    def add_imu_batch(self, t_s, orientation_xyzw, has_orientation, angular_velocity, linear_acceleration,
-                      has_angular_velocity=None, has_linear_acceleration=None, attitude=None) -> int:
+    def add_imu_batch(
+        self,
+        t_s,
+        orientation_xyzw,
+        has_orientation,
+        angular_velocity,
+        linear_acceleration,
+        has_angular_velocity=None,
+        has_linear_acceleration=None,
+        attitude=None,
+    ) -> int:
         """Many Imu samples at once (offline replay): the quaternions convert with numpy, then each
         sample takes the same path as `add_imu`; a False in has_angular_velocity or
         has_linear_acceleration is add_imu's None. `attitude`, if given, is
         `quaternions_to_rpy(orientation_xyzw)` already computed (a caller converting a longer
-        span at once, row by row the same numbers; ignored with an IMU mounting, which turns q). Returns the number accepted."""
+        span at once, row by row the same numbers; ignored with an IMU mounting, which turns q).
+        Returns the number accepted."""
         t_s = np.asarray(t_s, float)
         q = self._mounting.orientation_to_body(np.asarray(orientation_xyzw, float))
         has = np.asarray(has_orientation, bool)
@@ -229,8 +258,9 @@ class RollMonitor:
                 took = self._add(t, roll, pitch, yaw, a_heave)
             elif not has[i]:
                 given_gyro = has_angular_velocity is None or has_angular_velocity[i]
-                took = self._add_imu_body(t, None, tuple(gyro[i]) if given_gyro else None,
-                                          tuple(accel[i]) if given_accel else None)
+                took = self._add_imu_body(
+                    t, None, tuple(gyro[i]) if given_gyro else None, tuple(accel[i]) if given_accel else None
+                )
             else:  # anything doubtful takes the per-sample path, which counts and reports it
                 took = self._add_imu_body(t, tuple(q[i].tolist()), None, tuple(accel[i]) if given_accel else None)
             accepted += took
@@ -308,8 +338,15 @@ class RollMonitor:
             self._set_estimate(result.natural_period_s, result.natural_period_std_s, hc.t_end)
         te, te_source, _ = self._encounter_source.encounter()
         coupling = self._coupling.value(te) if self._pitch_te.cycles else None  # needs a pitch signal
-        alert = self._onset.update(hc.t_end, hc.amplitude, hc.duration, te, te_source,
-                                   pitch_amplitude_rad=self._pitch_te.last_amplitude_rad, coupling=coupling)
+        alert = self._onset.update(
+            hc.t_end,
+            hc.amplitude,
+            hc.duration,
+            te,
+            te_source,
+            pitch_amplitude_rad=self._pitch_te.last_amplitude_rad,
+            coupling=coupling,
+        )
         if alert is not None:
             self.events.append(alert)
         result = self._period.random_decrement_half_cycle(self._pitch_te.period_s, self._wave_locking_te)
@@ -319,8 +356,9 @@ class RollMonitor:
         if self.history is not None:
             t0, t0_std, source = self._natural_period()
             stability = self._stability()
-            self.history.append(HistoryPoint(hc, t0, t0_std, source, stability.gm_m, stability.gm_std_m, te,
-                                             self._damping(source)))
+            self.history.append(
+                HistoryPoint(hc, t0, t0_std, source, stability.gm_m, stability.gm_std_m, te, self._damping(source))
+            )
 
     def damping_points(self):
         """(φm, D) of every half-cycle pair in the current estimate's window (for the report)."""
@@ -348,9 +386,16 @@ class RollMonitor:
     def _set_estimate(self, natural_period_s: float, natural_period_std_s: float, t: float):
         if self._coefficient.calibrate(natural_period_s, natural_period_std_s):
             self._calibrated_from = (natural_period_s, natural_period_std_s)
-            self.events.append(Alert(float(t), AlertKind.INPUT, OK,
-                                     f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
-                                     f"from GM_ref {self.config.ship.gm_reference_m:.2f} m", {}))
+            self.events.append(
+                Alert(
+                    float(t),
+                    AlertKind.INPUT,
+                    OK,
+                    f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
+                    f"from GM_ref {self.config.ship.gm_reference_m:.2f} m",
+                    {},
+                )
+            )
         if self._t0_reference is None:
             self._t0_reference = natural_period_s
 
@@ -361,11 +406,16 @@ class RollMonitor:
         if te is None or te_pitch is None:
             return
         disagree = encounter.encounter_periods_disagree(te, te_pitch, self.config.resonance.encounter_tolerance)
-        self._latch(self._inputs.last_t or 0.0, checks.Check(
-            AlertKind.ENCOUNTER_CHECK, WARN if disagree else OK,
-            f"encounter period from waves {te:.1f} s and from pitch {te_pitch:.1f} s "
-            + ("disagree: check the wave input" if disagree else "agree again"),
-            {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch}))
+        self._latch(
+            self._inputs.last_t or 0.0,
+            checks.Check(
+                AlertKind.ENCOUNTER_CHECK,
+                WARN if disagree else OK,
+                f"encounter period from waves {te:.1f} s and from pitch {te_pitch:.1f} s "
+                + ("disagree: check the wave input" if disagree else "agree again"),
+                {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch},
+            ),
+        )
 
     def _assess(self):
         t0, _, source = self._natural_period()
@@ -374,9 +424,17 @@ class RollMonitor:
         damping_of_source = self._damping(source)
         damping = damping_of_source.D if damping_of_source is not None else None
         wavelength = encounter.wavelength(period) if period is not None else None
-        return resonance.assess(t0, te, self.config.resonance, ship_length_m=self.config.ship.length_m,
-                                damping=damping, mu_rad=mu, wavelength_m=wavelength,
-                                natural_period_source=source, encounter_source=te_source)
+        return resonance.assess(
+            t0,
+            te,
+            self.config.resonance,
+            ship_length_m=self.config.ship.length_m,
+            damping=damping,
+            mu_rad=mu,
+            wavelength_m=wavelength,
+            natural_period_source=source,
+            encounter_source=te_source,
+        )
 
     def _advice(self, risk):
         period, waves_from = self._encounter_source.waves()
@@ -393,8 +451,9 @@ class RollMonitor:
     # --- alerts ----------------------------------------------------------------
     def _notice(self, t, message, inputs=None):
         """A one-off input notice (rejected samples, gaps, clock steps)."""
-        self.events.append(Alert(float(t) if t is not None and math.isfinite(t) else 0.0, AlertKind.INPUT, WARN,
-                                 message, inputs or {}))
+        self.events.append(
+            Alert(float(t) if t is not None and math.isfinite(t) else 0.0, AlertKind.INPUT, WARN, message, inputs or {})
+        )
 
     def _latch(self, t, check: checks.Check):
         """Raise an alert when the latched level of the check's kind changes (no hold: it follows)."""
@@ -408,10 +467,12 @@ class RollMonitor:
         self._check_encounter()
         self.events.extend(self._risk_tracker.update(float(t), self._assess()))
         t0, _, source = self._natural_period()
-        for check in (checks.low_gm(self._stability().gm_m, self.config.ship.gm_minimum_m, t0),
-                      checks.gm_loss(t0, self._t0_reference, source),
-                      checks.gm_change_level(self._gm_change, float(t), self.config.seaway.window_s),
-                      checks.roll_limit(self._period.last_amplitude_rad, self.config.limits)):
+        for check in (
+            checks.low_gm(self._stability().gm_m, self.config.ship.gm_minimum_m, t0),
+            checks.gm_loss(t0, self._t0_reference, source),
+            checks.gm_change_level(self._gm_change, float(t), self.config.seaway.window_s),
+            checks.roll_limit(self._period.last_amplitude_rad, self.config.limits),
+        ):
             if check is not None:
                 self._latch(t, check)
 
@@ -449,8 +510,9 @@ class RollMonitor:
             seaway = self._seaway.accepted
             if seaway is None or seaway.damping is None or seaway.damping_std is None or seaway.roll_std_rad is None:
                 return None
-            return Damping(seaway.damping, seaway.damping_std, seaway.damping, 0.0,
-                           math.sqrt(2.0) * seaway.roll_std_rad, 0)
+            return Damping(
+                seaway.damping, seaway.damping_std, seaway.damping, 0.0, math.sqrt(2.0) * seaway.roll_std_rad, 0
+            )
         estimate = self._period.estimate
         return estimate.damping if estimate is not None and source in ("decay", "random_decrement") else None
 
@@ -462,8 +524,10 @@ class RollMonitor:
             return "no free decay yet, and the seaway estimator is off (seaway.enabled)"
         latest = self._seaway.latest
         if latest is None:
-            return (f"no free decay yet, and less roll history than the seaway estimator needs "
-                    f"({self.config.seaway.window_s * 0.6 / 60:.0f} min)")
+            return (
+                f"no free decay yet, and less roll history than the seaway estimator needs "
+                f"({self.config.seaway.window_s * 0.6 / 60:.0f} min)"
+            )
         return f"no free decay yet; seaway: {latest.no_estimate_reason}"
 
     def snapshot(self) -> Snapshot:
@@ -500,5 +564,8 @@ class RollMonitor:
 
 def _finite3(vector) -> bool:
     """A 3-vector of finite numbers (an accelerometer reading that can give the heave)."""
-    return vector is not None and len(vector) == 3 and all(isinstance(v, (int, float)) and math.isfinite(v)
-                                                            for v in vector)
+    return (
+        vector is not None
+        and len(vector) == 3
+        and all(isinstance(v, (int, float)) and math.isfinite(v) for v in vector)
+    )

@@ -8,6 +8,7 @@ gigabytes, and an anchor inside itself is a cycle) and no number longer than
 `MAX_NUMBER_CHARS`. ROS 2 itself refuses aliases in parameter files (rcl_yaml_param_parser:
 "Will not support aliasing"). Every refusal is a `ParamsFileError` with a one-line message.
 """
+
 from __future__ import annotations
 
 import re

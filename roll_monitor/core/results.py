@@ -2,6 +2,7 @@
 
 All values SI (rad, s, m, m/s). `None` means "no estimate", never a made-up number.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

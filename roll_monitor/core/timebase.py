@@ -26,6 +26,7 @@ are decided alike. It reads no clock: the replay has none, and the node must dec
 replay does; the node's receive clock referees only whether samples are being used at all
 (the inputs status turns ERROR when none was used for node.imu_timeout_s). docs/timebase.md.
 """
+
 from __future__ import annotations
 
 import enum
@@ -98,8 +99,10 @@ class TimeBase:
         else:
             self._candidate_first = self._candidate_last = float(t_s)
             self._candidate_count, self._timeline_since = 1, 0
-        if (self._candidate_count >= self.config.confirm_samples
-                and self._candidate_last - self._candidate_first >= self.config.confirm_s):
+        if (
+            self._candidate_count >= self.config.confirm_samples
+            and self._candidate_last - self._candidate_first >= self.config.confirm_s
+        ):
             self.step_s = self._candidate_first - last
             self.last_s = float(t_s)
             self._candidate_count = 0
@@ -107,5 +110,4 @@ class TimeBase:
         return Stamp.BEHIND if step < 0.0 else Stamp.AHEAD
 
     def _continues_candidate(self, t_s: float) -> bool:
-        return (self._candidate_count > 0
-                and 0.0 < t_s - self._candidate_last <= self.config.max_step_s)
+        return self._candidate_count > 0 and 0.0 < t_s - self._candidate_last <= self.config.max_step_s

@@ -4,14 +4,15 @@ Each page field reads one KeyValue of one status ("roll_monitor: <part>") and is
 fixed number of decimals (None: text, shown as sent). Renaming a key in roll_monitor.ros.diagnostics
 means changing it here only; the page and its test read the page field names.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
 
 
 class Field(NamedTuple):
-    part: str            # status name without the "roll_monitor: " prefix
-    key: str             # KeyValue key in that status
+    part: str  # status name without the "roll_monitor: " prefix
+    key: str  # KeyValue key in that status
     decimals: int | None  # fixed decimals on the page; None: text
 
 

@@ -8,6 +8,7 @@ GET /api/events       the same JSON as Server-Sent Events: on every new status, 
 Anything else is 404, and every method but GET and HEAD is 405: the page is read-only.
 A client that goes away mid-stream ends its own thread only.
 """
+
 from __future__ import annotations
 
 import json
@@ -57,8 +58,8 @@ def make_handler(state, clock=time.monotonic):
             path = self.path.split("?", 1)[0]
             if path in ("/", "/index.html"):
                 self._send(asset("index.html"), "text/html; charset=utf-8", head)
-            elif path.startswith("/static/") and path[len("/static/"):] in STATIC:
-                name = path[len("/static/"):]
+            elif path.startswith("/static/") and path[len("/static/") :] in STATIC:
+                name = path[len("/static/") :]
                 kind = mimetypes.guess_type(name)[0] or "application/octet-stream"
                 self._send(asset(name), f"{kind}; charset=utf-8", head)
             elif path == "/api/state":

@@ -6,6 +6,7 @@ into the page's JSON: levels, fixed-decimal texts (roll_monitor.display.fields),
 words, input ages, the trend. A status older than `stale_after_s` is shown STALE, whatever it
 said: the page never presents an old OK as current.
 """
+
 from __future__ import annotations
 
 import math
@@ -17,13 +18,19 @@ from dataclasses import dataclass
 from roll_monitor.display.fields import FIELDS, INPUT_AGES, PARTS
 
 LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
-TREND_S = 15 * 60.0       # roll trend window, s of status time
-TREND_STEP_S = 1.0        # at most one trend point per second of status time
+TREND_S = 15 * 60.0  # roll trend window, s of status time
+TREND_STEP_S = 1.0  # at most one trend point per second of status time
 PREFIX = "roll_monitor: "
 EVENT = re.compile(r"^([a-z][a-z0-9_]*): ")  # an engine event in a status message ("roll_limit: ...")
-SOURCE_WORDS = {"decay": "roll decay", "seaway": "seaway (frequency response)", "random_decrement": "random decrement",
-                "prior": "prior (ship.gm_reference_m)", "none": "none",
-                "waves": "waves", "pitch": "pitch"}
+SOURCE_WORDS = {
+    "decay": "roll decay",
+    "seaway": "seaway (frequency response)",
+    "random_decrement": "random decrement",
+    "prior": "prior (ship.gm_reference_m)",
+    "none": "none",
+    "waves": "waves",
+    "pitch": "pitch",
+}
 
 
 @dataclass(frozen=True)
@@ -72,13 +79,14 @@ class BridgeState:
         self.source = source
         self._lock = threading.Lock()
         self._latest: dict[str, tuple] = {}  # part -> (status, received_s, latched)
-        self._stamp_s: float | None = None                  # header stamp of the latest array
-        self._trend: deque = deque()                        # (stamp_s, roll_deg, amplitude_deg)
-        self.version = 0                                    # bumped on every update
-        self.rejected = 0                                   # updates that could not be read
+        self._stamp_s: float | None = None  # header stamp of the latest array
+        self._trend: deque = deque()  # (stamp_s, roll_deg, amplitude_deg)
+        self.version = 0  # bumped on every update
+        self.rejected = 0  # updates that could not be read
 
-    def update(self, statuses: list[Status], received_s: float, stamp_s: float | None = None,
-               latched: bool = False) -> None:
+    def update(
+        self, statuses: list[Status], received_s: float, stamp_s: float | None = None, latched: bool = False
+    ) -> None:
         """A /diagnostics array (stamp_s: its header stamp; not finite: ignored) or a latched status.
 
         A latched status (~/risk, ~/advisory) is for a display that starts late: it stands in
@@ -106,8 +114,9 @@ class BridgeState:
     def _add_trend(self, stamp_s: float, values: dict) -> None:
         if self._trend and stamp_s - self._trend[-1][0] < TREND_STEP_S:
             return
-        self._trend.append((stamp_s, number(values.get(FIELDS["roll_deg"].key)),
-                            number(values.get(FIELDS["roll_amplitude_deg"].key))))
+        self._trend.append(
+            (stamp_s, number(values.get(FIELDS["roll_deg"].key)), number(values.get(FIELDS["roll_amplitude_deg"].key)))
+        )
         while self._trend and stamp_s - self._trend[0][0] > TREND_S:
             self._trend.popleft()
 
@@ -130,8 +139,10 @@ class BridgeState:
             "stale": age_s is None or age_s > self.stale_after_s,
             "levels": levels,
             "fields": fields,
-            "sources": {"t0": SOURCE_WORDS.get(fields["t0_source"], fields["t0_source"]),
-                        "te": SOURCE_WORDS.get(fields["te_source"], fields["te_source"])},
+            "sources": {
+                "t0": SOURCE_WORDS.get(fields["t0_source"], fields["t0_source"]),
+                "te": SOURCE_WORDS.get(fields["te_source"], fields["te_source"]),
+            },
             "why": self._why(latest, fields),
             "warnings": warnings(levels),
             "inputs": self._inputs(fields, values.get("inputs", {}), levels["inputs"]["level"] == "STALE"),
@@ -144,8 +155,11 @@ class BridgeState:
         status, received_s, _ = entry
         age = now_s - received_s
         if age > self.stale_after_s:
-            return {"level": "STALE", "message": f"no status from the node for {age:.0f} s "
-                    f"(it last said {LEVEL_NAMES.get(status.level, '?')}: {status.message})"}
+            return {
+                "level": "STALE",
+                "message": f"no status from the node for {age:.0f} s "
+                f"(it last said {LEVEL_NAMES.get(status.level, '?')}: {status.message})",
+            }
         return {"level": LEVEL_NAMES.get(status.level, "STALE"), "message": status.message}
 
     @staticmethod
@@ -157,16 +171,23 @@ class BridgeState:
         status = latest["stability"][0]
         reason = status.values.get("no_estimate_reason")
         no_gm = status.values.get("no_gm_reason")
-        return {"t0": (reason if reason not in (None, "n/a") else status.message) if fields["t0_s"] == "n/a" else "",
-                "gm": (no_gm if no_gm not in (None, "n/a") else status.message) if fields["gm_m"] == "n/a" else ""}
+        return {
+            "t0": (reason if reason not in (None, "n/a") else status.message) if fields["t0_s"] == "n/a" else "",
+            "gm": (no_gm if no_gm not in (None, "n/a") else status.message) if fields["gm_m"] == "n/a" else "",
+        }
 
     @staticmethod
     def _inputs(fields: dict, raw: dict, node_stale: bool) -> list[dict]:
         rows = []
         for name, (field, limit) in INPUT_AGES.items():
             age = number(raw.get(FIELDS[field].key))
-            rows.append({"name": name, "age": fields[field],
-                         "state": "none" if age is None else ("STALE" if node_stale or age >= limit else "OK")})
+            rows.append(
+                {
+                    "name": name,
+                    "age": fields[field],
+                    "state": "none" if age is None else ("STALE" if node_stale or age >= limit else "OK"),
+                }
+            )
         return rows
 
 
@@ -184,7 +205,7 @@ def warnings(levels: dict) -> list[dict]:
             match = EVENT.match(text)
             kind = 0 if text is head else (1 if match else 2)
             if match:
-                text = match.group(1).replace("_", " ") + text[match.end(1):]
+                text = match.group(1).replace("_", " ") + text[match.end(1) :]
             lines.append((-_rank(level), kind, order, {"part": part, "level": level, "message": text}))
     return [line for *_, line in sorted(lines, key=lambda line: line[:3])]
 
@@ -197,8 +218,12 @@ def _trend_json(trend: list, stamp_s: float | None) -> dict:
     """Trend points as seconds before the latest stamp (negative), roll and amplitude in deg."""
     if stamp_s is None:
         return {"window_s": TREND_S, "t": [], "roll": [], "amplitude": []}
-    return {"window_s": TREND_S, "t": [round(t - stamp_s, 2) for t, _, _ in trend],
-            "roll": [_finite(r) for _, r, _ in trend], "amplitude": [_finite(a) for _, _, a in trend]}
+    return {
+        "window_s": TREND_S,
+        "t": [round(t - stamp_s, 2) for t, _, _ in trend],
+        "roll": [_finite(r) for _, r, _ in trend],
+        "amplitude": [_finite(a) for _, _, a in trend],
+    }
 
 
 def _finite(value):

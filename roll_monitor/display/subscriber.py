@@ -5,6 +5,7 @@ Subscribes to /diagnostics (the statuses "roll_monitor: <part>") and to the latc
 the node's current risk and advice at once). It publishes nothing and calls no service: the
 page cannot change the node. A message that cannot be read is counted and skipped.
 """
+
 from __future__ import annotations
 
 import threading
@@ -19,8 +20,9 @@ SPIN_PERIOD_S = 0.1  # the spinning thread looks at its stop flag this often
 class Listener:
     """rclpy context, node and executor in a daemon thread; `close()` ends them."""
 
-    def __init__(self, state: BridgeState, domain_id: int | None = None, monitor_name: str = NODE_NAME,
-                 clock=time.monotonic):
+    def __init__(
+        self, state: BridgeState, domain_id: int | None = None, monitor_name: str = NODE_NAME, clock=time.monotonic
+    ):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from rclpy.context import Context
@@ -33,8 +35,9 @@ class Listener:
         rclpy.init(context=self.context, **kwargs)
         self.node = rclpy.create_node("roll_monitor_display", context=self.context)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
         for topic in ("risk", "advisory"):
             self.node.create_subscription(DiagnosticStatus, f"/{monitor_name}/{topic}", self._on_latched, latched)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -71,8 +74,9 @@ class Listener:
 
     def _rejected(self, error: Exception) -> None:
         self.state.rejected += 1
-        self.node.get_logger().warning(f"unreadable status: {type(error).__name__}: {error}",
-                                       throttle_duration_sec=10.0)
+        self.node.get_logger().warning(
+            f"unreadable status: {type(error).__name__}: {error}", throttle_duration_sec=10.0
+        )
 
     def publishers_of_diagnostics(self) -> int:
         return self.node.count_publishers("/diagnostics")

@@ -17,6 +17,7 @@ The content hash of a voyage is SHA-256 over a format tag, the SHA-256 of each b
 replay order, and the SHA-256 of its params file's bytes: the same recordings with the same
 particulars give the same hash, wherever the tree lies.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -66,8 +67,9 @@ def _visible(path: Path) -> bool:
 
 def _split_order(folder: Path, problems: list[str], root: Path) -> list[Path]:
     """The bags of a split voyage in recording order."""
-    found = sorted((p for p in folder.glob("*.mcap") if p.is_file() and _visible(p)),
-                   key=lambda p: _natural_key(p.name))
+    found = sorted(
+        (p for p in folder.glob("*.mcap") if p.is_file() and _visible(p)), key=lambda p: _natural_key(p.name)
+    )
     metadata = folder / "metadata.yaml"
     if not metadata.is_file():
         return found
@@ -75,14 +77,17 @@ def _split_order(folder: Path, problems: list[str], root: Path) -> list[Path]:
         info = yaml.safe_load(metadata.read_text()) or {}
         listed = list(info["rosbag2_bagfile_information"]["relative_file_paths"])
     except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
-        problems.append(f"{folder.relative_to(root)}/metadata.yaml: unreadable ({type(error).__name__}), "
-                        "bags taken in name order")
+        problems.append(
+            f"{folder.relative_to(root)}/metadata.yaml: unreadable ({type(error).__name__}), bags taken in name order"
+        )
         return found
     ordered = [folder / name for name in listed if (folder / name) in found]
     missing = [name for name in listed if (folder / name) not in found]
     if missing:
-        problems.append(f"{folder.relative_to(root)}: metadata.yaml lists {len(missing)} bag(s) not found: "
-                        + ", ".join(missing[:3]))
+        problems.append(
+            f"{folder.relative_to(root)}: metadata.yaml lists {len(missing)} bag(s) not found: "
+            + ", ".join(missing[:3])
+        )
     return ordered + [p for p in found if p not in ordered]
 
 
@@ -115,13 +120,22 @@ def _ship_voyages(ship: Path, root: Path, problems: list[str]) -> list[Voyage]:
         return []
     orphans = [name for name, (_, own) in found.items() if not own.is_file()] if not ship_params.is_file() else []
     if orphans:
-        problems.append(f"{ship.name}: no {SHIP_PARAMS}: {len(orphans)} voyage(s) without their own params "
-                        "run on the engine's defaults (no GM without the beam)")
+        problems.append(
+            f"{ship.name}: no {SHIP_PARAMS}: {len(orphans)} voyage(s) without their own params "
+            "run on the engine's defaults (no GM without the beam)"
+        )
     voyages = []
     for name, (bags, own) in found.items():
         params = own if own.is_file() else ship_params if ship_params.is_file() else None
-        voyages.append(Voyage(ship.name, name, str(root), tuple(_bag_file(b, root) for b in bags),
-                              None if params is None else str(params.relative_to(root))))
+        voyages.append(
+            Voyage(
+                ship.name,
+                name,
+                str(root),
+                tuple(_bag_file(b, root) for b in bags),
+                None if params is None else str(params.relative_to(root)),
+            )
+        )
     return voyages
 
 
@@ -162,11 +176,13 @@ def fingerprint(voyage: Voyage, known: dict | None = None) -> Voyage:
     for bag in voyage.bags:
         sha = known.get((bag.path, bag.size, bag.mtime_ns)) or file_sha256(voyage.absolute(bag.path))
         bags.append(BagFile(bag.path, bag.size, bag.mtime_ns, sha))
-    params_sha = (file_sha256(voyage.absolute(voyage.params_path)) if voyage.params_path
-                  else hashlib.sha256().hexdigest())
+    params_sha = (
+        file_sha256(voyage.absolute(voyage.params_path)) if voyage.params_path else hashlib.sha256().hexdigest()
+    )
     digest = hashlib.sha256(HASH_FORMAT)
     for bag in bags:
         digest.update(bytes.fromhex(bag.sha256))
     digest.update(bytes.fromhex(params_sha))
-    return Voyage(voyage.ship, voyage.voyage, voyage.root, tuple(bags), voyage.params_path, params_sha,
-                  digest.hexdigest())
+    return Voyage(
+        voyage.ship, voyage.voyage, voyage.root, tuple(bags), voyage.params_path, params_sha, digest.hexdigest()
+    )

@@ -3,6 +3,7 @@
 Every name the fleet uses from `roll_monitor.core` and `roll_monitor.io` is imported in this one
 function, so a change of those APIs is mended here and nowhere else in `roll_monitor.fleet`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -49,8 +50,11 @@ def replay_voyage(paths: list[str], params_path: str | None) -> EngineOutput:
     from roll_monitor.ros.node_config import NODE_SPECS, TopicsConfig  # ROS-free: the node's topic names
 
     try:
-        parameters, node_settings = (config.load_file(params_path, NODE_SPECS) if params_path
-                                     else (config.defaults(), config.validate({}, specs=NODE_SPECS)))
+        parameters, node_settings = (
+            config.load_file(params_path, NODE_SPECS)
+            if params_path
+            else (config.defaults(), config.validate({}, specs=NODE_SPECS))
+        )
         topics = resolve_topics({key.split(".", 1)[1]: node_settings[key] for key in TopicsConfig.specs()})
         engine = RollMonitor(parameters, keep_history=True)
         outcome = replay(list(paths), parameters, topics=topics, engine=engine)

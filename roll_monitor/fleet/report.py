@@ -15,6 +15,7 @@ the top of the panel. With a C calibrated from each voyage's own GM_ref, (a) sho
 that voyage's reference; a given ship.rolling_coefficient makes the voyages comparable.
 Eight ships to a page: FILE.png for one page, FILE-1.png, FILE-2.png, ... for more.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,8 +25,12 @@ from pathlib import Path
 SHIPS_PER_PAGE = 8
 MAX_LISTED = 8
 SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#7f7f7f", "none": "#bbbbbb"}
-SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement",
-                 "prior": "prior (T0 from GM_ref, not measured)", "none": "none"}
+SOURCE_LABELS = {
+    "decay": "decay",
+    "random_decrement": "random decrement",
+    "prior": "prior (T0 from GM_ref, not measured)",
+    "none": "none",
+}
 REFERENCE_COLOUR = "#444444"
 SYNCHRONOUS_COLOUR, PARAMETRIC_COLOUR, FAILED_COLOUR = "#ff9f1c", "#d62728", "#7f7f7f"
 
@@ -56,9 +61,21 @@ def _number(value) -> float:
 
 def prepare(voyages_table) -> list[ShipSeries]:
     """Per ship (sorted by name), the series the report draws, from the voyages table."""
-    columns = ["ship", "voyage", "status", "start_utc", "gm_m", "gm_std_m", "gm_reference_m", "natural_period_s",
-               "natural_period_std_s", "reference_period_s", "period_source", "synchronous_warning",
-               "parametric_warning"]
+    columns = [
+        "ship",
+        "voyage",
+        "status",
+        "start_utc",
+        "gm_m",
+        "gm_std_m",
+        "gm_reference_m",
+        "natural_period_s",
+        "natural_period_std_s",
+        "reference_period_s",
+        "period_source",
+        "synchronous_warning",
+        "parametric_warning",
+    ]
     rows = voyages_table.select(columns).to_pylist() if voyages_table is not None else []
     ships: dict[str, ShipSeries] = {}
     for row in sorted(rows, key=lambda r: (r["ship"], r["start_utc"] is None, r["start_utc"] or 0, r["voyage"])):
@@ -68,14 +85,23 @@ def prepare(voyages_table) -> list[ShipSeries]:
             continue
         series.start.append(row["start_utc"])
         series.voyage.append(row["voyage"])
-        for name in ("gm_m", "gm_std_m", "gm_reference_m", "natural_period_s", "natural_period_std_s",
-                     "reference_period_s"):
+        for name in (
+            "gm_m",
+            "gm_std_m",
+            "gm_reference_m",
+            "natural_period_s",
+            "natural_period_std_s",
+            "reference_period_s",
+        ):
             getattr(series, name).append(_number(row[name]))
         series.period_source.append(row["period_source"] or "none")
         series.synchronous.append(bool(row["synchronous_warning"]))
         series.parametric.append(bool(row["parametric_warning"]))
-        kinds = [kind for kind, flag in (("synchronous", row["synchronous_warning"]),
-                                         ("parametric", row["parametric_warning"])) if flag]
+        kinds = [
+            kind
+            for kind, flag in (("synchronous", row["synchronous_warning"]), ("parametric", row["parametric_warning"]))
+            if flag
+        ]
         if kinds:
             series.warned.append(f"{row['voyage']}: {', '.join(kinds)}")
     return [ships[name] for name in sorted(ships)]
@@ -92,8 +118,10 @@ def page_paths(path: Path, pages: int) -> list[Path]:
 def _marks(axis, series: ShipSeries):
     """Squares (synchronous) and diamonds (parametric) along the top of a panel."""
     top = axis.get_xaxis_transform()
-    for flags, marker, colour in ((series.synchronous, "s", SYNCHRONOUS_COLOUR),
-                                  (series.parametric, "D", PARAMETRIC_COLOUR)):
+    for flags, marker, colour in (
+        (series.synchronous, "s", SYNCHRONOUS_COLOUR),
+        (series.parametric, "D", PARAMETRIC_COLOUR),
+    ):
         times = [t for t, flag in zip(series.start, flags, strict=True) if flag]
         if times:
             axis.plot(times, [0.95] * len(times), marker, color=colour, transform=top, ms=6, clip_on=False)
@@ -104,16 +132,24 @@ def _estimates(axis, series: ShipSeries, values, errors, reference, label_refere
 
     for source in dict.fromkeys(series.period_source):
         pick = [i for i, s in enumerate(series.period_source) if s == source]
-        axis.errorbar([series.start[i] for i in pick], [values[i] for i in pick],
-                      yerr=np.nan_to_num([errors[i] for i in pick]), fmt="o", ms=4, capsize=2,
-                      color=SOURCE_COLOURS.get(source, "#000000"), label=SOURCE_LABELS.get(source, source))
+        axis.errorbar(
+            [series.start[i] for i in pick],
+            [values[i] for i in pick],
+            yerr=np.nan_to_num([errors[i] for i in pick]),
+            fmt="o",
+            ms=4,
+            capsize=2,
+            color=SOURCE_COLOURS.get(source, "#000000"),
+            label=SOURCE_LABELS.get(source, source),
+        )
     if any(math.isfinite(v) for v in reference):
         axis.plot(series.start, reference, "x--", color=REFERENCE_COLOUR, lw=0.8, label=label_reference)
     _marks(axis, series)
     axis.grid(alpha=0.3)
     axis.ticklabel_format(axis="y", useOffset=False)
-    spread = [v + sign * (e if math.isfinite(e) else 0.0)
-              for v, e in zip(values, errors, strict=True) for sign in (-1, 1)]
+    spread = [
+        v + sign * (e if math.isfinite(e) else 0.0) for v, e in zip(values, errors, strict=True) for sign in (-1, 1)
+    ]
     shown = [v for v in (*spread, *reference) if math.isfinite(v)]
     if shown:  # at least ±10 % around the values: equal values must not fill the panel with noise
         low, high = min(shown), max(shown)
@@ -128,8 +164,15 @@ def _listing(axis, series: ShipSeries):
     shown = lines[:MAX_LISTED]
     if len(lines) > MAX_LISTED:
         shown.append((f"… {len(lines) - MAX_LISTED} more in the voyages table", "#000000"))
-    axis.text(0.0, 1.0, "warnings" if shown else "no synchronous or parametric warning", va="top",
-              fontsize=8, weight="bold", transform=axis.transAxes)
+    axis.text(
+        0.0,
+        1.0,
+        "warnings" if shown else "no synchronous or parametric warning",
+        va="top",
+        fontsize=8,
+        weight="bold",
+        transform=axis.transAxes,
+    )
     for i, (text, colour) in enumerate(shown):
         axis.text(0.0, 0.86 - 0.1 * i, text, va="top", fontsize=7, color=colour, transform=axis.transAxes)
 
@@ -141,21 +184,28 @@ def draw(ships: list[ShipSeries], path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pages = [ships[i:i + SHIPS_PER_PAGE] for i in range(0, len(ships), SHIPS_PER_PAGE)] or [[]]
+    pages = [ships[i : i + SHIPS_PER_PAGE] for i in range(0, len(ships), SHIPS_PER_PAGE)] or [[]]
     paths = page_paths(path, len(pages))
     paths[0].parent.mkdir(parents=True, exist_ok=True)
     for page, target in zip(pages, paths, strict=True):
         rows = max(1, len(page))
-        figure, axes = plt.subplots(rows, 3, figsize=(15, 2.6 * rows + 0.8), squeeze=False,
-                                    gridspec_kw={"width_ratios": [5, 5, 2.4]})
+        figure, axes = plt.subplots(
+            rows, 3, figsize=(15, 2.6 * rows + 0.8), squeeze=False, gridspec_kw={"width_ratios": [5, 5, 2.4]}
+        )
         figure.suptitle("roll-monitor fleet: GM and T0 per voyage against the loading computer's GM", fontsize=11)
         if not page:
             axes[0][0].text(0.5, 0.5, "no voyages in the table", ha="center", transform=axes[0][0].transAxes)
         for series, (gm_axis, t0_axis, text_axis) in zip(page, axes, strict=False):
             _estimates(gm_axis, series, series.gm_m, series.gm_std_m, series.gm_reference_m, "GM loading computer")
             gm_axis.set_ylabel(f"{series.ship}\nGM (m)")
-            _estimates(t0_axis, series, series.natural_period_s, series.natural_period_std_s,
-                       series.reference_period_s, "T0 from GM_ref")
+            _estimates(
+                t0_axis,
+                series,
+                series.natural_period_s,
+                series.natural_period_std_s,
+                series.reference_period_s,
+                "T0 from GM_ref",
+            )
             t0_axis.set_ylabel("T0 (s)")
             _listing(text_axis, series)
             for axis in (gm_axis, t0_axis):
@@ -171,8 +221,10 @@ def draw(ships: list[ShipSeries], path) -> list[Path]:
                     labels.append(label)
         from matplotlib.lines import Line2D
 
-        handles += [Line2D([], [], marker="s", ls="", color=SYNCHRONOUS_COLOUR),
-                    Line2D([], [], marker="D", ls="", color=PARAMETRIC_COLOUR)]
+        handles += [
+            Line2D([], [], marker="s", ls="", color=SYNCHRONOUS_COLOUR),
+            Line2D([], [], marker="D", ls="", color=PARAMETRIC_COLOUR),
+        ]
         labels += ["synchronous roll warning", "parametric roll warning"]
         figure.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
         axes[-1][0].set_xlabel("voyage start (UTC)")

@@ -11,6 +11,7 @@ table with an outcome fixed by its content (ok, partial, no_data); failed voyage
 again. A bag whose path, size and modification time match the table's record is not read again
 to hash it, so a nightly run reads only the new recordings.
 """
+
 from __future__ import annotations
 
 import json
@@ -50,9 +51,15 @@ def on_dask(client) -> Executor:
     from dask.distributed import as_completed
 
     def execute(voyages: list[discover.Voyage]) -> Iterator[dict]:
-        futures = {client.submit(tasks.analyse, voyage, pure=False,
-                                 key=f"roll-monitor-fleet-{voyage.ship}/{voyage.voyage}-{voyage.content_hash[:12]}"):
-                   voyage for voyage in voyages}
+        futures = {
+            client.submit(
+                tasks.analyse,
+                voyage,
+                pure=False,
+                key=f"roll-monitor-fleet-{voyage.ship}/{voyage.voyage}-{voyage.content_hash[:12]}",
+            ): voyage
+            for voyage in voyages
+        }
         for future in as_completed(futures):
             voyage = futures.pop(future)
             try:
@@ -96,8 +103,11 @@ class _Tables:
 
     def add(self, result: dict):
         self.keys.add(f"{result['voyage']['ship']}/{result['voyage']['voyage']}")
-        for name, rows in (("voyages", [result["voyage"]]), ("windows", result["windows"]),
-                           ("events", result["events"])):
+        for name, rows in (
+            ("voyages", [result["voyage"]]),
+            ("windows", result["windows"]),
+            ("events", result["events"]),
+        ):
             self.new[name].append(table.from_rows(name, rows))
 
     def write(self):

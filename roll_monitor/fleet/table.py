@@ -12,6 +12,7 @@ schemas are fixed here, so an empty table, a column that is null in every row an
 written by an earlier run all read back with the same types. Files are replaced atomically
 (written beside, then renamed): a run stopped half-way leaves the previous tables intact.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,32 +30,87 @@ _KEY = [("ship", pa.string()), ("voyage", pa.string()), ("content_hash", pa.stri
 _F, _I, _S, _B = pa.float64(), pa.int64(), pa.string(), pa.bool_()
 
 SCHEMAS = {
-    "voyages": pa.schema(_KEY + [
-        ("status", _S), ("error", _S), ("problems", _S), ("start_utc", UTC), ("end_utc", UTC),
-        ("duration_s", _F), ("imu_messages", _I), ("samples_used", _I),
-        ("natural_period_s", _F), ("natural_period_std_s", _F), ("period_source", _S), ("damped_period_s", _F),
-        ("cycles_used", _I), ("reference_period_s", _F),
-        ("gm_m", _F), ("gm_std_m", _F), ("gm_reference_m", _F), ("gm_minus_reference_m", _F), ("beam_m", _F),
-        ("rolling_coefficient", _F), ("rolling_coefficient_source", _S),
-        ("D", _F), ("D_std", _F), ("D1", _F), ("D2_per_rad", _F), ("D_at_amplitude_deg", _F),
-        ("encounter_period_s", _F), ("encounter_source", _S), ("mean_roll_deg", _F), ("max_roll_amplitude_deg", _F),
-        ("events", _I), ("warnings", _I), ("synchronous_warning", _B), ("parametric_warning", _B),
-        *[(f"rejected_{name}", _I) for name in REJECTED],
-        ("bags", _S), ("bag_count", _I), ("bytes", _I), ("params_file", _S), ("engine_version", _S),
-    ]),
-    "windows": pa.schema(_KEY + [
-        ("window", _I), ("start_utc", UTC), ("end_utc", UTC), ("half_cycles", _I),
-        ("natural_period_s", _F), ("natural_period_std_s", _F), ("period_source", _S),
-        ("gm_m", _F), ("gm_std_m", _F), ("D", _F), ("encounter_period_s", _F),
-        ("max_roll_amplitude_deg", _F), ("mean_roll_amplitude_deg", _F),
-    ]),
-    "events": pa.schema(_KEY + [
-        ("time_utc", UTC), ("time_from_start_s", _F), ("kind", _S), ("level", _S), ("message", _S),
-        ("roll_amplitude_deg", _F), ("inputs", _S),
-    ]),
+    "voyages": pa.schema(
+        _KEY
+        + [
+            ("status", _S),
+            ("error", _S),
+            ("problems", _S),
+            ("start_utc", UTC),
+            ("end_utc", UTC),
+            ("duration_s", _F),
+            ("imu_messages", _I),
+            ("samples_used", _I),
+            ("natural_period_s", _F),
+            ("natural_period_std_s", _F),
+            ("period_source", _S),
+            ("damped_period_s", _F),
+            ("cycles_used", _I),
+            ("reference_period_s", _F),
+            ("gm_m", _F),
+            ("gm_std_m", _F),
+            ("gm_reference_m", _F),
+            ("gm_minus_reference_m", _F),
+            ("beam_m", _F),
+            ("rolling_coefficient", _F),
+            ("rolling_coefficient_source", _S),
+            ("D", _F),
+            ("D_std", _F),
+            ("D1", _F),
+            ("D2_per_rad", _F),
+            ("D_at_amplitude_deg", _F),
+            ("encounter_period_s", _F),
+            ("encounter_source", _S),
+            ("mean_roll_deg", _F),
+            ("max_roll_amplitude_deg", _F),
+            ("events", _I),
+            ("warnings", _I),
+            ("synchronous_warning", _B),
+            ("parametric_warning", _B),
+            *[(f"rejected_{name}", _I) for name in REJECTED],
+            ("bags", _S),
+            ("bag_count", _I),
+            ("bytes", _I),
+            ("params_file", _S),
+            ("engine_version", _S),
+        ]
+    ),
+    "windows": pa.schema(
+        _KEY
+        + [
+            ("window", _I),
+            ("start_utc", UTC),
+            ("end_utc", UTC),
+            ("half_cycles", _I),
+            ("natural_period_s", _F),
+            ("natural_period_std_s", _F),
+            ("period_source", _S),
+            ("gm_m", _F),
+            ("gm_std_m", _F),
+            ("D", _F),
+            ("encounter_period_s", _F),
+            ("max_roll_amplitude_deg", _F),
+            ("mean_roll_amplitude_deg", _F),
+        ]
+    ),
+    "events": pa.schema(
+        _KEY
+        + [
+            ("time_utc", UTC),
+            ("time_from_start_s", _F),
+            ("kind", _S),
+            ("level", _S),
+            ("message", _S),
+            ("roll_amplitude_deg", _F),
+            ("inputs", _S),
+        ]
+    ),
 }
-SORT = {"voyages": ["ship", "voyage"], "windows": ["ship", "voyage", "window"],
-        "events": ["ship", "voyage", "time_utc", "kind"]}
+SORT = {
+    "voyages": ["ship", "voyage"],
+    "windows": ["ship", "voyage", "window"],
+    "events": ["ship", "voyage", "time_utc", "kind"],
+}
 _INSTANTS = {"start_utc": "start_s", "end_utc": "end_s", "time_utc": "time_s"}  # column <- row key (epoch s)
 
 
@@ -110,8 +166,10 @@ def read(folder, name: str) -> pa.Table | None:
     schema = SCHEMAS[name]
     try:
         table = pq.read_table(file)
-        columns = [table[f.name].cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
-                   for f in schema]
+        columns = [
+            table[f.name].cast(f.type) if f.name in table.column_names else pa.nulls(table.num_rows, f.type)
+            for f in schema
+        ]
     except (OSError, pa.ArrowException) as error:
         raise TableError(f"{file}: cannot be read as the {name} table: {error}") from None
     for required in ("ship", "voyage", "content_hash"):

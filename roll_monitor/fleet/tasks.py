@@ -14,6 +14,7 @@ Python values (times as epoch seconds; `table` gives them their Arrow types):
 - event rows: every event with its time and the roll amplitude then (the event's own
   roll_amplitude_deg where it carries one, else that of the last half cycle completed by then).
 """
+
 from __future__ import annotations
 
 import json
@@ -30,8 +31,17 @@ DONE = (OK, PARTIAL, NO_DATA)  # outcomes fixed by the content: a re-run skips t
 WARNING_LEVELS = ("WARN", "ERROR")
 SYNCHRONOUS_KINDS = ("synchronous_risk",)
 PARAMETRIC_KINDS = ("parametric_risk", "parametric_onset")
-REJECTED = ("nonfinite", "bad_quaternion", "normalised_quaternion", "time_backwards", "duplicate_stamp",
-            "time_jump", "no_attitude", "input_values", "gaps")
+REJECTED = (
+    "nonfinite",
+    "bad_quaternion",
+    "normalised_quaternion",
+    "time_backwards",
+    "duplicate_stamp",
+    "time_jump",
+    "no_attitude",
+    "input_values",
+    "gaps",
+)
 EVENT_TIME_RESOLUTION_S = 1e-3  # the analyze JSON rounds event times to the millisecond
 
 
@@ -42,9 +52,14 @@ def identity(voyage: Voyage) -> dict:
 
 def _voyage_base(voyage: Voyage) -> dict:
     bags = [{"path": b.path, "bytes": b.size, "mtime_ns": b.mtime_ns, "sha256": b.sha256} for b in voyage.bags]
-    return {**identity(voyage), "bags": json.dumps(bags), "bag_count": len(bags),
-            "bytes": sum(b.size for b in voyage.bags), "params_file": voyage.params_path,
-            "engine_version": __version__}
+    return {
+        **identity(voyage),
+        "bags": json.dumps(bags),
+        "bag_count": len(bags),
+        "bytes": sum(b.size for b in voyage.bags),
+        "params_file": voyage.params_path,
+        "engine_version": __version__,
+    }
 
 
 def failed(voyage: Voyage, error: str) -> dict:
@@ -62,8 +77,11 @@ def analyse(voyage: Voyage) -> dict:
         return failed(voyage, str(error))
     except Exception as error:  # noqa: BLE001 - an engine bug on one voyage must not stop the fleet
         return failed(voyage, f"{type(error).__name__}: {error}")
-    return {"voyage": voyage_row(voyage, output), "windows": window_rows(voyage, output),
-            "events": event_rows(voyage, output)}
+    return {
+        "voyage": voyage_row(voyage, output),
+        "windows": window_rows(voyage, output),
+        "events": event_rows(voyage, output),
+    }
 
 
 def _finite(value):
@@ -130,23 +148,25 @@ def window_rows(voyage: Voyage, output: EngineOutput) -> list[dict]:
     size = 2 * int(output.parameters["estimation.window_cycles"])
     rows = []
     for index, (first, last) in enumerate(_blocks(len(history["t_end_s"]), size)):
-        amplitudes = np.degrees(history["amplitude_rad"][first:last + 1])
-        rows.append({
-            **identity(voyage),
-            "window": index,
-            "start_s": float(history["t_start_s"][first]),
-            "end_s": float(history["t_end_s"][last]),
-            "half_cycles": last - first + 1,
-            "natural_period_s": _finite(history["natural_period_s"][last]),
-            "natural_period_std_s": _finite(history["natural_period_std_s"][last]),
-            "period_source": history["period_source"][last],
-            "gm_m": _finite(history["gm_m"][last]),
-            "gm_std_m": _finite(history["gm_std_m"][last]),
-            "D": _finite(history["D"][last]),
-            "encounter_period_s": _finite(history["encounter_period_s"][last]),
-            "max_roll_amplitude_deg": float(amplitudes.max()),
-            "mean_roll_amplitude_deg": float(amplitudes.mean()),
-        })
+        amplitudes = np.degrees(history["amplitude_rad"][first : last + 1])
+        rows.append(
+            {
+                **identity(voyage),
+                "window": index,
+                "start_s": float(history["t_start_s"][first]),
+                "end_s": float(history["t_end_s"][last]),
+                "half_cycles": last - first + 1,
+                "natural_period_s": _finite(history["natural_period_s"][last]),
+                "natural_period_std_s": _finite(history["natural_period_std_s"][last]),
+                "period_source": history["period_source"][last],
+                "gm_m": _finite(history["gm_m"][last]),
+                "gm_std_m": _finite(history["gm_std_m"][last]),
+                "D": _finite(history["D"][last]),
+                "encounter_period_s": _finite(history["encounter_period_s"][last]),
+                "max_roll_amplitude_deg": float(amplitudes.max()),
+                "mean_roll_amplitude_deg": float(amplitudes.mean()),
+            }
+        )
     return rows
 
 
@@ -159,14 +179,16 @@ def event_rows(voyage: Voyage, output: EngineOutput) -> list[dict]:
         if amplitude is None:
             before = int(np.searchsorted(ends, start + event["time_s"] + EVENT_TIME_RESOLUTION_S, side="right")) - 1
             amplitude = float(np.degrees(output.history["amplitude_rad"][before])) if before >= 0 else None
-        rows.append({
-            **identity(voyage),
-            "time_s": start + event["time_s"],
-            "time_from_start_s": event["time_s"],
-            "kind": event["kind"],
-            "level": event["level"],
-            "message": event["message"],
-            "roll_amplitude_deg": _finite(amplitude),
-            "inputs": json.dumps(event["inputs"], sort_keys=True),
-        })
+        rows.append(
+            {
+                **identity(voyage),
+                "time_s": start + event["time_s"],
+                "time_from_start_s": event["time_s"],
+                "kind": event["kind"],
+                "level": event["level"],
+                "message": event["message"],
+                "roll_amplitude_deg": _finite(amplitude),
+                "inputs": json.dumps(event["inputs"], sort_keys=True),
+            }
+        )
     return rows

@@ -7,6 +7,7 @@ A rosbag2 recording is a folder: `metadata.yaml` and the storage files, split by
 relative_file_paths`, the order rosbag2 wrote them) where it exists, else each file's first
 message time.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -38,6 +39,7 @@ def _listed(folder: Path) -> list[Path] | None:
 
 def in_time_order(files: list[Path]) -> list[Path]:
     """`files` sorted by their first message's time; files without one keep their place at the end."""
+
     def first(path: Path) -> tuple:
         try:
             stamp = mcap_reader.first_stamp_ns(path)

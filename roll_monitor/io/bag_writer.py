@@ -7,6 +7,7 @@ and that type's .msg text; one channel per topic, message encoding `cdr`, metada
 `offered_qos_profiles` (the YAML rosbag2 writes) and `topic_type_hash`; log_time =
 publish_time = the header stamp in ns. Such a file plays with `ros2 bag play FILE`.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,7 +30,8 @@ _INFINITE = "\n    sec: 9223372036\n    nsec: 854775807"
 OFFERED_QOS_PROFILES = (
     "- history: unknown\n  depth: 0\n  reliability: reliable\n  durability: volatile\n"
     f"  deadline:{_INFINITE}\n  lifespan:{_INFINITE}\n  liveliness: automatic\n"
-    f"  liveliness_lease_duration:{_INFINITE}\n  avoid_ros_namespace_conventions: false")
+    f"  liveliness_lease_duration:{_INFINITE}\n  avoid_ros_namespace_conventions: false"
+)
 _DELIMITER = "=" * 80
 
 
@@ -49,8 +51,22 @@ def split_stamp(t_s: float) -> tuple[int, int]:
 
 # rosbag2 LocalMessageDefinitionSource: the first word of a line is a field type.
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-_PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
-               "int32", "uint32", "int64", "uint64", "string"}
+_PRIMITIVES = {
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+}
 
 
 def _interface_file(type_name: str, extension: str) -> Path:
@@ -103,6 +119,7 @@ def _zero_header_padding(data: bytes) -> bytes:
 
 # --- writer -------------------------------------------------------------------------------
 
+
 class BagWriter:
     """Write roll_monitor inputs as a rosbag2 MCAP file (needs rclpy and the message wheels).
 
@@ -113,8 +130,7 @@ class BagWriter:
 
     _COMPRESSION = {"zstd": "ZSTD", "lz4": "LZ4", "none": "NONE"}
 
-    def __init__(self, path, topics: dict | None = None, compression: str = "zstd", *,
-                 chunk_size: int = 1 << 20):
+    def __init__(self, path, topics: dict | None = None, compression: str = "zstd", *, chunk_size: int = 1 << 20):
         from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
         from rclpy.serialization import serialize_message
 
@@ -126,8 +142,9 @@ class BagWriter:
         self._channels: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
         self._file = open(path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size,
-                              compression=CompressionType[self._COMPRESSION[compression]])
+        self._writer = Writer(
+            self._file, chunk_size=chunk_size, compression=CompressionType[self._COMPRESSION[compression]]
+        )
         self._writer.start(profile=Profile.ROS2, library=f"roll_monitor {__version__}; {LIBRARY_IDENTIFIER}")
 
     def __enter__(self):
@@ -149,11 +166,14 @@ class BagWriter:
         if channel is None:
             if type_name not in self._schemas:
                 self._schemas[type_name] = self._writer.register_schema(
-                    name=type_name, encoding=SchemaEncoding.ROS2,
-                    data=message_definition(type_name).encode())
+                    name=type_name, encoding=SchemaEncoding.ROS2, data=message_definition(type_name).encode()
+                )
             channel = self._writer.register_channel(
-                topic=topic, message_encoding=MessageEncoding.CDR, schema_id=self._schemas[type_name],
-                metadata={"offered_qos_profiles": OFFERED_QOS_PROFILES, "topic_type_hash": type_hash(type_name)})
+                topic=topic,
+                message_encoding=MessageEncoding.CDR,
+                schema_id=self._schemas[type_name],
+                metadata={"offered_qos_profiles": OFFERED_QOS_PROFILES, "topic_type_hash": type_hash(type_name)},
+            )
             self._channels[topic] = channel
         return channel
 
@@ -165,8 +185,9 @@ class BagWriter:
         data = self._serialize(message)
         if TOPIC_TYPES[key] != FLOAT_TYPE:
             data = _zero_header_padding(data)
-        self._writer.add_message(channel_id=channel, log_time=stamp_ns, publish_time=stamp_ns,
-                                 data=data, sequence=sequence)
+        self._writer.add_message(
+            channel_id=channel, log_time=stamp_ns, publish_time=stamp_ns, data=data, sequence=sequence
+        )
 
     @staticmethod
     def _stamped(message, stamp, frame_id):
@@ -174,8 +195,15 @@ class BagWriter:
         message.header.frame_id = frame_id
         return message
 
-    def write_imu(self, t_s, orientation_xyzw, angular_velocity=(0.0, 0.0, 0.0),
-                  linear_acceleration=(0.0, 0.0, 9.80665), frame_id="imu_link", has_orientation=True):
+    def write_imu(
+        self,
+        t_s,
+        orientation_xyzw,
+        angular_velocity=(0.0, 0.0, 0.0),
+        linear_acceleration=(0.0, 0.0, 9.80665),
+        frame_id="imu_link",
+        has_orientation=True,
+    ):
         """sensor_msgs/Imu; has_orientation=False (or no quaternion), and None for a vector, write
         that field's covariance[0] = -1, REP-145's "not provided"."""
         from sensor_msgs.msg import Imu
@@ -189,8 +217,9 @@ class BagWriter:
         if not has_orientation:
             message.orientation_covariance[0] = -1.0
         for vector, field, covariance in (
-                (angular_velocity, message.angular_velocity, message.angular_velocity_covariance),
-                (linear_acceleration, message.linear_acceleration, message.linear_acceleration_covariance)):
+            (angular_velocity, message.angular_velocity, message.angular_velocity_covariance),
+            (linear_acceleration, message.linear_acceleration, message.linear_acceleration_covariance),
+        ):
             if vector is None:
                 covariance[0] = -1.0
             else:
@@ -219,5 +248,3 @@ class BagWriter:
         """Two std_msgs/Float64: the wave period (s) and where the waves come from (deg true)."""
         self._write_float("wave_period", t_s, period_s)
         self._write_float("wave_direction", t_s, from_deg)
-
-

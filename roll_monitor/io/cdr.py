@@ -5,6 +5,7 @@ bytes (one message with `struct`, or a batch of Imu payloads as one numpy array)
 goes to `mcap_ros2`'s dynamic decoder. REP-145: a field's covariance[0] == -1 marks a field the
 sensor does not provide.
 """
+
 from __future__ import annotations
 
 import struct
@@ -13,8 +14,14 @@ import numpy as np
 
 from roll_monitor.core.inputs import provided, provided_array, speed_from_twist
 
-from roll_monitor.io.records import (HeadingRecord, ImuRecord, SpeedRecord, WaveDirectionRecord, WavePeriodRecord,
-                                     stamp_s)
+from roll_monitor.io.records import (
+    HeadingRecord,
+    ImuRecord,
+    SpeedRecord,
+    WaveDirectionRecord,
+    WavePeriodRecord,
+    stamp_s,
+)
 
 _CDR_LE = b"\x00\x01"  # encapsulation kind CDR little-endian (XCDR1), options 0
 
@@ -43,8 +50,12 @@ def _fast_imu(data) -> ImuRecord:
         raise NotFastPath("short Imu payload")
     v = struct.unpack_from("<37d", data, start)
     # REP-145: covariance[0] == -1 marks a field the IMU does not provide
-    return ImuRecord(t_s, v[0:4] if provided(v[4]) else None, v[13:16] if provided(v[16]) else None,
-                     v[25:28] if provided(v[28]) else None)
+    return ImuRecord(
+        t_s,
+        v[0:4] if provided(v[4]) else None,
+        v[13:16] if provided(v[16]) else None,
+        v[25:28] if provided(v[28]) else None,
+    )
 
 
 def _fast_speed(data) -> SpeedRecord:
@@ -67,8 +78,12 @@ def from_decoded(key: str, m, log_time_s: float):
         stamp = stamp_s(m.header.stamp.sec, m.header.stamp.nanosec)
         q, w, a = m.orientation, m.angular_velocity, m.linear_acceleration
         orientation = (q.x, q.y, q.z, q.w) if provided(m.orientation_covariance[0]) else None
-        return ImuRecord(stamp, orientation, (w.x, w.y, w.z) if provided(m.angular_velocity_covariance[0]) else None,
-                         (a.x, a.y, a.z) if provided(m.linear_acceleration_covariance[0]) else None)
+        return ImuRecord(
+            stamp,
+            orientation,
+            (w.x, w.y, w.z) if provided(m.angular_velocity_covariance[0]) else None,
+            (a.x, a.y, a.z) if provided(m.linear_acceleration_covariance[0]) else None,
+        )
     if key == "speed":
         linear = m.twist.linear
         return SpeedRecord(stamp_s(m.header.stamp.sec, m.header.stamp.nanosec), speed_from_twist(linear.x, linear.y))
@@ -103,8 +118,7 @@ def imu_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
         return t_s, values, ok
     string_length = table[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64)
     start = 4 + (12 + string_length + 7) // 8 * 8
-    layout = ((table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0)
-              & (start + 37 * 8 <= length))
+    layout = (table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0) & (start + 37 * 8 <= length)
     for first in np.unique(start[layout]):
         same = np.flatnonzero(layout & (start == first))
         same = same[table[same, 15 + string_length[same]] == 0]  # the frame_id's NUL is there
@@ -112,7 +126,7 @@ def imu_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
         sec = fields[:, 4:8].copy().view("<i4")[:, 0]
         nsec = fields[:, 8:12].copy().view("<u4")[:, 0]
         t_s[same] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
-        values[same] = fields[:, first:first + 37 * 8].copy().view("<f8")
+        values[same] = fields[:, first : first + 37 * 8].copy().view("<f8")
         ok[same] = True
     return t_s, values, ok
 
@@ -122,7 +136,7 @@ def imu_columns(t_s: np.ndarray, values: np.ndarray) -> dict:
     columns = {"t_s": t_s}
     for name, at, width in _IMU_FIELDS:
         given = provided_array(values[:, at + width])  # the field's covariance[0] (REP-145)
-        column = values[:, at:at + width].copy()
+        column = values[:, at : at + width].copy()
         column[~given] = np.nan
         columns[name], columns[f"has_{name}"] = column, given
     return columns
@@ -149,8 +163,8 @@ def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
         if record is not None:
             t_s[i] = record.t_s
             vectors = (record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
-            for vector, (_, at, width) in zip(vectors, _IMU_FIELDS):
-                values[i, at:at + width] = np.nan if vector is None else vector
+            for vector, (_, at, width) in zip(vectors, _IMU_FIELDS, strict=True):
+                values[i, at : at + width] = np.nan if vector is None else vector
                 values[i, at + width] = -1.0 if vector is None else 0.0  # its covariance[0]
             ok[i] = True
     return imu_columns(t_s[ok], values[ok]), ok
@@ -159,8 +173,21 @@ def imu_batch(batch, decoding) -> tuple[dict, np.ndarray]:
 # --- the general path: mcap_ros2's dynamic decoder, behind a size and length check ---------
 
 MAX_MESSAGE_BYTES = 64 << 10  # an Imu is 320 bytes; a message on an input topic 200 times that is damage
-_PRIMITIVE_BYTES = {"bool": 1, "byte": 1, "char": 1, "int8": 1, "uint8": 1, "int16": 2, "uint16": 2, "int32": 4,
-                    "uint32": 4, "float32": 4, "int64": 8, "uint64": 8, "float64": 8}
+_PRIMITIVE_BYTES = {
+    "bool": 1,
+    "byte": 1,
+    "char": 1,
+    "int8": 1,
+    "uint8": 1,
+    "int16": 2,
+    "uint16": 2,
+    "int32": 4,
+    "uint32": 4,
+    "float32": 4,
+    "int64": 8,
+    "uint64": 8,
+    "float64": 8,
+}
 _STRING_UNIT = {"string": 1, "wstring": 2}
 
 
@@ -226,8 +253,9 @@ def fallback_decoder(schema_name: str, schema_text: str):
     if schema_name not in decoders:
         raise ValueError(f"schema parsing failed for {schema_name!r}")
     msgdefs = {"builtin_interfaces/Time": TimeDefinition, "builtin_interfaces/Duration": TimeDefinition}
-    _for_each_msgdef(schema_name, schema_text,
-                     lambda name, short, msgdef: msgdefs.update({name: msgdef, short: msgdef}))
+    _for_each_msgdef(
+        schema_name, schema_text, lambda name, short, msgdef: msgdefs.update({name: msgdef, short: msgdef})
+    )
     root, decoder = msgdefs[schema_name], decoders[schema_name]
 
     def decode(data):

@@ -8,6 +8,7 @@ in time order (as `ros2 bag play` plays them). `Db3Scan` offers what `mcap_reade
 scan: `schemas`, `channels`, `messages()`, `problem()`, `finish()`; a message definition
 missing from an older bag only matters to the general decoder, which then says so.
 """
+
 from __future__ import annotations
 
 import sqlite3
@@ -46,8 +47,9 @@ class Db3Scan(ProblemLines):
             self.channels[topic_id] = Channel(topic_id, name, serialization, {}, schema_ids[type_name])
 
     def _definitions(self) -> dict[str, tuple[str, str]]:
-        has_table = self.db.execute("SELECT count(*) FROM sqlite_master WHERE type = 'table' "
-                                    "AND name = 'message_definitions'").fetchone()[0]
+        has_table = self.db.execute(
+            "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'message_definitions'"
+        ).fetchone()[0]
         if not has_table:
             return {}
         rows = self.db.execute("SELECT topic_type, encoding, encoded_message_definition FROM message_definitions")
@@ -57,7 +59,8 @@ class Db3Scan(ProblemLines):
         """(channel or None, topic id, receive time ns, CDR bytes) in time order."""
         try:
             for topic_id, timestamp, data in self.db.execute(
-                    "SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id"):
+                "SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id"
+            ):
                 yield self.channels.get(topic_id), topic_id, timestamp, data
         except sqlite3.Error as error:
             self.problem(f"sqlite3 storage damaged ({error}): the rest of the file is skipped")

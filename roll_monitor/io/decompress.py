@@ -8,6 +8,7 @@ MCAP writers make chunks of about 1 MiB (the MCAP C++ writer that rosbag2_storag
 defaults to 768 KiB, the Python writer to 1 MiB), so 128 MiB marks a damaged or hostile
 header, not a recording, and keeps the reader's peak memory near 300 MB on any file.
 """
+
 from __future__ import annotations
 
 import zlib
@@ -36,7 +37,7 @@ def _read_bounded(read, limit: int) -> bytearray:
         part = read(min(_STEP, limit + 1 - size))
         if not part:
             break
-        records[size:size + len(part)] = part
+        records[size : size + len(part)] = part
         size += len(part)
     del records[size:]
     return records

@@ -17,6 +17,7 @@ is left out) and every wanted Imu payload must have the plain layout `cdr.imu_fi
 reads; the chunk is decompressed through `decompress.chunk_records` (its caps and CRC). The
 first chunk that fails a check, and everything after it, is read by the scan instead.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,8 +30,15 @@ from mcap.records import Schema
 
 from roll_monitor.io.cdr import imu_columns, imu_fixed_layout
 from roll_monitor.io.decompress import MAX_CHUNK_BYTES
-from roll_monitor.io.mcap_scan import (DAMAGE, MESSAGE_HEADER, McapScan, _chunk_records, _parse, _parse_channel,
-                                       records_in)
+from roll_monitor.io.mcap_scan import (
+    DAMAGE,
+    MESSAGE_HEADER,
+    McapScan,
+    _chunk_records,
+    _parse,
+    _parse_channel,
+    records_in,
+)
 from roll_monitor.io.records import MAX_CHANNELS_PER_TOPIC, TOPIC_TYPES
 
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
@@ -72,8 +80,12 @@ class IndexedReader:
                 continue
             on_topic[channel.topic] = on_topic.get(channel.topic, 0) + 1
             schema = scan.schemas.get(channel.schema_id)
-            if schema is None or schema.name != TOPIC_TYPES[key] or channel.message_encoding != "cdr" \
-                    or on_topic[channel.topic] > MAX_CHANNELS_PER_TOPIC:
+            if (
+                schema is None
+                or schema.name != TOPIC_TYPES[key]
+                or channel.message_encoding != "cdr"
+                or on_topic[channel.topic] > MAX_CHANNELS_PER_TOPIC
+            ):
                 raise NotIndexed(f"{channel.topic}: the scan's problem line")
         for index in scan.chunk_indexes:
             if not index.message_index_offsets or any(c not in scan.channels for c in index.message_index_offsets):
@@ -108,8 +120,11 @@ class IndexedReader:
             if opcode == Opcode.DATA_END:
                 break
             if opcode == Opcode.CHUNK:
-                if expected is None or pos != expected.chunk_start_offset \
-                        or _RECORD_HEAD.size + length != expected.chunk_length:
+                if (
+                    expected is None
+                    or pos != expected.chunk_start_offset
+                    or _RECORD_HEAD.size + length != expected.chunk_length
+                ):
                     raise NotIndexed("a chunk the summary does not place")
                 expected = next(chunks, None)
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
@@ -156,8 +171,13 @@ class IndexedReader:
             if at < 0 or at + _MESSAGE_INDEX_HEAD.size > len(region):
                 raise NotIndexed("a message index outside its region")
             opcode, length, indexed_channel, records_length = _MESSAGE_INDEX_HEAD.unpack_from(region, at)
-            if opcode != Opcode.MESSAGE_INDEX or indexed_channel != channel_id or records_length % 16 \
-                    or records_length + 6 != length or at + _RECORD_HEAD.size + length > len(region):
+            if (
+                opcode != Opcode.MESSAGE_INDEX
+                or indexed_channel != channel_id
+                or records_length % 16
+                or records_length + 6 != length
+                or at + _RECORD_HEAD.size + length > len(region)
+            ):
                 raise NotIndexed("a damaged message index")
             pairs = np.frombuffer(region, "<u8", records_length // 8, at + _MESSAGE_INDEX_HEAD.size).reshape(-1, 2)
             times.append(pairs[:, 0])
@@ -195,7 +215,7 @@ class IndexedReader:
         view = memoryview(records)
         for i in np.flatnonzero(is_other).tolist():
             channel_id, at = int(channels[i]), int(offsets[i])
-            payload = view[at + _PAYLOAD_AT:at + _RECORD_HEAD.size + int(lengths[i])]
+            payload = view[at + _PAYLOAD_AT : at + _RECORD_HEAD.size + int(lengths[i])]
             others.append((int(rows_before[i]), self.scan.channels[channel_id], channel_id, int(times[i]), payload))
         return IndexedChunk(imu_columns(t_s, values), others)
 
@@ -208,10 +228,13 @@ class IndexedReader:
             raise NotIndexed("an offset outside the chunk")
         head = np.lib.stride_tricks.sliding_window_view(buf, _PAYLOAD_AT)[offsets]
         lengths = head[:, 1:9].copy().view("<u8")[:, 0]
-        if not ((head[:, 0] == Opcode.MESSAGE).all()
-                and (head[:, 9:11].copy().view("<u2")[:, 0] == channels).all()
-                and (head[:, 15:23].copy().view("<u8")[:, 0] == times).all()
-                and (lengths >= MESSAGE_HEADER.size).all() and (lengths <= size).all()):
+        if not (
+            (head[:, 0] == Opcode.MESSAGE).all()
+            and (head[:, 9:11].copy().view("<u2")[:, 0] == channels).all()
+            and (head[:, 15:23].copy().view("<u8")[:, 0] == times).all()
+            and (lengths >= MESSAGE_HEADER.size).all()
+            and (lengths <= size).all()
+        ):
             raise NotIndexed("an index entry that is not its message")
         lengths = lengths.astype(np.int64)
         ends = offsets + _RECORD_HEAD.size + lengths
@@ -219,7 +242,7 @@ class IndexedReader:
         gaps_to = np.concatenate((offsets, [size]))
         if (gaps_to < gaps_from).any():
             raise NotIndexed("overlapping messages")
-        for a, b in zip(gaps_from[gaps_to > gaps_from].tolist(), gaps_to[gaps_to > gaps_from].tolist()):
+        for a, b in zip(gaps_from[gaps_to > gaps_from].tolist(), gaps_to[gaps_to > gaps_from].tolist(), strict=True):
             for _, opcode, body in records_in(records, a, b):
                 if opcode == Opcode.MESSAGE:
                     raise NotIndexed("a message the index leaves out")

@@ -6,10 +6,12 @@ returned. Only a file that is not MCAP at all (or cannot be opened) raises `BagE
 The record walk is `roll_monitor.io.mcap_scan`'s (or `db3_reader`'s for rosbag2 sqlite3
 files, the same interface), decoding is `roll_monitor.io.cdr`'s.
 """
+
 from __future__ import annotations
 
+import itertools
 import struct
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 from mcap.reader import make_reader
@@ -21,14 +23,44 @@ from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from
 from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
 from roll_monitor.io.mcap_index import IndexedReader, NotIndexed
 from roll_monitor.io.mcap_scan import McapScan
-from roll_monitor.io.records import (IMU_TYPE, MAX_CHANNELS_PER_TOPIC, MAX_PROBLEM_LINES, TOPIC_TYPES, BagError,
-                                     HeadingRecord, ImuBatch, ImuRecord, RawMessage, SpeedRecord, WaveDirectionRecord,
-                                     WavePeriodRecord, resolve_topics, stamp_s)
+from roll_monitor.io.records import (
+    IMU_TYPE,
+    MAX_CHANNELS_PER_TOPIC,
+    MAX_PROBLEM_LINES,
+    TOPIC_TYPES,
+    BagError,
+    HeadingRecord,
+    ImuBatch,
+    ImuRecord,
+    RawMessage,
+    SpeedRecord,
+    WaveDirectionRecord,
+    WavePeriodRecord,
+    resolve_topics,
+    stamp_s,
+)
 
 # What a reader's caller needs: the readers, the records they return, and the one error.
-__all__ = ["IMU_TYPE", "MAX_PROBLEM_LINES", "BagError", "HeadingRecord", "ImuBatch", "ImuRecord", "RawMessage",
-           "SpeedRecord", "WaveDirectionRecord", "WavePeriodRecord", "first_stamp_ns", "read_bag", "read_batches",
-           "read_imu_arrays", "read_raw", "resolve_topics", "summary_counts", "topics_of_type"]
+__all__ = [
+    "IMU_TYPE",
+    "MAX_PROBLEM_LINES",
+    "BagError",
+    "HeadingRecord",
+    "ImuBatch",
+    "ImuRecord",
+    "RawMessage",
+    "SpeedRecord",
+    "WaveDirectionRecord",
+    "WavePeriodRecord",
+    "first_stamp_ns",
+    "read_bag",
+    "read_batches",
+    "read_imu_arrays",
+    "read_raw",
+    "resolve_topics",
+    "summary_counts",
+    "topics_of_type",
+]
 
 _MAX_DETAILED = 5  # undecodable messages reported one by one per topic, then counted
 
@@ -60,8 +92,10 @@ class _Decoding:
         seen = self.channels_on[channel.topic] = self.channels_on.get(channel.topic, 0) + 1
         if channel.topic in self.by_topic and seen > MAX_CHANNELS_PER_TOPIC:
             if seen == MAX_CHANNELS_PER_TOPIC + 1:
-                self.scan.problem(f"{channel.topic}: more than {MAX_CHANNELS_PER_TOPIC} channels on one topic: "
-                                  "the messages of the others are skipped")
+                self.scan.problem(
+                    f"{channel.topic}: more than {MAX_CHANNELS_PER_TOPIC} channels on one topic: "
+                    "the messages of the others are skipped"
+                )
         elif channel.topic in self.by_topic:
             key = self.by_topic[channel.topic]
             schema = self.scan.schemas.get(channel.schema_id)
@@ -69,8 +103,10 @@ class _Decoding:
             if name != TOPIC_TYPES[key] or channel.message_encoding != MessageEncoding.CDR:
                 if (channel.topic, name, channel.message_encoding) not in self.wrong_types:
                     self.wrong_types.add((channel.topic, name, channel.message_encoding))
-                    self.scan.problem(f"{channel.topic} has type {name} ({channel.message_encoding}), "
-                                      f"expected {TOPIC_TYPES[key]} (cdr): its messages are skipped")
+                    self.scan.problem(
+                        f"{channel.topic} has type {name} ({channel.message_encoding}), "
+                        f"expected {TOPIC_TYPES[key]} (cdr): its messages are skipped"
+                    )
                 key = None
         self.kinds[channel_id] = key
         return key
@@ -88,8 +124,10 @@ class _Decoding:
             count = self.failures.get(channel.topic, 0) + 1
             self.failures[channel.topic] = count
             if count <= _MAX_DETAILED:
-                self.scan.problem(f"{channel.topic}: undecodable message at log time {log_time_s:.9f} s "
-                                  f"({type(error).__name__}: {error}): skipped")
+                self.scan.problem(
+                    f"{channel.topic}: undecodable message at log time {log_time_s:.9f} s "
+                    f"({type(error).__name__}: {error}): skipped"
+                )
             return None
 
     def _fallback(self, channel: Channel):
@@ -144,9 +182,9 @@ def _records(scan: McapScan, decoding: _Decoding, on_message):
     decoding.finish()
 
 
-
-def read_batches(path, topics: dict | None = None, problems: list | None = None, on_message=None,
-                 max_batch: int = 4096) -> Iterator:
+def read_batches(
+    path, topics: dict | None = None, problems: list | None = None, on_message=None, max_batch: int = 4096
+) -> Iterator:
     """`read_bag`'s records in the same order and with the same problem lines, but each run of
     IMU messages comes as ImuBatch (at most `max_batch` long, or one MCAP chunk's, decoded in
     bulk by numpy) instead of one ImuRecord per message. Chunks are found through the MCAP
@@ -223,7 +261,7 @@ def _in_file_order(imu, others, decoding: _Decoding):
     arrays, decoded = imu_batch(imu, decoding)
     rows_before = np.concatenate(([0], np.cumsum(decoded)))  # undecodable messages have no row
     cuts = [0, *(int(rows_before[at]) for at, _ in others), int(rows_before[-1])]
-    for i, (a, b) in enumerate(zip(cuts, cuts[1:])):
+    for i, (a, b) in enumerate(itertools.pairwise(cuts)):
         if b > a:
             yield ImuBatch(**{name: column[a:b] for name, column in arrays.items()})
         if i < len(others):
@@ -259,8 +297,6 @@ def summary_counts(path, topics: dict | None = None) -> tuple[int | None, int]:
     counts = summary.statistics.channel_message_counts
     total = sum(n for cid, n in counts.items() if cid in summary.channels and summary.channels[cid].topic in wanted)
     return total, summary.statistics.chunk_count
-
-
 
 
 def read_raw(path, problems: list | None = None) -> Iterator[RawMessage]:
@@ -307,8 +343,13 @@ def topics_of_type(path, type_name: str) -> list[str]:
     if isinstance(scan, McapScan) and not scan.channels:  # no summary: the channels as they come
         for _ in scan.messages():
             pass
-    return sorted({c.topic for c in scan.channels.values()
-                   if c.schema_id in scan.schemas and scan.schemas[c.schema_id].name == type_name})
+    return sorted(
+        {
+            c.topic
+            for c in scan.channels.values()
+            if c.schema_id in scan.schemas and scan.schemas[c.schema_id].name == type_name
+        }
+    )
 
 
 # --- bulk IMU decoding (fast replay) ------------------------------------------------------

@@ -5,6 +5,7 @@ length u64 and body, a chunk holding compressed records, a footer pointing at th
 section. A truncated file, a corrupt chunk or a record that cannot be parsed become one
 problem line each; the scan resumes at the next chunk the summary knows, or stops.
 """
+
 from __future__ import annotations
 
 import mmap
@@ -12,7 +13,7 @@ import os
 import struct
 import zlib
 from io import BytesIO
-from typing import Iterator
+from collections.abc import Iterator
 
 import zstandard
 from mcap.data_stream import ReadDataStream
@@ -37,7 +38,7 @@ def _string_at(body, at: int) -> tuple[str, int]:
     (length,) = struct.unpack_from("<I", body, at)
     if at + 4 + length > len(body):
         raise ValueError(f"a string of {length} bytes runs past its record")
-    return bytes(body[at + 4:at + 4 + length]).decode(), at + 4 + length
+    return bytes(body[at + 4 : at + 4 + length]).decode(), at + 4 + length
 
 
 def _parse_channel(body) -> Channel:
@@ -64,11 +65,11 @@ def _chunk_records(body) -> bytearray:
     body in place: the compressed bytes are not copied before the size checks."""
     _, _, uncompressed_size, crc, name_length = _CHUNK_HEAD.unpack_from(body, 0)
     at = _CHUNK_HEAD.size + name_length
-    compression = bytes(body[_CHUNK_HEAD.size:at]).decode()
+    compression = bytes(body[_CHUNK_HEAD.size : at]).decode()
     (length,) = struct.unpack_from("<Q", body, at)
     if at + 8 + length > len(body):
         raise ChunkError(f"its records ({length} bytes) run past the record's end")
-    return chunk_records(compression, body[at + 8:at + 8 + length], uncompressed_size, crc)
+    return chunk_records(compression, body[at + 8 : at + 8 + length], uncompressed_size, crc)
 
 
 class McapScan(ProblemLines):
@@ -89,7 +90,7 @@ class McapScan(ProblemLines):
                 self.buf = mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ)
         except OSError as error:
             raise BagError(f"{path}: cannot open: {error.strerror or error}") from None
-        if self.buf[:len(_MAGIC)] != _MAGIC:
+        if self.buf[: len(_MAGIC)] != _MAGIC:
             self.buf.close()
             raise BagError(f"{path}: not an MCAP file (bad magic)")
         self.schemas: dict[int, Schema] = {}
@@ -101,13 +102,12 @@ class McapScan(ProblemLines):
     def _read_summary(self):
         size = len(self.buf)
         footer_at = size - len(_MAGIC) - _FOOTER_SIZE
-        if footer_at < len(_MAGIC) or self.buf[size - len(_MAGIC):] != _MAGIC \
-                or self.buf[footer_at] != Opcode.FOOTER:
+        if footer_at < len(_MAGIC) or self.buf[size - len(_MAGIC) :] != _MAGIC or self.buf[footer_at] != Opcode.FOOTER:
             return  # no footer: truncated, or being written; the data scan says so
-        footer = _parse(Footer, self.buf[footer_at + 9:footer_at + _FOOTER_SIZE])
+        footer = _parse(Footer, self.buf[footer_at + 9 : footer_at + _FOOTER_SIZE])
         if not footer.summary_start:
             return
-        covered = self.buf[footer.summary_start:footer_at + _FOOTER_SIZE - 4]
+        covered = self.buf[footer.summary_start : footer_at + _FOOTER_SIZE - 4]
         if footer.summary_crc and zlib.crc32(covered) != footer.summary_crc:
             self.problem("summary section CRC mismatch: summary ignored")
             return
@@ -153,7 +153,8 @@ class McapScan(ProblemLines):
         pos, size = start or len(_MAGIC), len(self.buf)
         while True:
             try:
-                for pos, opcode, body in records_in(self.buf, pos, size):
+                for record_pos, opcode, body in records_in(self.buf, pos, size):
+                    pos = record_pos  # where a damaged record is reported
                     if opcode in (Opcode.DATA_END, Opcode.FOOTER):
                         return
                     if opcode == Opcode.CHUNK:
@@ -174,12 +175,16 @@ class McapScan(ProblemLines):
                     self.problem(f"unreadable record at byte {broken.pos}; resuming at the chunk at byte {resume}")
                     pos = resume
                 elif broken.truncated:
-                    self.problem(f"truncated after {size} bytes: the record at byte {broken.pos} "
-                                 "runs past the end; what follows is lost")
+                    self.problem(
+                        f"truncated after {size} bytes: the record at byte {broken.pos} "
+                        "runs past the end; what follows is lost"
+                    )
                     return
                 else:
-                    self.problem(f"unreadable record at byte {broken.pos} (opcode {broken.opcode:#04x}); "
-                                 "the rest of the file is skipped")
+                    self.problem(
+                        f"unreadable record at byte {broken.pos} (opcode {broken.opcode:#04x}); "
+                        "the rest of the file is skipped"
+                    )
                     return
 
     def _chunk_messages(self, pos: int, body):
@@ -202,7 +207,7 @@ class McapScan(ProblemLines):
     def _message(self, body):
         """(channel or None, channel_id, log_time, payload) of a Message record; struct.error if short."""
         channel_id, _, log_time, _ = MESSAGE_HEADER.unpack_from(body, 0)
-        return self.channels.get(channel_id), channel_id, log_time, body[MESSAGE_HEADER.size:]
+        return self.channels.get(channel_id), channel_id, log_time, body[MESSAGE_HEADER.size :]
 
 
 class Broken(Exception):
@@ -230,5 +235,5 @@ def records_in(buf, start: int, stop: int) -> Iterator[tuple[int, int, memoryvie
             raise Broken(pos, opcode, truncated=False)
         if pos + 9 + length > stop:
             raise Broken(pos, opcode, truncated=True)
-        yield pos, opcode, view[pos + 9:pos + 9 + length]
+        yield pos, opcode, view[pos + 9 : pos + 9 + length]
         pos += 9 + length

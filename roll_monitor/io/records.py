@@ -3,6 +3,7 @@
 Topic keys (`imu`, `speed`, `heading`, `wave_period`, `wave_direction`) map to the node's
 default topics resolved in the root namespace, each with its one expected ROS type.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,13 @@ def _in_root_namespace(topic: str) -> str:
 
 # Topic key -> its default topic, and -> its expected type.
 DEFAULT_TOPICS = {name: _in_root_namespace(topic) for name, topic in TOPIC_DEFAULTS.items()}
-TOPIC_TYPES = {"imu": IMU_TYPE, "speed": SPEED_TYPE, "heading": FLOAT_TYPE,
-               "wave_period": FLOAT_TYPE, "wave_direction": FLOAT_TYPE}
+TOPIC_TYPES = {
+    "imu": IMU_TYPE,
+    "speed": SPEED_TYPE,
+    "heading": FLOAT_TYPE,
+    "wave_period": FLOAT_TYPE,
+    "wave_direction": FLOAT_TYPE,
+}
 
 
 class BagError(Exception):
@@ -99,7 +105,6 @@ class RawMessage:
     message_encoding: str  # "cdr" for rosbag2
     log_time_ns: int
     data: bytes
-
 
 
 MAX_CHANNELS_PER_TOPIC = 16  # rosbag2 records one channel per topic: more is damage

@@ -2,6 +2,7 @@
 
 Degrees in the messages become radians in `core.inputs.feed_input`, which the node uses too.
 """
+
 from __future__ import annotations
 
 import math
@@ -9,8 +10,14 @@ from dataclasses import dataclass, field
 
 from roll_monitor.io import mcap_reader as bag
 from roll_monitor.io.mcap_reader import read_bag
-from roll_monitor.io.records import (HeadingRecord, ImuBatch, ImuRecord, SpeedRecord, WaveDirectionRecord,
-                                     WavePeriodRecord)
+from roll_monitor.io.records import (
+    HeadingRecord,
+    ImuBatch,
+    ImuRecord,
+    SpeedRecord,
+    WaveDirectionRecord,
+    WavePeriodRecord,
+)
 from roll_monitor.core.monitor import RollMonitor
 from roll_monitor.core.alerts import Alert, AlertKind
 from roll_monitor.core.inputs import feed_input, rejection_summary
@@ -34,9 +41,16 @@ def feed(engine: RollMonitor, record) -> None:
     """Hand one bag record (or ImuBatch) to the engine: IMU fields as the node gives them, the slow
     inputs through `core.inputs.feed_input`, the mapping the node uses too."""
     if isinstance(record, ImuBatch):
-        engine.add_imu_batch(record.t_s, record.orientation, record.has_orientation, record.angular_velocity,
-                             record.linear_acceleration, record.has_angular_velocity, record.has_linear_acceleration,
-                             attitude=record.attitude)
+        engine.add_imu_batch(
+            record.t_s,
+            record.orientation,
+            record.has_orientation,
+            record.angular_velocity,
+            record.linear_acceleration,
+            record.has_angular_velocity,
+            record.has_linear_acceleration,
+            attitude=record.attitude,
+        )
     elif isinstance(record, ImuRecord):
         engine.add_imu(record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
     elif isinstance(record, SpeedRecord):
@@ -67,8 +81,15 @@ class _Voyage:
         self.end = last if self.end is None else max(self.end, last)
 
 
-def replay(paths, parameters: dict, topics: dict | None = None, progress=None, engine: RollMonitor | None = None,
-           on_record=None, progress_records=None) -> Replay:
+def replay(
+    paths,
+    parameters: dict,
+    topics: dict | None = None,
+    progress=None,
+    engine: RollMonitor | None = None,
+    on_record=None,
+    progress_records=None,
+) -> Replay:
     """Replay one voyage (one or more bags, in order) through one engine.
 
     Records reach the engine in file order. Without `on_record`, runs of IMU messages come
@@ -140,22 +161,29 @@ def _rounded(value, digits=6):
 
 def _json_inputs(inputs: dict) -> dict:
     """An event's inputs with non-finite numbers written as null (strict JSON)."""
-    return {key: None if isinstance(value, float) and not math.isfinite(value) else value
-            for key, value in (inputs or {}).items()}
+    return {
+        key: None if isinstance(value, float) and not math.isfinite(value) else value
+        for key, value in (inputs or {}).items()
+    }
 
 
 def _seaway_json(estimate) -> dict | None:
     """The latest seaway window estimate (None before the first window)."""
     if estimate is None:
         return None
-    return {"natural_period_s": _rounded(estimate.natural_period_s),
-            "natural_period_std_s": _rounded(estimate.natural_period_std_s),
-            "damping_D": _rounded(estimate.damping), "damping_D_std": _rounded(estimate.damping_std),
-            "method": estimate.method, "coherence": _rounded(estimate.coherence, 3),
-            "roll_std_deg": _rounded(None if estimate.roll_std_rad is None else math.degrees(estimate.roll_std_rad), 3),
-            "window_s": _rounded(estimate.window_end_s - estimate.window_start_s, 1)
-            if estimate.window_start_s is not None else None,
-            "no_estimate_reason": estimate.no_estimate_reason}
+    return {
+        "natural_period_s": _rounded(estimate.natural_period_s),
+        "natural_period_std_s": _rounded(estimate.natural_period_std_s),
+        "damping_D": _rounded(estimate.damping),
+        "damping_D_std": _rounded(estimate.damping_std),
+        "method": estimate.method,
+        "coherence": _rounded(estimate.coherence, 3),
+        "roll_std_deg": _rounded(None if estimate.roll_std_rad is None else math.degrees(estimate.roll_std_rad), 3),
+        "window_s": _rounded(estimate.window_end_s - estimate.window_start_s, 1)
+        if estimate.window_start_s is not None
+        else None,
+        "no_estimate_reason": estimate.no_estimate_reason,
+    }
 
 
 def voyage_times(events, start_s: float) -> list[float]:
@@ -190,8 +218,12 @@ def to_json(result: Replay) -> dict:
         "period_source": snap.period_source,
         "no_estimate_reason": snap.no_estimate_reason,
         "seaway": _seaway_json(snap.seaway),
-        "damping": None if damping is None else {
-            "D": _rounded(damping.D), "D_std": _rounded(damping.D_std), "D1": _rounded(damping.D1),
+        "damping": None
+        if damping is None
+        else {
+            "D": _rounded(damping.D),
+            "D_std": _rounded(damping.D_std),
+            "D1": _rounded(damping.D1),
             "D2_per_rad": _rounded(damping.D2_per_rad),
             "at_amplitude_deg": _rounded(math.degrees(damping.at_amplitude_rad), 3),
         },
@@ -216,16 +248,25 @@ def to_json(result: Replay) -> dict:
         "rejected_reason": rejection_summary(health) if fraction else None,
         "clock_steps": health.reanchors,
         "rejected": {
-            "nonfinite": health.rejected_nonfinite, "bad_quaternion": health.rejected_bad_quaternion,
-            "normalised_quaternion": health.normalised_quaternion, "time_backwards": health.rejected_time_backwards,
-            "duplicate_stamp": health.rejected_duplicate, "time_jump": health.rejected_time_jump,
-            "no_attitude": health.rejected_no_attitude, "input_values": health.rejected_input_values,
+            "nonfinite": health.rejected_nonfinite,
+            "bad_quaternion": health.rejected_bad_quaternion,
+            "normalised_quaternion": health.normalised_quaternion,
+            "time_backwards": health.rejected_time_backwards,
+            "duplicate_stamp": health.rejected_duplicate,
+            "time_jump": health.rejected_time_jump,
+            "no_attitude": health.rejected_no_attitude,
+            "input_values": health.rejected_input_values,
             "gaps": health.gaps,
         },
         "problems": result.problems,
         "events": [
-            {"time_s": round(t, 3), "kind": e.kind.value, "level": LEVEL_NAMES.get(e.level, str(e.level)),
-             "message": e.message, "inputs": _json_inputs(e.inputs)}
+            {
+                "time_s": round(t, 3),
+                "kind": e.kind.value,
+                "level": LEVEL_NAMES.get(e.level, str(e.level)),
+                "message": e.message,
+                "inputs": _json_inputs(e.inputs),
+            }
             for e, t in zip(result.events, voyage_times(result.events, start), strict=True)
         ],
     }

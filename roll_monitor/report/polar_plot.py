@@ -1,5 +1,6 @@
 """Polar risk diagram as masters read MSC.1/Circ.1228 and routing tools: heading around (compass,
 north up, clockwise), speed radial, cells coloured by the worst resonance / surf-riding level."""
+
 from __future__ import annotations
 
 import math
@@ -44,8 +45,7 @@ def plot(path: str, state: State, advice: Advice, settings: Settings) -> None:
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
-    ax.pcolormesh(theta_edges, r_edges, grid, cmap=ListedColormap(COLOURS), vmin=-0.5, vmax=3.5,
-                  shading="flat")
+    ax.pcolormesh(theta_edges, r_edges, grid, cmap=ListedColormap(COLOURS), vmin=-0.5, vmax=3.5, shading="flat")
     ax.set_rlim(0.0, v_max)
     ax.set_rlabel_position(112.5)
     ax.set_xticks(np.radians(np.arange(0, 360, 30)))
@@ -56,16 +56,37 @@ def plot(path: str, state: State, advice: Advice, settings: Settings) -> None:
 
     # Waves: an arrow from the rim at the direction they come from, towards the centre.
     beta = math.radians(state.waves_from_deg)
-    ax.annotate("", xy=(beta, 0.55 * v_max), xytext=(beta, 1.0 * v_max),
-                arrowprops=dict(arrowstyle="-|>", color="#1f4e9c", lw=3, mutation_scale=25))
-    ax.text(beta, 0.47 * v_max, "waves", color="#1f4e9c", fontsize=11, fontweight="bold",
-            ha="center", va="center", bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
+    ax.annotate(
+        "",
+        xy=(beta, 0.55 * v_max),
+        xytext=(beta, 1.0 * v_max),
+        arrowprops=dict(arrowstyle="-|>", color="#1f4e9c", lw=3, mutation_scale=25),
+    )
+    ax.text(
+        beta,
+        0.47 * v_max,
+        "waves",
+        color="#1f4e9c",
+        fontsize=11,
+        fontweight="bold",
+        ha="center",
+        va="center",
+        bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8),
+    )
 
     def mark(option, marker, colour, label, size):
         if option is not None:
-            ax.plot(math.radians(option.heading_deg), option.speed_kn, marker, color=colour, ms=size,
-                    mec="black", mew=1.5, label=f"{label}: {option.heading_deg:03.0f}° {option.speed_kn:.1f} kn",
-                    linestyle="none")
+            ax.plot(
+                math.radians(option.heading_deg),
+                option.speed_kn,
+                marker,
+                color=colour,
+                ms=size,
+                mec="black",
+                mew=1.5,
+                label=f"{label}: {option.heading_deg:03.0f}° {option.speed_kn:.1f} kn",
+                linestyle="none",
+            )
 
     mark(advice.current, "o", "white", "now", 13)
     if advice.recommendation is not None and advice.recommendation is not advice.current:
@@ -74,13 +95,19 @@ def plot(path: str, state: State, advice: Advice, settings: Settings) -> None:
 
     level_names = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
     source = " (prior)" if state.natural_period_source == "prior" else ""
-    ax.set_title(f"Resonance risk by heading and speed\nT0 {state.natural_period_s:.1f} s{source}, "
-                 f"waves {state.wave_period_s:.1f} s from {state.waves_from_deg:03.0f}° (blue arrow), "
-                 f"now {level_names[advice.current.level]}", fontsize=13, pad=22)
-    legend_patches = [Patch(color=COLOURS[0], label="no resonance band"),
-                      Patch(color=COLOURS[1], label="WARN: near a band"),
-                      Patch(color=COLOURS[2], label="ERROR: synchronous / parametric band"),
-                      Patch(color=COLOURS[3], label="surf-riding / broaching (Circ.1228)")]
+    ax.set_title(
+        f"Resonance risk by heading and speed\nT0 {state.natural_period_s:.1f} s{source}, "
+        f"waves {state.wave_period_s:.1f} s from {state.waves_from_deg:03.0f}° (blue arrow), "
+        f"now {level_names[advice.current.level]}",
+        fontsize=13,
+        pad=22,
+    )
+    legend_patches = [
+        Patch(color=COLOURS[0], label="no resonance band"),
+        Patch(color=COLOURS[1], label="WARN: near a band"),
+        Patch(color=COLOURS[2], label="ERROR: synchronous / parametric band"),
+        Patch(color=COLOURS[3], label="surf-riding / broaching (Circ.1228)"),
+    ]
     handles, _ = ax.get_legend_handles_labels()
     fig.legend(handles=legend_patches + handles, loc="lower center", ncol=2, fontsize=10, frameon=False)
     fig.subplots_adjust(bottom=0.15, top=0.87)

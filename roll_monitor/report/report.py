@@ -13,6 +13,7 @@ Agg). Panels, all against time from the bag start except (b):
     parametric principal zone |2 Te/T0 − 1| ≤ w, i.e. Te/T0 ∈ ½(1 ± w), second zone
     |Te/T0 − 1| ≤ w (MSC.1/Circ.1228 §4.2.3), and every event raised, coloured by level.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,11 +36,23 @@ from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, WARN  # noqa: E402
 
 LEVEL_COLOURS = {OK: "#2ca02c", WARN: "#ff9f1c", ERROR: "#d62728"}
 SOURCE_COLOURS = {"decay": "#1f77b4", "random_decrement": "#9467bd", "prior": "#7f7f7f", "none": "#bbbbbb"}
-SOURCE_LABELS = {"decay": "decay", "random_decrement": "random decrement", "prior": "prior from C, GM_ref",
-                 "none": "none"}
-KIND_MARKERS = {AlertKind.SYNCHRONOUS_RISK: "s", AlertKind.PARAMETRIC_RISK: "D", AlertKind.PARAMETRIC_ONSET: "*",
-                AlertKind.ROLL_LIMIT: "^", AlertKind.LOW_GM: "v", AlertKind.GM_LOSS: "v", AlertKind.GM_CHANGE: "v",
-                AlertKind.ENCOUNTER_CHECK: "x", AlertKind.INPUT: "x"}
+SOURCE_LABELS = {
+    "decay": "decay",
+    "random_decrement": "random decrement",
+    "prior": "prior from C, GM_ref",
+    "none": "none",
+}
+KIND_MARKERS = {
+    AlertKind.SYNCHRONOUS_RISK: "s",
+    AlertKind.PARAMETRIC_RISK: "D",
+    AlertKind.PARAMETRIC_ONSET: "*",
+    AlertKind.ROLL_LIMIT: "^",
+    AlertKind.LOW_GM: "v",
+    AlertKind.GM_LOSS: "v",
+    AlertKind.GM_CHANGE: "v",
+    AlertKind.ENCOUNTER_CHECK: "x",
+    AlertKind.INPUT: "x",
+}
 MAX_PLOT_POINTS = 40000  # longer roll traces are drawn as a min/max envelope per bucket
 MAX_LISTED_EVENTS = 14
 
@@ -129,8 +142,10 @@ def amplitude_at(history, time_s: float) -> float | None:
 def report_events(outcome, history) -> list[ReportEvent]:
     """The replay's events, times from the bag start, each with the roll amplitude at that moment."""
     start = outcome.start_s or 0.0
-    return [ReportEvent(e.time_s - start, e.kind, e.level, e.message, amplitude_at(history, e.time_s))
-            for e in outcome.events]
+    return [
+        ReportEvent(e.time_s - start, e.kind, e.level, e.message, amplitude_at(history, e.time_s))
+        for e in outcome.events
+    ]
 
 
 def risk_bands(config: ResonanceConfig, principal_alarm: float | None = None) -> dict:
@@ -167,11 +182,13 @@ def headline(name: str, result: dict) -> str:
     """Title line: T0 ± σ, D at its amplitude, GM ± σ and where C came from (analyze JSON fields)."""
     damping = result["damping"]
     d = "n/a" if damping is None else f"{damping['D']:.4f} at {damping['at_amplitude_deg']:.1f}°"
-    return (f"{name}    T0 = {_pm(result['natural_period_s'], result['natural_period_std_s'], 's')} "
-            f"({SOURCE_LABELS.get(result['period_source'], result['period_source'])})    D = {d}    "
-            f"GM = {_pm(result['gm_m'], result['gm_std_m'], 'm')} ({_basis_word(result.get('gm_basis'))})    "
-            f"C = {_fmt(result['rolling_coefficient'], 3)}{_relative(result.get('rolling_coefficient_relative_std'))} "
-            f"({result['rolling_coefficient_source']})")
+    return (
+        f"{name}    T0 = {_pm(result['natural_period_s'], result['natural_period_std_s'], 's')} "
+        f"({SOURCE_LABELS.get(result['period_source'], result['period_source'])})    D = {d}    "
+        f"GM = {_pm(result['gm_m'], result['gm_std_m'], 'm')} ({_basis_word(result.get('gm_basis'))})    "
+        f"C = {_fmt(result['rolling_coefficient'], 3)}{_relative(result.get('rolling_coefficient_relative_std'))} "
+        f"({result['rolling_coefficient_source']})"
+    )
 
 
 def _basis_word(basis: str | None) -> str:
@@ -190,8 +207,10 @@ def _mounting(parameters: dict) -> Mounting:
 def gm_basis_label(basis: str | None, reference_gm_m: float | None, reference_period_s: float | None) -> str:
     """What the GM is: measured (from T0 and C), or the calibrated reference carried forward."""
     if basis == "calibrated_reference":
-        return (f"calibrated reference, not a measurement: GM_ref {_fmt(reference_gm_m, 2)} m "
-                f"× (T0_cal {_fmt(reference_period_s, 2)} s / T0)²")
+        return (
+            f"calibrated reference, not a measurement: GM_ref {_fmt(reference_gm_m, 2)} m "
+            f"× (T0_cal {_fmt(reference_period_s, 2)} s / T0)²"
+        )
     return "measured" if basis == "measured" else "no GM"
 
 
@@ -230,18 +249,21 @@ def prepare(name: str, outcome, result: dict, history, damping_points, imu: dict
         gm_m=_opt(point.gm_m for point in history),
         gm_std_m=_opt(point.gm_std_m for point in history),
         tuning=te / t0,
-        bands=risk_bands(ResonanceConfig.from_flat(parameters),
-                         risk.principal_alarm_half_width if risk is not None else None),
-        coefficient_label=(f"C = {_fmt(stability.rolling_coefficient, 3)}"
-                           f"{_relative(stability.rolling_coefficient_relative_std)} "
-                           f"({stability.rolling_coefficient_source}); GM "
-                           + gm_basis_label(stability.gm_basis, stability.reference_gm_m,
-                                            stability.reference_period_s)),
+        bands=risk_bands(
+            ResonanceConfig.from_flat(parameters), risk.principal_alarm_half_width if risk is not None else None
+        ),
+        coefficient_label=(
+            f"C = {_fmt(stability.rolling_coefficient, 3)}"
+            f"{_relative(stability.rolling_coefficient_relative_std)} "
+            f"({stability.rolling_coefficient_source}); GM "
+            + gm_basis_label(stability.gm_basis, stability.reference_gm_m, stability.reference_period_s)
+        ),
         events=report_events(outcome, history),
     )
 
 
 # --- drawing -------------------------------------------------------------------------------
+
 
 def _envelope(t, y):
     """At most MAX_PLOT_POINTS points: min and max per bucket, so peaks survive decimation."""
@@ -276,8 +298,14 @@ def _shown(events):
 
 def _event_lines(ax, events, scale):
     for event in _shown(events):
-        ax.axvline(event.time_s / scale, color=LEVEL_COLOURS.get(event.level, "k"),
-                   lw=1.4 if event.level else 0.9, ls="-" if event.level else ":", alpha=0.75, zorder=1)
+        ax.axvline(
+            event.time_s / scale,
+            color=LEVEL_COLOURS.get(event.level, "k"),
+            lw=1.4 if event.level else 0.9,
+            ls="-" if event.level else ":",
+            alpha=0.75,
+            zorder=1,
+        )
 
 
 def _by_source(ax, t, value, std, sources, scale):
@@ -290,12 +318,28 @@ def _by_source(ax, t, value, std, sources, scale):
             continue
         colour = SOURCE_COLOURS.get(source, "k")
         y = np.where(mask, value, np.nan)
-        ax.plot(t / scale, y, color=colour, lw=1.8, ls="--" if source == "prior" else "-",
-                marker="." if mask.sum() < 60 else None, ms=4, label=SOURCE_LABELS.get(source, source))
+        ax.plot(
+            t / scale,
+            y,
+            color=colour,
+            lw=1.8,
+            ls="--" if source == "prior" else "-",
+            marker="." if mask.sum() < 60 else None,
+            ms=4,
+            label=SOURCE_LABELS.get(source, source),
+        )
         s = np.where(np.isfinite(std), std, 0.0)
         band = mask & (s > 0)
-        ax.fill_between(t / scale, value - s, value + s, where=band, color=colour, alpha=0.25, lw=0,
-                        label="±σ" if band.any() and not labelled else None)
+        ax.fill_between(
+            t / scale,
+            value - s,
+            value + s,
+            where=band,
+            color=colour,
+            alpha=0.25,
+            lw=0,
+            label="±σ" if band.any() and not labelled else None,
+        )
         labelled |= bool(band.any())
 
 
@@ -303,8 +347,17 @@ def _roll_panel(ax, data, scale):
     t, y = _envelope(data.roll_t_s, data.roll_deg)
     ax.plot(t / scale, y, color="#1f4e9c", lw=0.7, label="roll φ")
     ax.plot(data.extreme_t_s / scale, data.level_deg, color="k", lw=1.3, ls="--", label="mean level (list)")
-    ax.plot(data.crossing_t_s / scale, data.crossing_deg, "o", mfc="white", mec="k", ms=4, mew=0.9,
-            label="level crossings", zorder=4)
+    ax.plot(
+        data.crossing_t_s / scale,
+        data.crossing_deg,
+        "o",
+        mfc="white",
+        mec="k",
+        ms=4,
+        mew=0.9,
+        label="level crossings",
+        zorder=4,
+    )
     ax.plot(data.extreme_t_s / scale, data.extreme_deg, "o", color="#e377c2", ms=3.5, label="extremes", zorder=4)
     ax.set_ylabel("roll φ (deg)")
     ax.legend(loc="upper left", fontsize=8, ncol=4, framealpha=0.9)
@@ -313,26 +366,62 @@ def _roll_panel(ax, data, scale):
 def _decrement_panel(ax, data):
     damping = data.damping
     if data.damping_d.size:
-        ax.plot(data.damping_phi_deg, data.damping_d, "o", color="#1f77b4", ms=5, alpha=0.8,
-                label="pairs of successive extremes")
+        ax.plot(
+            data.damping_phi_deg,
+            data.damping_d,
+            "o",
+            color="#1f77b4",
+            ms=5,
+            alpha=0.8,
+            label="pairs of successive extremes",
+        )
     if damping is not None:
         span = np.concatenate([data.damping_phi_deg, [math.degrees(damping.at_amplitude_rad)]])
         lo, hi = max(0.0, span.min() * 0.8), span.max() * 1.1
         phi = np.linspace(lo, hi, 50)
-        ax.plot(phi, damping.D1 + damping.D2_per_rad * np.radians(phi), color="#d62728", lw=2,
-                label=f"fit D = {damping.D1:.4f} + {damping.D2_per_rad:.4f}·φ[rad]")
+        ax.plot(
+            phi,
+            damping.D1 + damping.D2_per_rad * np.radians(phi),
+            color="#d62728",
+            lw=2,
+            label=f"fit D = {damping.D1:.4f} + {damping.D2_per_rad:.4f}·φ[rad]",
+        )
         at = math.degrees(damping.at_amplitude_rad)
-        ax.errorbar([at], [damping.D], yerr=[damping.D_std], fmt="*", color="k", ms=14, capsize=4,
-                    label=f"D = {damping.D:.4f} ± {damping.D_std:.4f} at {at:.1f}°", zorder=5)
+        ax.errorbar(
+            [at],
+            [damping.D],
+            yerr=[damping.D_std],
+            fmt="*",
+            color="k",
+            ms=14,
+            capsize=4,
+            label=f"D = {damping.D:.4f} ± {damping.D_std:.4f} at {at:.1f}°",
+            zorder=5,
+        )
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
     else:
-        ax.text(0.5, 0.5, "no damping estimate\n(no free decay, no random decrement)", ha="center", va="center",
-                transform=ax.transAxes, fontsize=10, color="#555555")
+        ax.text(
+            0.5,
+            0.5,
+            "no damping estimate\n(no free decay, no random decrement)",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+            fontsize=10,
+            color="#555555",
+        )
         ax.set_xticks([])
         ax.set_yticks([])
     if damping is not None and not data.damping_d.size:
-        ax.text(0.5, 0.08, "estimate from random decrement: no per-cycle pairs", ha="center",
-                transform=ax.transAxes, fontsize=8, color="#555555")
+        ax.text(
+            0.5,
+            0.08,
+            "estimate from random decrement: no per-cycle pairs",
+            ha="center",
+            transform=ax.transAxes,
+            fontsize=8,
+            color="#555555",
+        )
     ax.set_xlabel("mean amplitude φm (deg)")
     ax.set_ylabel("damping D (–)")
     ax.set_title("(b) decrement fit D(φm)", fontsize=10, loc="left")
@@ -349,13 +438,20 @@ def _tuning_panel(ax, data, scale):
         hatch = "//" if name == "parametric 2nd zone" else None
         fill = hatch is None
         ax.axhspan(centre - warn, centre + warn, color=colour, alpha=0.12 if fill else 0.0, fill=fill, lw=0)
-        ax.axhspan(centre - alarm, centre + alarm, color=colour, alpha=0.28 if fill else 0.6, fill=fill,
-                   hatch=hatch, lw=0)
-        handles.append(Patch(facecolor=colour if fill else "none", edgecolor=colour, alpha=0.4, hatch=hatch,
-                             label=f"{name}: WARN ±{warn:.3g}, ERROR ±{alarm:.3g}"))
+        ax.axhspan(
+            centre - alarm, centre + alarm, color=colour, alpha=0.28 if fill else 0.6, fill=fill, hatch=hatch, lw=0
+        )
+        handles.append(
+            Patch(
+                facecolor=colour if fill else "none",
+                edgecolor=colour,
+                alpha=0.4,
+                hatch=hatch,
+                label=f"{name}: WARN ±{warn:.3g}, ERROR ±{alarm:.3g}",
+            )
+        )
     finite = np.isfinite(data.tuning)
-    ax.plot(data.t_s / scale, data.tuning, color="k", lw=1.6, marker="." if finite.sum() < 60 else None,
-            label="Te/T0")
+    ax.plot(data.t_s / scale, data.tuning, color="k", lw=1.6, marker="." if finite.sum() < 60 else None, label="Te/T0")
     handles.insert(0, Line2D([], [], color="k", lw=1.6, label="Te/T0"))
     top = 1.6
     if finite.any():
@@ -363,18 +459,35 @@ def _tuning_panel(ax, data, scale):
     ax.set_ylim(0.0, top)
     kinds = {}
     for event in _shown(data.events):
-        ax.plot(event.time_s / scale, 0.92 * top, KIND_MARKERS.get(event.kind, "o"),
-                color=LEVEL_COLOURS.get(event.level, "k"), ms=10 if event.kind is AlertKind.PARAMETRIC_ONSET else 7,
-                mec="k", mew=0.5, zorder=6, clip_on=False)
+        ax.plot(
+            event.time_s / scale,
+            0.92 * top,
+            KIND_MARKERS.get(event.kind, "o"),
+            color=LEVEL_COLOURS.get(event.level, "k"),
+            ms=10 if event.kind is AlertKind.PARAMETRIC_ONSET else 7,
+            mec="k",
+            mew=0.5,
+            zorder=6,
+            clip_on=False,
+        )
         kinds.setdefault(event.kind, KIND_MARKERS.get(event.kind, "o"))
-    handles += [Line2D([], [], ls="", marker=m, color="#999999", mec="k", label=f"event {k}")
-                for k, m in kinds.items()]
-    handles += [Line2D([], [], color=c, lw=1.4, ls="-" if level else ":", label=f"{LEVEL_NAMES[level]} (event colour)")
-                for level, c in LEVEL_COLOURS.items() if any(e.level == level for e in _shown(data.events))]
+    handles += [Line2D([], [], ls="", marker=m, color="#999999", mec="k", label=f"event {k}") for k, m in kinds.items()]
+    handles += [
+        Line2D([], [], color=c, lw=1.4, ls="-" if level else ":", label=f"{LEVEL_NAMES[level]} (event colour)")
+        for level, c in LEVEL_COLOURS.items()
+        if any(e.level == level for e in _shown(data.events))
+    ]
     if not finite.any():
-        ax.text(0.5, 0.72, "no encounter period (no waves input, no pitch signal): tuning unknown",
-                ha="center", transform=ax.transAxes, fontsize=9, color="#333333",
-                bbox=dict(fc="white", ec="none", alpha=0.8))
+        ax.text(
+            0.5,
+            0.72,
+            "no encounter period (no waves input, no pitch signal): tuning unknown",
+            ha="center",
+            transform=ax.transAxes,
+            fontsize=9,
+            color="#333333",
+            bbox=dict(fc="white", ec="none", alpha=0.8),
+        )
     ax.set_ylabel("tuning Te/T0 (–)")
     return handles
 
@@ -391,8 +504,7 @@ def _event_table(ax, data, scale, unit):
     if not shown:
         lines.append("no warnings raised")
     ax.set_title("events (time from bag start, roll amplitude then)", fontsize=10, loc="left")
-    ax.text(0.0, 1.0, "\n".join(lines), va="top", ha="left", family="monospace", fontsize=8.5,
-            transform=ax.transAxes)
+    ax.text(0.0, 1.0, "\n".join(lines), va="top", ha="left", family="monospace", fontsize=8.5, transform=ax.transAxes)
 
 
 def draw(data: ReportData, path) -> None:
@@ -400,8 +512,9 @@ def draw(data: ReportData, path) -> None:
     duration = max(float(data.roll_t_s[-1]) if data.roll_t_s.size else 0.0, 1e-9)
     scale, unit = _time_scale(duration)
     fig = plt.figure(figsize=(16, 11), dpi=100)
-    outer = fig.add_gridspec(1, 2, width_ratios=(2.5, 1.0), left=0.055, right=0.985, top=0.925, bottom=0.06,
-                             wspace=0.16)
+    outer = fig.add_gridspec(
+        1, 2, width_ratios=(2.5, 1.0), left=0.055, right=0.985, top=0.925, bottom=0.06, wspace=0.16
+    )
     left = outer[0].subgridspec(4, 1, height_ratios=(1.25, 1, 1, 1.1), hspace=0.28)
     right = outer[1].subgridspec(3, 1, height_ratios=(1.35, 0.85, 0.8), hspace=0.3)
     ax_roll = fig.add_subplot(left[0])
@@ -416,17 +529,34 @@ def draw(data: ReportData, path) -> None:
     ax_roll.set_title("(a) roll, level crossings and extremes", fontsize=10, loc="left")
     _by_source(ax_t0, data.t_s, data.natural_period_s, data.natural_period_std_s, data.period_source, scale)
     ax_t0.set_ylabel("natural period T0 (s)")
-    ax_t0.set_title("(c) natural roll period T0 ± σ after each half cycle, coloured by period source",
-                    fontsize=10, loc="left")
+    ax_t0.set_title(
+        "(c) natural roll period T0 ± σ after each half cycle, coloured by period source", fontsize=10, loc="left"
+    )
     if ax_t0.get_legend_handles_labels()[0]:
         ax_t0.legend(fontsize=8, loc="upper left", ncol=4, framealpha=0.9)
     else:
-        ax_t0.text(0.5, 0.5, "no natural period yet (no complete decay, no C and GM_ref for a prior)",
-                   ha="center", va="center", transform=ax_t0.transAxes, fontsize=9, color="#555555")
+        ax_t0.text(
+            0.5,
+            0.5,
+            "no natural period yet (no complete decay, no C and GM_ref for a prior)",
+            ha="center",
+            va="center",
+            transform=ax_t0.transAxes,
+            fontsize=9,
+            color="#555555",
+        )
     _by_source(ax_gm, data.t_s, data.gm_m, data.gm_std_m, data.period_source, scale)
     if not np.isfinite(data.gm_m).any():
-        ax_gm.text(0.5, 0.5, "no measured GM (T0 not measured yet, or no beam / C)", ha="center", va="center",
-                   transform=ax_gm.transAxes, fontsize=9, color="#555555")
+        ax_gm.text(
+            0.5,
+            0.5,
+            "no measured GM (T0 not measured yet, or no beam / C)",
+            ha="center",
+            va="center",
+            transform=ax_gm.transAxes,
+            fontsize=9,
+            color="#555555",
+        )
     ax_gm.set_ylabel("GM (m)")
     ax_gm.set_title(f"    GM ± σ = (2 C B / T0)²,  {data.coefficient_label}", fontsize=10, loc="left")
     handles = _tuning_panel(ax_tune, data, scale)
@@ -440,8 +570,17 @@ def draw(data: ReportData, path) -> None:
         ax.tick_params(labelbottom=False)
     _decrement_panel(ax_fit, data)
     ax_legend.axis("off")
-    ax_legend.legend(handles=handles, fontsize=8, loc="upper left", title="(d) bands (half-widths on Te/T0) and events",
-                     title_fontsize=9, alignment="left", frameon=False, borderaxespad=0.0, labelspacing=0.35)
+    ax_legend.legend(
+        handles=handles,
+        fontsize=8,
+        loc="upper left",
+        title="(d) bands (half-widths on Te/T0) and events",
+        title_fontsize=9,
+        alignment="left",
+        frameon=False,
+        borderaxespad=0.0,
+        labelspacing=0.35,
+    )
     _event_table(ax_table, data, scale, unit)
     fig.suptitle(data.headline, fontsize=12.5, fontweight="bold", x=0.5, y=0.975)
     fig.savefig(path)

@@ -9,6 +9,7 @@ KeyValue keys carry their unit (`natural_period_s`, `gm_m`, `roll_amplitude_deg`
 the engine does not have is "n/a", never a made-up number. Angles shown to people are in
 degrees (keys `_deg`); the typed topics stay SI.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -24,15 +25,24 @@ from roll_monitor.core.risk.resonance import risk_inputs
 from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK, STALE, WARN, InputHealth
 
 PREFIX = "roll_monitor: "
-LEVEL_BYTES = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN,
-               ERROR: DiagnosticStatus.ERROR, STALE: DiagnosticStatus.STALE}
+LEVEL_BYTES = {
+    OK: DiagnosticStatus.OK,
+    WARN: DiagnosticStatus.WARN,
+    ERROR: DiagnosticStatus.ERROR,
+    STALE: DiagnosticStatus.STALE,
+}
 
 # Snapshot.alert_levels: the resonance status shows the risk kinds itself; the other latched
 # levels raise the status named here.
 RISK_KINDS = (AlertKind.SYNCHRONOUS_RISK, AlertKind.PARAMETRIC_RISK)
-LEVEL_PARTS = {AlertKind.PARAMETRIC_ONSET: "resonance", AlertKind.LOW_GM: "stability", AlertKind.GM_LOSS: "stability",
-               AlertKind.GM_CHANGE: "stability",
-               AlertKind.ROLL_LIMIT: "roll", AlertKind.ENCOUNTER_CHECK: "inputs"}
+LEVEL_PARTS = {
+    AlertKind.PARAMETRIC_ONSET: "resonance",
+    AlertKind.LOW_GM: "stability",
+    AlertKind.GM_LOSS: "stability",
+    AlertKind.GM_CHANGE: "stability",
+    AlertKind.ROLL_LIMIT: "roll",
+    AlertKind.ENCOUNTER_CHECK: "inputs",
+}
 
 
 def stamp_s(stamp) -> float:
@@ -42,6 +52,7 @@ def stamp_s(stamp) -> float:
 
 def imu_sample(msg) -> dict:
     """Keyword arguments of RollMonitor.add_imu from a sensor_msgs/Imu."""
+
     def given(covariance, vector):
         return vector if provided(covariance[0]) else None
 
@@ -94,8 +105,11 @@ def text(value) -> str:
 def to_msg(part: Part, hardware_id: str) -> DiagnosticStatus:
     return DiagnosticStatus(
         level=LEVEL_BYTES[max(OK, min(STALE, int(part.level)))],
-        name=PREFIX + part.name, message=part.message, hardware_id=hardware_id,
-        values=[KeyValue(key=k, value=text(v)) for k, v in part.values.items()])
+        name=PREFIX + part.name,
+        message=part.message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=text(v)) for k, v in part.values.items()],
+    )
 
 
 def deg(rad):
@@ -106,8 +120,10 @@ def gm_text(s) -> str:
     """'GM 1.27 ± 0.32 m' and, for a calibrated C, what it is: the reference carried forward."""
     shown = f"GM {s.gm_m:.2f}" + (f" ± {s.gm_std_m:.2f} m" if s.gm_std_m is not None else " m (± n/a)")
     if s.gm_basis == "calibrated_reference":
-        shown += (f" (calibrated reference, not a measurement: GM_ref {s.reference_gm_m:.2f} m "
-                  f"at T0 {s.reference_period_s:.2f} s)")
+        shown += (
+            f" (calibrated reference, not a measurement: GM_ref {s.reference_gm_m:.2f} m "
+            f"at T0 {s.reference_period_s:.2f} s)"
+        )
     return shown
 
 
@@ -142,8 +158,11 @@ def stability_part(snap) -> Part:
         "no_gm_reason": s.no_gm_reason,
     }
     if snap.natural_period_s is None:
-        message = f"no T0: {snap.no_estimate_reason}" if snap.no_estimate_reason else \
-            f"collecting roll cycles ({snap.cycles_used} used so far)"
+        message = (
+            f"no T0: {snap.no_estimate_reason}"
+            if snap.no_estimate_reason
+            else f"collecting roll cycles ({snap.cycles_used} used so far)"
+        )
     else:
         message = f"T0 {snap.natural_period_s:.2f} s"
         if snap.period_source == "seaway":
@@ -157,14 +176,19 @@ def stability_part(snap) -> Part:
         else:
             message += f", GM n/a ({s.no_gm_reason})"
     if s.particulars_missing:
-        return Part("stability", WARN, f"{message}; {s.no_gm_reason}" if snap.natural_period_s is None
-                    else message, values)
+        return Part(
+            "stability", WARN, f"{message}; {s.no_gm_reason}" if snap.natural_period_s is None else message, values
+        )
     return Part("stability", OK, message, values)
 
 
 def roll_part(snap) -> Part:
-    values = {"roll_deg": deg(snap.roll_rad), "pitch_deg": deg(snap.pitch_rad),
-              "roll_amplitude_deg": deg(snap.roll_amplitude_rad), "mean_roll_deg": deg(snap.mean_roll_rad)}
+    values = {
+        "roll_deg": deg(snap.roll_rad),
+        "pitch_deg": deg(snap.pitch_rad),
+        "roll_amplitude_deg": deg(snap.roll_amplitude_rad),
+        "mean_roll_deg": deg(snap.mean_roll_rad),
+    }
     if snap.roll_amplitude_rad is None:
         return Part("roll", OK, "no roll cycle yet", values)
     message = f"roll amplitude {math.degrees(snap.roll_amplitude_rad):.1f} deg"
@@ -182,30 +206,44 @@ def resonance_part(snap) -> Part:
         tuning = snap.natural_period_s / snap.encounter_period_s  # 0 when Te is infinite
     latched = snap.alert_levels or {}
     levels = {kind: int(latched.get(kind, OK)) for kind in RISK_KINDS}
-    values = {"encounter_period_s": snap.encounter_period_s, "encounter_source": snap.encounter_source,
-              "natural_period_s": snap.natural_period_s, "tuning_ratio": tuning,
-              "wave_periods_from_pitch_s": " ".join(f"{tw:.2f}" for tw in snap.wave_periods_from_pitch_s) or None}
-    values.update({f"{kind}_level": LEVEL_NAMES[int(latched.get(kind, OK))]
-                   for kind in (*RISK_KINDS, AlertKind.PARAMETRIC_ONSET)})
+    values = {
+        "encounter_period_s": snap.encounter_period_s,
+        "encounter_source": snap.encounter_source,
+        "natural_period_s": snap.natural_period_s,
+        "tuning_ratio": tuning,
+        "wave_periods_from_pitch_s": " ".join(f"{tw:.2f}" for tw in snap.wave_periods_from_pitch_s) or None,
+    }
+    values.update(
+        {f"{kind}_level": LEVEL_NAMES[int(latched.get(kind, OK))] for kind in (*RISK_KINDS, AlertKind.PARAMETRIC_ONSET)}
+    )
     if risk is None:
         return Part("resonance", STALE, "no risk assessment", values)
     values.update({"magnification": risk.magnification, **risk_inputs(risk)})
     level = max(levels.values())
     notes = "".join(f"; {note}" for note in risk.notes)
     if risk.tuning is None:
-        return Part("resonance", level if level > OK else STALE,
-                    "no assessment: needs T0 and the encounter period (speed, heading and waves, or pitch)"
-                    + notes, values)
+        return Part(
+            "resonance",
+            level if level > OK else STALE,
+            "no assessment: needs T0 and the encounter period (speed, heading and waves, or pitch)" + notes,
+            values,
+        )
     named = ", ".join(f"{kind.split('_')[0]} {LEVEL_NAMES[lv]}" for kind, lv in levels.items())
-    message = (f"{named}: Te {snap.encounter_period_s:.2f} s ({snap.encounter_source}), "
-               f"T0 {snap.natural_period_s:.2f} s, T0/Te {tuning:.2f}{notes}")
+    message = (
+        f"{named}: Te {snap.encounter_period_s:.2f} s ({snap.encounter_source}), "
+        f"T0 {snap.natural_period_s:.2f} s, T0/Te {tuning:.2f}{notes}"
+    )
     return Part("resonance", level, message, values)
 
 
 def option_values(prefix: str, option) -> dict:
-    return {f"{prefix}_heading_deg": option.heading_deg, f"{prefix}_speed_kn": option.speed_kn,
-            f"{prefix}_encounter_period_s": option.encounter_period_s,
-            f"{prefix}_level": LEVEL_NAMES[option.level], f"{prefix}_surf_riding": option.surf_riding}
+    return {
+        f"{prefix}_heading_deg": option.heading_deg,
+        f"{prefix}_speed_kn": option.speed_kn,
+        f"{prefix}_encounter_period_s": option.encounter_period_s,
+        f"{prefix}_level": LEVEL_NAMES[option.level],
+        f"{prefix}_surf_riding": option.surf_riding,
+    }
 
 
 def advisory_part(snap) -> Part:
@@ -217,16 +255,24 @@ def advisory_part(snap) -> Part:
     values = option_values("current", current)
     notes = "".join(f"; {note}" for note in advice.notes)
     if best is None:
-        return Part("advisory", max(current.level, WARN),
-                    "no heading or speed within the search limits leaves every band" + notes, values)
+        return Part(
+            "advisory",
+            max(current.level, WARN),
+            "no heading or speed within the search limits leaves every band" + notes,
+            values,
+        )
     values.update(option_values("recommended", best))
     values["recommended_path_level"] = LEVEL_NAMES[best.path_level]
     if best == current:
         return Part("advisory", OK, "present heading and speed are clear of every band" + notes, values)
-    return Part("advisory", current.level,
-                f"recommend heading {best.heading_deg:03.0f} deg at {best.speed_kn:.1f} kn "
-                f"(now {current.heading_deg:03.0f} deg at {current.speed_kn:.1f} kn): "
-                f"Te {best.encounter_period_s:.1f} s" + notes, values)
+    return Part(
+        "advisory",
+        current.level,
+        f"recommend heading {best.heading_deg:03.0f} deg at {best.speed_kn:.1f} kn "
+        f"(now {current.heading_deg:03.0f} deg at {current.speed_kn:.1f} kn): "
+        f"Te {best.encounter_period_s:.1f} s" + notes,
+        values,
+    )
 
 
 @dataclass
@@ -261,10 +307,19 @@ def rejected_counts(health) -> dict[str, int]:
     return {counter: getattr(health, counter) for counter in REJECT_COUNTERS}
 
 
-def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeout_s: float,
-                stale_after_s: float, before: dict, node_counts: dict,
-                imu_stamp_lag_s: float | None, mismatched: list[str] = (),
-                imu_used_age_s: float | None = None) -> Part:
+def inputs_part(
+    health,
+    inputs: dict,
+    now_s: float,
+    started_s: float,
+    imu_timeout_s: float,
+    stale_after_s: float,
+    before: dict,
+    node_counts: dict,
+    imu_stamp_lag_s: float | None,
+    mismatched: list[str] = (),
+    imu_used_age_s: float | None = None,
+) -> Part:
     """Input rates, ages and rejected-sample counts.
 
     ERROR: no IMU message for more than imu_timeout_s (or none since start), or messages that
@@ -284,9 +339,15 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     imu = inputs["imu"]
     used = imu_used_age_s is None or imu_used_age_s <= imu_timeout_s
     imu_rate = health.imu_rate_hz if health.imu_rate_hz is not None and used else imu.rate_hz
-    values = {"imu_rate_hz": imu_rate, "imu_age_s": imu.age(now_s), "imu_used_age_s": imu_used_age_s,
-              "imu_stamp_lag_s": imu_stamp_lag_s, "samples": health.samples,
-              "time_offset_s": health.time_offset_s, "clock_steps": health.reanchors}
+    values = {
+        "imu_rate_hz": imu_rate,
+        "imu_age_s": imu.age(now_s),
+        "imu_used_age_s": imu_used_age_s,
+        "imu_stamp_lag_s": imu_stamp_lag_s,
+        "samples": health.samples,
+        "time_offset_s": health.time_offset_s,
+        "clock_steps": health.reanchors,
+    }
     for counter in (*REJECT_COUNTERS, "normalised_quaternion", "gaps"):
         values[counter] = getattr(health, counter)
     values.update(node_counts)
@@ -301,23 +362,37 @@ def inputs_part(health, inputs: dict, now_s: float, started_s: float, imu_timeou
     part = Part("inputs", OK, "all inputs fresh", values)
     stale = [name for name in scale if (inputs[name].age(now_s) or 0.0) > stale_after_s]
     if stale:
-        part.raise_to(WARN, "stale: " + ", ".join(
-            f"{name} {inputs[name].age(now_s):.0f} s" for name in stale) + " (estimate degraded)")
+        part.raise_to(
+            WARN,
+            "stale: " + ", ".join(f"{name} {inputs[name].age(now_s):.0f} s" for name in stale) + " (estimate degraded)",
+        )
     if imu_stamp_lag_s is not None and -imu_stamp_lag_s > stale_after_s:
-        part.raise_to(WARN, f"IMU stamps {-imu_stamp_lag_s:.0f} s ahead of the node clock: "
-                      "the engine takes speed, heading and waves as stale")
-    new = {counter: n - before.get(counter, 0) for counter, n in rejected_counts(health).items()
-           if n > before.get(counter, 0)}
+        part.raise_to(
+            WARN,
+            f"IMU stamps {-imu_stamp_lag_s:.0f} s ahead of the node clock: "
+            "the engine takes speed, heading and waves as stale",
+        )
+    new = {
+        counter: n - before.get(counter, 0)
+        for counter, n in rejected_counts(health).items()
+        if n > before.get(counter, 0)
+    }
     if new:
-        part.raise_to(WARN, "rejected since the last status: "
-                      + ", ".join(f"{n} {REJECT_LABELS.get(counter, counter)}" for counter, n in new.items()))
+        part.raise_to(
+            WARN,
+            "rejected since the last status: "
+            + ", ".join(f"{n} {REJECT_LABELS.get(counter, counter)}" for counter, n in new.items()),
+        )
     failed = node_counts["callback_errors"] - before.get("callback_errors", 0)
     if failed > 0:
         part.raise_to(WARN, f"{failed} messages could not be processed (see the log)")
     full = node_counts["imu_queue_full"] - before.get("imu_queue_full", 0)
     if full > 0:
-        part.raise_to(WARN, f"IMU queue found full {full} times: samples may have been lost "
-                      "(raise node.imu_queue_depth or shorten node.imu_poll_period_s)")
+        part.raise_to(
+            WARN,
+            f"IMU queue found full {full} times: samples may have been lost "
+            "(raise node.imu_queue_depth or shorten node.imu_poll_period_s)",
+        )
     if mismatched:
         part.raise_to(WARN, "; ".join(mismatched))
     if imu.last_rx_s is None:
@@ -376,21 +451,29 @@ def startup_warnings(values: dict, overrides) -> list[str]:
     parameters, `overrides` the names given to the node."""
     warnings = []
     if not any(name.split(".", 1)[0] not in ("node", "topics") and name in values for name in overrides):
-        warnings.append(f"{NO_PARAMETERS} (no --ros-args --params-file FILE): every parameter is its default, "
-                        "the ship's particulars are unknown")
+        warnings.append(
+            f"{NO_PARAMETERS} (no --ros-args --params-file FILE): every parameter is its default, "
+            "the ship's particulars are unknown"
+        )
     if values.get("ship.beam_m", 0.0) <= 0:
         warnings.append("ship.beam_m is 0 (unknown): no GM possible; set the ship's particulars")
     return warnings
 
 
-def never_received(inputs: dict, names, now_s: float, started_s: float | None, after_s: float,
-                   topics: dict) -> dict[str, str]:
+def never_received(
+    inputs: dict, names, now_s: float, started_s: float | None, after_s: float, topics: dict
+) -> dict[str, str]:
     """name -> message for each input in `names` not received once in the `after_s`
     (inputs.timeout_s) since the node started."""
     if started_s is None or now_s - started_s <= after_s:
         return {}
-    consequence = {"speed": "the advisory and Te from the waves need it",
-                   "heading": "the IMU yaw stands in for it (the advisory needs a true heading)"}
-    return {name: f"no {name} received on {topics.get(name, name)} since start ({now_s - started_s:.0f} s): "
-                  f"{consequence.get(name, 'not used')}"
-            for name in names if inputs[name].count == 0}
+    consequence = {
+        "speed": "the advisory and Te from the waves need it",
+        "heading": "the IMU yaw stands in for it (the advisory needs a true heading)",
+    }
+    return {
+        name: f"no {name} received on {topics.get(name, name)} since start ({now_s - started_s:.0f} s): "
+        f"{consequence.get(name, 'not used')}"
+        for name in names
+        if inputs[name].count == 0
+    }

@@ -9,6 +9,7 @@ statuses. Every parameter comes from the one table (roll_monitor.ros.node_config
 the engine components' typed configs, then the node's own node.* and topics.*); a change at
 run time is validated, all or none, before any is applied.
 """
+
 from __future__ import annotations
 
 import copy
@@ -27,8 +28,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, QoSCompatibility, QoSProfile, ReliabilityPolicy, qos_check_compatible,
-                       qos_profile_sensor_data)
+from rclpy.qos import (
+    DurabilityPolicy,
+    QoSCompatibility,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_check_compatible,
+    qos_profile_sensor_data,
+)
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64
 
@@ -41,8 +48,7 @@ from roll_monitor.ros import diagnostics as ros_convert
 from roll_monitor.ros.diagnostics import InputState
 from roll_monitor.core.results import ERROR, WARN
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 # ~/<topic>: Snapshot field (SI: s, -, m, s, rad).
 ESTIMATE_TOPICS = {
@@ -83,8 +89,7 @@ class RollMonitorNode(Node):
         self.add_pre_set_parameters_callback(node_params.floats_from_ints(ALL_SPECS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self.inputs = {name: InputState() for name in
-                       ("imu", "speed", "heading", "wave_period", "wave_direction")}
+        self.inputs = {name: InputState() for name in ("imu", "speed", "heading", "wave_period", "wave_direction")}
         self.callback_errors = 0
         self.imu_queue_full = 0
         self._reported = {}  # rejected_* counters, callback_errors and imu_queue_full at the last status
@@ -103,14 +108,17 @@ class RollMonitorNode(Node):
         imu_qos.depth = values["node.imu_queue_depth"]
         self._on_imu_guarded = self._guard(self._on_imu)
         self._drain_imu_guarded = self._guard(self._drain_imu)
-        self._imu_subscription = self._subscription(Imu, topic["imu"], self._on_imu_guarded, imu_qos,
-                                                    callback_group=PolledGroup())  # _drain_imu takes its messages
+        self._imu_subscription = self._subscription(
+            Imu, topic["imu"], self._on_imu_guarded, imu_qos, callback_group=PolledGroup()
+        )  # _drain_imu takes its messages
         # Steady clock: the queue fills in wall time, whatever the ROS time (use_sim_time) does.
-        self.create_timer(values["node.imu_poll_period_s"], self._drain_imu_guarded,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            values["node.imu_poll_period_s"], self._drain_imu_guarded, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         self._input_subscriptions = [
             self._imu_subscription,
-            self._subscription(TwistStamped, topic["speed"], self._guard(self._on_speed), 10)]
+            self._subscription(TwistStamped, topic["speed"], self._guard(self._on_speed), 10),
+        ]
         for name in ("heading", "wave_period", "wave_direction"):
             callback = self._guard(functools.partial(self._on_float, name), f"_on_{name}")
             self._input_subscriptions.append(self._subscription(Float64, topic[name], callback, 10))
@@ -121,8 +129,10 @@ class RollMonitorNode(Node):
         self._advisory = self._publisher(DiagnosticStatus, "~/advisory", LATCHED)
         self.create_timer(values["node.publish_period_s"], self._guard(self._on_timer))
         self._inputs_level = None
-        ship = ", ".join(f"{n.split('.')[1]} {values[n]:g}" for n in
-                         ("ship.beam_m", "ship.length_m", "ship.draught_m", "ship.rolling_coefficient"))
+        ship = ", ".join(
+            f"{n.split('.')[1]} {values[n]:g}"
+            for n in ("ship.beam_m", "ship.length_m", "ship.draught_m", "ship.rolling_coefficient")
+        )
         self.get_logger().info(f"inputs: {', '.join(self.resolve_topic_name(t) for t in topic.values())}; {ship}")
         self._topics = {name: self.resolve_topic_name(t) for name, t in topic.items()}
         self._never_received_logged: set[str] = set()
@@ -136,12 +146,19 @@ class RollMonitorNode(Node):
     # publishers against the ROS graph at each status instead (`_mismatched_publishers`), which
     # also puts the mismatch on /diagnostics. Subscribers to the outputs are warned on their side.
     def _subscription(self, message_type, topic, callback, qos, callback_group=None):
-        return self.create_subscription(message_type, topic, callback, qos, callback_group=callback_group,
-                                        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        return self.create_subscription(
+            message_type,
+            topic,
+            callback,
+            qos,
+            callback_group=callback_group,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+        )
 
     def _publisher(self, message_type, topic, qos):
-        return self.create_publisher(message_type, topic, qos,
-                                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+        return self.create_publisher(
+            message_type, topic, qos, event_callbacks=PublisherEventCallbacks(use_default_callbacks=False)
+        )
 
     def _mismatched_publishers(self) -> list[str]:
         """Publishers on an input topic that cannot reach this node: another message type, or a
@@ -151,8 +168,9 @@ class RollMonitorNode(Node):
             wanted = f"{subscription.msg_type.__module__.split('.')[0]}/msg/{subscription.msg_type.__name__}"
             for info in self.get_publishers_info_by_topic(subscription.topic_name):
                 if info.topic_type != wanted:
-                    found.append(f"{subscription.topic_name} from {info.node_name} is {info.topic_type}, "
-                                 f"expected {wanted}")
+                    found.append(
+                        f"{subscription.topic_name} from {info.node_name} is {info.topic_type}, expected {wanted}"
+                    )
                     continue
                 compatibility, reason = qos_check_compatible(info.qos_profile, subscription.qos_profile)
                 if compatibility == QoSCompatibility.ERROR:
@@ -174,6 +192,7 @@ class RollMonitorNode(Node):
             except Exception as error:  # noqa: BLE001 - the node must survive any input
                 self.callback_errors += 1
                 self.get_logger().error(f"{label}: {type(error).__name__}: {error}", throttle_duration_sec=5.0)
+
         return guarded
 
     def _received(self, name: str, value: float | None = None) -> float:
@@ -233,7 +252,8 @@ class RollMonitorNode(Node):
         """The engine validates all changes before applying any (ROS built-ins such as
         use_sim_time are not in the table and pass untouched)."""
         engine_changes, node_changes = params.split_node_settings(
-            {p.name: p.value for p in parameters if p.name in ALL_SPECS})
+            {p.name: p.value for p in parameters if p.name in ALL_SPECS}
+        )
         try:
             node_settings = params.validate(node_changes, base=self._node_settings, specs=NODE_SPECS)
             if engine_changes:
@@ -259,13 +279,28 @@ class RollMonitorNode(Node):
         # The receive clock referees the time base: no sample used for node.imu_timeout_s, whatever arrives.
         imu_used_age = now - (self._imu_used_rx_s if self._imu_used_rx_s is not None else self._started_s)
         stale = imu_used_age > settings["node.imu_timeout_s"]
-        parts = {p.name: p for p in (
-            ros_convert.stability_part(snap), ros_convert.roll_part(snap),
-            ros_convert.resonance_part(snap), ros_convert.advisory_part(snap),
-            ros_convert.inputs_part(snap.health, self.inputs, now, self._started_s,
-                                    settings["node.imu_timeout_s"], settings["inputs.timeout_s"],
-                                    self._reported, node_counts, self._imu_stamp_lag_s,
-                                    self._mismatched_publishers(), imu_used_age))}
+        parts = {
+            p.name: p
+            for p in (
+                ros_convert.stability_part(snap),
+                ros_convert.roll_part(snap),
+                ros_convert.resonance_part(snap),
+                ros_convert.advisory_part(snap),
+                ros_convert.inputs_part(
+                    snap.health,
+                    self.inputs,
+                    now,
+                    self._started_s,
+                    settings["node.imu_timeout_s"],
+                    settings["inputs.timeout_s"],
+                    self._reported,
+                    node_counts,
+                    self._imu_stamp_lag_s,
+                    self._mismatched_publishers(),
+                    imu_used_age,
+                ),
+            )
+        }
         self._reported = {**ros_convert.rejected_counts(snap.health), **node_counts}
         ros_convert.apply_levels(parts, snap.alert_levels, self._messages)
         ros_convert.apply_notices(parts["inputs"], self._notices, now, settings["node.event_hold_s"])
@@ -293,8 +328,9 @@ class RollMonitorNode(Node):
         for line in self._startup_warnings:
             if line.startswith(ros_convert.NO_PARAMETERS):
                 parts["stability"].raise_to(WARN, line)
-        for name, line in ros_convert.never_received(self.inputs, ("speed", "heading"), now, self._started_s,
-                                                     timeout_s, self._topics).items():
+        for name, line in ros_convert.never_received(
+            self.inputs, ("speed", "heading"), now, self._started_s, timeout_s, self._topics
+        ).items():
             parts["inputs"].raise_to(WARN, line)
             if name not in self._never_received_logged:
                 self._never_received_logged.add(name)
@@ -364,14 +400,17 @@ def outside_ros_args(args: list[str]) -> list[str]:
 def main(argv=None) -> int:
     """Console script `roll_monitor_node`: spin until SIGINT; exit 0, or 2 on bad parameters."""
     args = sys.argv if argv is None else argv
-    before_ros_args = args[1:args.index("--ros-args")] if "--ros-args" in args else args[1:]
+    before_ros_args = args[1 : args.index("--ros-args")] if "--ros-args" in args else args[1:]
     if "-h" in before_ros_args or "--help" in before_ros_args:
         print(USAGE)
         return 0
     ignored = outside_ros_args(args[1:])
     if ignored:
-        print(f"roll_monitor_node: {' '.join(ignored)} outside --ros-args would be ignored by ROS (the node "
-              "would run on the defaults); write: roll_monitor_node --ros-args --params-file FILE", file=sys.stderr)
+        print(
+            f"roll_monitor_node: {' '.join(ignored)} outside --ros-args would be ignored by ROS (the node "
+            "would run on the defaults); write: roll_monitor_node --ros-args --params-file FILE",
+            file=sys.stderr,
+        )
         return 2
     try:
         rclpy.init(args=args)

@@ -6,6 +6,7 @@ Each `ParamSpec` becomes a statically typed parameter (type = the default's type
 `minimum`/`maximum` (a missing bound is open: +-inf, or the int64 limit) and `read_only`
 where a change needs a restart, so `ros2 param describe` tells the same story as the YAML.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,15 +25,21 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
     kind = type(spec.default)
     if kind is float:
-        desc.floating_point_range = [FloatingPointRange(
-            from_value=-math.inf if spec.minimum is None else float(spec.minimum),
-            to_value=math.inf if spec.maximum is None else float(spec.maximum),
-            step=0.0)]
+        desc.floating_point_range = [
+            FloatingPointRange(
+                from_value=-math.inf if spec.minimum is None else float(spec.minimum),
+                to_value=math.inf if spec.maximum is None else float(spec.maximum),
+                step=0.0,
+            )
+        ]
     elif kind is int and (spec.minimum is not None or spec.maximum is not None):
-        desc.integer_range = [IntegerRange(
-            from_value=-INT64_MAX if spec.minimum is None else int(spec.minimum),
-            to_value=INT64_MAX if spec.maximum is None else int(spec.maximum),
-            step=1)]
+        desc.integer_range = [
+            IntegerRange(
+                from_value=-INT64_MAX if spec.minimum is None else int(spec.minimum),
+                to_value=INT64_MAX if spec.maximum is None else int(spec.maximum),
+                step=1,
+            )
+        ]
     return desc
 
 
@@ -64,8 +71,11 @@ def check_no_unknown(node) -> None:
 
     rclpy ignores such overrides and offers no public accessor, hence `_parameter_overrides`.
     """
-    unknown = sorted(name for name in getattr(node, "_parameter_overrides", {})
-                     if not node.has_parameter(name) and not name.startswith("qos_overrides."))
+    unknown = sorted(
+        name
+        for name in getattr(node, "_parameter_overrides", {})
+        if not node.has_parameter(name) and not name.startswith("qos_overrides.")
+    )
     if unknown:
         raise ParameterError(f"{', '.join(unknown)}: unknown parameter")
 
@@ -75,9 +85,13 @@ def floats_from_ints(specs: dict[str, ParamSpec]):
 
     ParamSpec.check accepts an int for a float parameter; ROS static typing would not.
     """
+
     def convert(parameters: list[Parameter]) -> list[Parameter]:
-        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-                if p.type_ == Parameter.Type.INTEGER and p.name in specs
-                and type(specs[p.name].default) is float else p
-                for p in parameters]
+        return [
+            Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            if p.type_ == Parameter.Type.INTEGER and p.name in specs and type(specs[p.name].default) is float
+            else p
+            for p in parameters
+        ]
+
     return convert

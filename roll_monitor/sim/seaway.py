@@ -32,6 +32,7 @@ linearisation (Roberts & Spanos, *Random Vibration and Statistical Linearization
 for Gaussian roll rate of standard deviation σv, b2 φ'|φ'| ≈ b2 √(8/π) σv φ', so
 ``D_eq = ζ + b2 √(8/π) σv / (2 ω0)``.
 """
+
 from __future__ import annotations
 
 import math
@@ -129,7 +130,7 @@ def wave_components(system: WaveSystem, rng):
     edges = np.linspace(0.5 * wp, 4.0 * wp, n + 1)
     omega = edges[:-1] + rng.random(n) * np.diff(edges)
     amp = np.sqrt(2 * jonswap(omega, system.hs_m, system.tp_s, system.gamma) * np.diff(edges))
-    amp *= system.hs_m / (4 * math.sqrt(np.sum(amp ** 2) / 2))
+    amp *= system.hs_m / (4 * math.sqrt(np.sum(amp**2) / 2))
     mean_mu = math.radians(system.mu_deg)
     directions = DIRECTIONS if system.spreading_s > 0 else 1
     mu = mean_mu + spreading_angles(system.spreading_s, n * directions, rng).reshape(n, directions)
@@ -139,14 +140,13 @@ def wave_components(system: WaveSystem, rng):
         z = np.sum(weights * phase, axis=1)
         return np.angle(z), np.abs(z)
 
-    return (omega, amp, np.full(n, mean_mu)) + weighted(np.sin(mu)) + weighted(np.ones_like(mu)) \
-        + weighted(np.cos(mu))
+    return (omega, amp, np.full(n, mean_mu)) + weighted(np.sin(mu)) + weighted(np.ones_like(mu)) + weighted(np.cos(mu))
 
 
 def _leg_waves(leg: Leg, rng):
     parts = [wave_components(system, rng) for system in leg.waves]
     omega, amp, mu, *rest = (np.concatenate([p[k] for p in parts]) for k in range(9))
-    omega_e = omega - omega ** 2 * leg.speed_kn * KNOT * np.cos(mu) / G
+    omega_e = omega - omega**2 * leg.speed_kn * KNOT * np.cos(mu) / G
     return omega, amp, omega_e, rest
 
 
@@ -157,13 +157,13 @@ def _rk4(omega0, zeta, b2, c3, phi, rate, step, m_half, every):
     out_phi, out_rate = [], []
     for n in range((len(m) - 1) // 2):
         j = 2 * n
-        k1x, k1v = rate, m[j] - two_zw * rate - b2 * rate * abs(rate) - w2 * (phi + c3 * phi ** 3)
+        k1x, k1v = rate, m[j] - two_zw * rate - b2 * rate * abs(rate) - w2 * (phi + c3 * phi**3)
         x, v = phi + half * k1x, rate + half * k1v
-        k2x, k2v = v, m[j + 1] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x ** 3)
+        k2x, k2v = v, m[j + 1] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x**3)
         x, v = phi + half * k2x, rate + half * k2v
-        k3x, k3v = v, m[j + 1] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x ** 3)
+        k3x, k3v = v, m[j + 1] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x**3)
         x, v = phi + step * k3x, rate + step * k3v
-        k4x, k4v = v, m[j + 2] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x ** 3)
+        k4x, k4v = v, m[j + 2] - two_zw * v - b2 * v * abs(v) - w2 * (x + c3 * x**3)
         phi += step / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
         rate += step / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         if (n + 1) % every == 0:
@@ -182,7 +182,7 @@ def _sums(dt, n, omega_e, phase, amp, kind="sin", chunk=2048):
     for start in range(0, n, chunk):
         size = min(chunk, n - start)
         z = base[:size] @ (amp * np.exp(1j * (omega_e * start * dt + phase)))
-        out[start:start + size] = z.imag if kind == "sin" else z.real
+        out[start : start + size] = z.imag if kind == "sin" else z.real
     return out
 
 
@@ -201,38 +201,57 @@ def simulate_voyage(legs, ship: Ship = Ship(), sensors: Sensors = Sensors(), see
         every = max(1, math.ceil(dt / (shortest / STEPS_PER_PERIOD)))
         step = dt / every
         n = int(round(leg.duration_s / dt))
-        k = omega ** 2 / G
-        roll_amp = omega0 ** 2 * ship.slope_coefficient * k * amp * w_roll
+        k = omega**2 / G
+        roll_amp = omega0**2 * ship.slope_coefficient * k * amp * w_roll
         m_half = _sums(step / 2, 2 * every * n + 1, omega_e, ph_roll, roll_amp)
-        roll, roll_rate, phi, rate = _rk4(omega0, ship.zeta, ship.b2_per_rad, ship.c3_per_rad2,
-                                          phi, rate, step, m_half, every)
+        roll, roll_rate, phi, rate = _rk4(
+            omega0, ship.zeta, ship.b2_per_rad, ship.c3_per_rad2, phi, rate, step, m_half, every
+        )
         t = (np.arange(n) + 1) * dt
         wavelength = 2 * math.pi / k
-        pitch_amp = ship.pitch_gain * k * amp * w_pitch * wavelength ** 2 / (wavelength ** 2 + ship.length_m ** 2)
+        pitch_amp = ship.pitch_gain * k * amp * w_pitch * wavelength**2 / (wavelength**2 + ship.length_m**2)
         pitch = _sums(dt, n + 1, omega_e, ph_pitch, pitch_amp)[1:]
         mean_mu = np.concatenate([np.full(s.components, math.radians(s.mu_deg)) for s in leg.waves])
         reach = ship.length_m * np.abs(np.cos(mean_mu)) + ship.beam_m * np.abs(np.sin(mean_mu))
-        heave_acc = _sums(dt, n + 1, omega_e, ph_heave,
-                          -amp * w_heave * omega_e ** 2 * wavelength ** 2 / (wavelength ** 2 + reach ** 2), "cos")[1:]
-        for key, value in (("t", t_start + t), ("roll", roll), ("rate", roll_rate), ("pitch", pitch),
-                           ("heave", heave_acc)):
+        heave_acc = _sums(
+            dt,
+            n + 1,
+            omega_e,
+            ph_heave,
+            -amp * w_heave * omega_e**2 * wavelength**2 / (wavelength**2 + reach**2),
+            "cos",
+        )[1:]
+        for key, value in (
+            ("t", t_start + t),
+            ("roll", roll),
+            ("rate", roll_rate),
+            ("pitch", pitch),
+            ("heave", heave_acc),
+        ):
             chunks[key].append(value)
         sigma_v = float(np.std(roll_rate))
-        truth.append({
-            "start_s": t_start, "end_s": t_start + n * dt,
-            "natural_period_s": leg.natural_period_s,
-            "gm_m": gm_from_period(leg.natural_period_s, 0.0, ship.rolling_coefficient, ship.beam_m)[0],
-            "rolling_coefficient": ship.rolling_coefficient,
-            "roll_std_rad": float(np.std(roll)), "roll_rate_std_rad_s": sigma_v,
-            "damping_equivalent": ship.zeta + ship.b2_per_rad * math.sqrt(8 / math.pi) * sigma_v / (2 * omega0),
-            "tp_over_t0": [s.tp_s / leg.natural_period_s for s in leg.waves],
-        })
+        truth.append(
+            {
+                "start_s": t_start,
+                "end_s": t_start + n * dt,
+                "natural_period_s": leg.natural_period_s,
+                "gm_m": gm_from_period(leg.natural_period_s, 0.0, ship.rolling_coefficient, ship.beam_m)[0],
+                "rolling_coefficient": ship.rolling_coefficient,
+                "roll_std_rad": float(np.std(roll)),
+                "roll_rate_std_rad_s": sigma_v,
+                "damping_equivalent": ship.zeta + ship.b2_per_rad * math.sqrt(8 / math.pi) * sigma_v / (2 * omega0),
+                "tp_over_t0": [s.tp_s / leg.natural_period_s for s in leg.waves],
+            }
+        )
         t_start += n * dt
     t = np.concatenate(chunks["t"])
     true_roll = np.concatenate(chunks["roll"])
     n_all = t.size
-    heave = np.concatenate(chunks["heave"]) + sensors.accel_bias_m_s2 \
+    heave = (
+        np.concatenate(chunks["heave"])
+        + sensors.accel_bias_m_s2
         + sensors.accel_noise_m_s2 * rng_sensor.standard_normal(n_all)
+    )
     if not sensors.heave:
         heave[:] = np.nan
     return SeawayRecording(
@@ -240,11 +259,21 @@ def simulate_voyage(legs, ship: Ship = Ship(), sensors: Sensors = Sensors(), see
         roll_rad=true_roll + sensors.roll_noise_rad * rng_sensor.standard_normal(n_all),
         roll_rate_rad_s=np.concatenate(chunks["rate"]) + sensors.gyro_noise_rad_s * rng_sensor.standard_normal(n_all),
         pitch_rad=np.concatenate(chunks["pitch"]) + sensors.roll_noise_rad * rng_sensor.standard_normal(n_all),
-        heave_accel_m_s2=heave, true_roll_rad=true_roll, legs=truth)
+        heave_accel_m_s2=heave,
+        true_roll_rad=true_roll,
+        legs=truth,
+    )
 
 
-def simulate_seaway(duration_s: float, natural_period_s: float, waves, ship: Ship = Ship(),
-                    sensors: Sensors = Sensors(), speed_kn: float = 0.0, seed: int = 0) -> SeawayRecording:
+def simulate_seaway(
+    duration_s: float,
+    natural_period_s: float,
+    waves,
+    ship: Ship = Ship(),
+    sensors: Sensors = Sensors(),
+    speed_kn: float = 0.0,
+    seed: int = 0,
+) -> SeawayRecording:
     """One leg: a steady ship in a steady sea."""
     return simulate_voyage([Leg(duration_s, natural_period_s, tuple(waves), speed_kn)], ship, sensors, seed)
 
@@ -259,10 +288,10 @@ def linear_roll_std(leg: Leg, ship: Ship, damping: float) -> float:
         omega = np.linspace(0.5 * wp, 4.0 * wp, 2000)
         s = jonswap(omega, system.hs_m, system.tp_s, system.gamma)
         mu = math.radians(system.mu_deg)
-        we = np.abs(omega - omega ** 2 * leg.speed_kn * KNOT * math.cos(mu) / G)
-        m = omega0 ** 2 * ship.slope_coefficient * abs(math.sin(mu)) * omega ** 2 / G
-        h2 = 1.0 / np.abs(omega0 ** 2 - we ** 2 + 2j * damping * omega0 * we) ** 2
-        total += float(np.sum(m ** 2 * h2 * s) * (omega[1] - omega[0]))
+        we = np.abs(omega - omega**2 * leg.speed_kn * KNOT * math.cos(mu) / G)
+        m = omega0**2 * ship.slope_coefficient * abs(math.sin(mu)) * omega**2 / G
+        h2 = 1.0 / np.abs(omega0**2 - we**2 + 2j * damping * omega0 * we) ** 2
+        total += float(np.sum(m**2 * h2 * s) * (omega[1] - omega[0]))
     return math.sqrt(total)
 
 
@@ -271,6 +300,7 @@ def scale_to_roll(leg: Leg, ship: Ship, roll_std_rad: float) -> Leg:
     omega0 = 2 * math.pi / leg.natural_period_s
     damping = ship.zeta + ship.b2_per_rad * math.sqrt(8 / math.pi) * omega0 * roll_std_rad / (2 * omega0)
     factor = roll_std_rad / linear_roll_std(leg, ship, damping)
-    systems = tuple(WaveSystem(s.hs_m * factor, s.tp_s, s.gamma, s.mu_deg, s.spreading_s, s.components)
-                    for s in leg.waves)
+    systems = tuple(
+        WaveSystem(s.hs_m * factor, s.tp_s, s.gamma, s.mu_deg, s.spreading_s, s.components) for s in leg.waves
+    )
     return Leg(leg.duration_s, leg.natural_period_s, systems, leg.speed_kn)

@@ -7,6 +7,7 @@ and pitch, gyro = body rates from the Euler rates, and the accelerometer = the s
 (g + z'') along the body image of the vertical, i.e. g (1 + z''/g) (−sin θ, cos θ sin φ, cos θ cos φ)
 for heave acceleration z'' (the accelerometer's noise and bias are already in z'').
 """
+
 from __future__ import annotations
 
 import math
@@ -17,8 +18,14 @@ from roll_monitor.sim.seaway import SeawayRecording, Ship
 from roll_monitor.sim.simulate import G, Recording, body_rates, gravity_body, quaternion_xyzw, write_recording
 
 
-def to_recording(rec: SeawayRecording, ship: Ship, name: str, heading_deg: float = 0.0, speed_kn: float = 0.0,
-                 start_time_s: float = 1_700_000_000.0) -> Recording:
+def to_recording(
+    rec: SeawayRecording,
+    ship: Ship,
+    name: str,
+    heading_deg: float = 0.0,
+    speed_kn: float = 0.0,
+    start_time_s: float = 1_700_000_000.0,
+) -> Recording:
     """The voyage as a `simulate.Recording` (IMU at the voyage's rate, speed and heading at 1 Hz)."""
     dt = float(rec.t_s[1] - rec.t_s[0])
     yaw = np.full(rec.t_s.size, math.radians((90.0 - heading_deg + 180.0) % 360.0 - 180.0))
@@ -30,20 +37,44 @@ def to_recording(rec: SeawayRecording, ship: Ship, name: str, heading_deg: float
         accel[:] = np.nan
     t_in = np.arange(int(rec.t_s[-1]) + 1, dtype=float)
     legs = [{key: value for key, value in leg.items()} for leg in rec.legs]
-    truth = {"scenario": name, "description": f"seaway voyage of {len(legs)} leg(s)",
-             "start_time_s": start_time_s, "duration_s": float(rec.t_s[-1]), "legs": legs,
-             "natural_period_s": legs[0]["natural_period_s"], "gm_m": legs[0]["gm_m"],
-             "damping_equivalent": legs[0]["damping_equivalent"]}
-    params = {"ship.beam_m": ship.beam_m, "ship.length_m": ship.length_m, "ship.draught_m": ship.draught_m,
-              "ship.rolling_coefficient": ship.rolling_coefficient, "ship.max_speed_kn": max(speed_kn, 1.0)}
+    truth = {
+        "scenario": name,
+        "description": f"seaway voyage of {len(legs)} leg(s)",
+        "start_time_s": start_time_s,
+        "duration_s": float(rec.t_s[-1]),
+        "legs": legs,
+        "natural_period_s": legs[0]["natural_period_s"],
+        "gm_m": legs[0]["gm_m"],
+        "damping_equivalent": legs[0]["damping_equivalent"],
+    }
+    params = {
+        "ship.beam_m": ship.beam_m,
+        "ship.length_m": ship.length_m,
+        "ship.draught_m": ship.draught_m,
+        "ship.rolling_coefficient": ship.rolling_coefficient,
+        "ship.max_speed_kn": max(speed_kn, 1.0),
+    }
     empty = np.zeros(0)
     return Recording(
-        t=rec.t_s, roll=rec.true_roll_rad, pitch=rec.pitch_rad, yaw=yaw,
-        imu_t_s=start_time_s + rec.t_s, imu_orientation_xyzw=quaternion_xyzw(rec.roll_rad, rec.pitch_rad, yaw),
-        imu_angular_velocity=gyro, imu_linear_acceleration=accel, imu_has_orientation=True,
-        speed_t_s=start_time_s + t_in, speed_mps=np.full(t_in.size, speed_kn * 1852.0 / 3600.0),
-        heading_t_s=start_time_s + t_in, heading_deg=np.full(t_in.size, heading_deg % 360.0),
-        wave_t_s=empty, wave_period_s=empty, wave_from_deg=empty, truth=truth, params=params)
+        t=rec.t_s,
+        roll=rec.true_roll_rad,
+        pitch=rec.pitch_rad,
+        yaw=yaw,
+        imu_t_s=start_time_s + rec.t_s,
+        imu_orientation_xyzw=quaternion_xyzw(rec.roll_rad, rec.pitch_rad, yaw),
+        imu_angular_velocity=gyro,
+        imu_linear_acceleration=accel,
+        imu_has_orientation=True,
+        speed_t_s=start_time_s + t_in,
+        speed_mps=np.full(t_in.size, speed_kn * 1852.0 / 3600.0),
+        heading_t_s=start_time_s + t_in,
+        heading_deg=np.full(t_in.size, heading_deg % 360.0),
+        wave_t_s=empty,
+        wave_period_s=empty,
+        wave_from_deg=empty,
+        truth=truth,
+        params=params,
+    )
 
 
 def write_voyage(rec: SeawayRecording, ship: Ship, path_mcap, name: str = "seaway_voyage", **kwargs):

@@ -41,6 +41,7 @@ the same bytes on every run.
 A scenario is a nested dict (a YAML file in `roll_monitor/scenarios/`); every key, its
 default and its meaning are in `KEYS`.
 """
+
 from __future__ import annotations
 
 import copy
@@ -144,6 +145,7 @@ class Recording:
 
 # ---------------------------------------------------------------- scenarios
 
+
 def _nest(flat: dict) -> dict:
     tree: dict = {}
     for name, value in flat.items():
@@ -192,8 +194,15 @@ def resolve(scenario: dict) -> dict:
         raise ScenarioError("sensors.dropped_fraction: must be in [0, 1)")
     if flat["waves.components"] < 1:
         raise ScenarioError("waves.components: must be >= 1")
-    for name in ("ship.b2_per_rad", "sensors.roll_noise_deg", "sensors.gyro_noise_deg_s", "sensors.jitter_s",
-                 "sensors.speed_noise_kn", "sensors.heading_noise_deg", "voyage.speed_kn"):
+    for name in (
+        "ship.b2_per_rad",
+        "sensors.roll_noise_deg",
+        "sensors.gyro_noise_deg_s",
+        "sensors.jitter_s",
+        "sensors.speed_noise_kn",
+        "sensors.heading_noise_deg",
+        "voyage.speed_kn",
+    ):
         if flat[name] < 0:
             raise ScenarioError(f"{name}: must be >= 0, got {flat[name]}")
     return flat
@@ -246,6 +255,7 @@ def apply_overrides(scenario: dict, assignments) -> dict:
 
 # ---------------------------------------------------------------- physics
 
+
 def a749_coefficient(beam_m: float, draught_m: float, length_m: float) -> float:
     """IMO A.749(18) rolling coefficient C = 0.373 + 0.023 (B/d) − 0.043 (L/100)."""
     return 0.373 + 0.023 * beam_m / draught_m - 0.043 * length_m / 100.0
@@ -253,7 +263,7 @@ def a749_coefficient(beam_m: float, draught_m: float, length_m: float) -> float:
 
 def encounter_frequency(omega: np.ndarray | float, speed_mps: float, mu_rad: float):
     """Deep-water encounter frequency ωe = ω − ω² V cos μ / g (μ = 0 following)."""
-    return omega - omega ** 2 * speed_mps * math.cos(mu_rad) / G
+    return omega - omega**2 * speed_mps * math.cos(mu_rad) / G
 
 
 def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float) -> np.ndarray:
@@ -264,8 +274,8 @@ def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float) -> np.ndarray
     """
     wp = 2 * math.pi / tp
     sigma = np.where(omega <= wp, 0.07, 0.09)
-    peak = gamma ** np.exp(-((omega - wp) ** 2) / (2 * sigma ** 2 * wp ** 2))
-    pm = 5 / 16 * hs ** 2 * wp ** 4 * omega ** -5.0 * np.exp(-1.25 * (omega / wp) ** -4.0)
+    peak = gamma ** np.exp(-((omega - wp) ** 2) / (2 * sigma**2 * wp**2))
+    pm = 5 / 16 * hs**2 * wp**4 * omega**-5.0 * np.exp(-1.25 * (omega / wp) ** -4.0)
     return (1 - 0.287 * math.log(gamma)) * pm * peak
 
 
@@ -292,9 +302,10 @@ def _wave_components(flat: dict, rng) -> _Waves | None:
         wp = 2 * math.pi / flat["waves.period_s"]
         edges = np.linspace(0.5 * wp, 4.0 * wp, n + 1)
         omega = edges[:-1] + rng.random(n) * np.diff(edges)  # random in equal bins: no repeat period
-        amp = np.sqrt(2 * jonswap(omega, flat["waves.height_m"], flat["waves.period_s"], flat["waves.gamma"])
-                      * np.diff(edges))
-        amp *= flat["waves.height_m"] / (4 * math.sqrt(np.sum(amp ** 2) / 2))  # Hs = 4 √m0 exactly
+        amp = np.sqrt(
+            2 * jonswap(omega, flat["waves.height_m"], flat["waves.period_s"], flat["waves.gamma"]) * np.diff(edges)
+        )
+        amp *= flat["waves.height_m"] / (4 * math.sqrt(np.sum(amp**2) / 2))  # Hs = 4 √m0 exactly
         phase = rng.random(n) * 2 * math.pi
     return _Waves(omega, amp, encounter_frequency(omega, speed, mu), phase)
 
@@ -305,8 +316,14 @@ def _forcing(flat: dict, waves: _Waves | None, tau: np.ndarray, omega0: float):
     gm = np.ones_like(tau)
     if waves is None:
         return m, gm
-    roll_amp = (omega0 ** 2 * flat["waves.slope_coefficient"] * math.sin(math.radians(flat["waves.mu_deg"]))
-                * waves.omega ** 2 / G * waves.amp)
+    roll_amp = (
+        omega0**2
+        * flat["waves.slope_coefficient"]
+        * math.sin(math.radians(flat["waves.mu_deg"]))
+        * waves.omega**2
+        / G
+        * waves.amp
+    )
     h = flat["waves.parametric_h"]
     for part in _chunks(tau.size):
         arg = np.outer(tau[part], waves.omega_e) + waves.phase
@@ -323,10 +340,16 @@ def _pitch(flat: dict, waves: _Waves | None, t: np.ndarray):
     pitch, rate = np.zeros_like(t), np.zeros_like(t)
     if waves is None:
         return pitch, rate
-    k = waves.omega ** 2 / G
+    k = waves.omega**2 / G
     wavelength = 2 * math.pi / k
-    amp = (flat["waves.pitch_gain"] * k * waves.amp * abs(math.cos(math.radians(flat["waves.mu_deg"])))
-           * wavelength ** 2 / (wavelength ** 2 + flat["ship.length_m"] ** 2))
+    amp = (
+        flat["waves.pitch_gain"]
+        * k
+        * waves.amp
+        * abs(math.cos(math.radians(flat["waves.mu_deg"])))
+        * wavelength**2
+        / (wavelength**2 + flat["ship.length_m"] ** 2)
+    )
     for part in _chunks(t.size):
         arg = np.outer(t[part], waves.omega_e) + waves.phase
         pitch[part] = np.sin(arg) @ amp
@@ -389,27 +412,32 @@ def _ship(flat: dict) -> dict:
 
 # ---------------------------------------------------------------- sensors
 
+
 def quaternion_xyzw(roll, pitch, yaw) -> np.ndarray:
     """ZYX (yaw, pitch, roll) Euler angles to quaternions (x, y, z, w), REP-103."""
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.column_stack([
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    ])
+    return np.column_stack(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ]
+    )
 
 
 def body_rates(roll, pitch, roll_rate, pitch_rate, yaw_rate) -> np.ndarray:
     """Body rates (p, q, r) from ZYX Euler rates: p = φ' − ψ' sin θ, q = θ' cos φ + ψ' cos θ sin φ,
     r = −θ' sin φ + ψ' cos θ cos φ."""
-    return np.column_stack([
-        roll_rate - yaw_rate * np.sin(pitch),
-        pitch_rate * np.cos(roll) + yaw_rate * np.cos(pitch) * np.sin(roll),
-        -pitch_rate * np.sin(roll) + yaw_rate * np.cos(pitch) * np.cos(roll),
-    ])
+    return np.column_stack(
+        [
+            roll_rate - yaw_rate * np.sin(pitch),
+            pitch_rate * np.cos(roll) + yaw_rate * np.cos(pitch) * np.sin(roll),
+            -pitch_rate * np.sin(roll) + yaw_rate * np.cos(pitch) * np.cos(roll),
+        ]
+    )
 
 
 def gravity_body(roll, pitch) -> np.ndarray:
@@ -451,8 +479,10 @@ def simulate(scenario: dict, seed: int | None = None) -> Recording:
     t = np.arange(n_samples) * dt
     capsized = np.flatnonzero(~(np.abs(roll) < math.pi / 2))
     if capsized.size:
-        raise ScenarioError(f"roll passes 90 deg at t = {t[capsized[0]]:.1f} s (the ship capsizes): "
-                            "lower the waves or waves.parametric_h, or raise the damping")
+        raise ScenarioError(
+            f"roll passes 90 deg at t = {t[capsized[0]]:.1f} s (the ship capsizes): "
+            "lower the waves or waves.parametric_h, or raise the damping"
+        )
     pitch, pitch_rate = _pitch(flat, waves, t)
     heading = flat["voyage.heading_deg"] % 360.0
     yaw = np.full(n_samples, math.radians((90.0 - heading + 180.0) % 360.0 - 180.0))
@@ -506,9 +536,15 @@ def simulate(scenario: dict, seed: int | None = None) -> Recording:
         raise ScenarioError(f"the ship's ROS parameters are out of range: {error}") from None
 
     return Recording(
-        t=t, roll=roll, pitch=pitch, yaw=yaw,
-        imu_t_s=stamps[keep], imu_orientation_xyzw=quat[keep], imu_angular_velocity=gyro[keep],
-        imu_linear_acceleration=accel[keep], imu_has_orientation=has_orientation,
+        t=t,
+        roll=roll,
+        pitch=pitch,
+        yaw=yaw,
+        imu_t_s=stamps[keep],
+        imu_orientation_xyzw=quat[keep],
+        imu_angular_velocity=gyro[keep],
+        imu_linear_acceleration=accel[keep],
+        imu_has_orientation=has_orientation,
         speed_t_s=stamps_in if flat["sensors.speed"] else empty,
         speed_mps=speed if flat["sensors.speed"] else empty,
         heading_t_s=stamps_in if flat["sensors.heading"] else empty,
@@ -516,7 +552,9 @@ def simulate(scenario: dict, seed: int | None = None) -> Recording:
         wave_t_s=stamps_in if wave_on else empty,
         wave_period_s=np.full(t_in.size, flat["waves.period_s"]) if wave_on else empty,
         wave_from_deg=np.full(t_in.size, from_deg) if wave_on else empty,
-        truth=truth, params=ros, scenario=_nest(flat),
+        truth=truth,
+        params=ros,
+        scenario=_nest(flat),
     )
 
 
@@ -545,7 +583,7 @@ def _truth(flat, ship, waves, t, roll, from_deg, imu_samples) -> dict:
         "sample_rate_hz": flat["sensors.rate_hz"],
         "imu_samples": imu_samples,
         "natural_period_s": r(t0),
-        "damped_period_s": r(t0 / math.sqrt(1 - zeta ** 2)),
+        "damped_period_s": r(t0 / math.sqrt(1 - zeta**2)),
         "zeta": zeta,
         "b2_per_rad": b2,
         "c3_per_rad2": flat["ship.c3_per_rad2"],
@@ -572,7 +610,7 @@ def _truth(flat, ship, waves, t, roll, from_deg, imu_samples) -> dict:
         "tuning_T0_over_Te": r(t0 / te) if te else None,
         "parametric_h": flat["waves.parametric_h"] if has_waves else 0.0,
         "parametric_detuning": r(detuning),
-        "parametric_threshold_h": r(4 * math.sqrt(zeta ** 2 + detuning ** 2)) if has_waves else None,
+        "parametric_threshold_h": r(4 * math.sqrt(zeta**2 + detuning**2)) if has_waves else None,
         "parametric_threshold": "h > 4*sqrt(zeta^2 + s^2), s = omega_e/(2*omega_0) - 1 (damped Mathieu, first order)",
         "initial_roll_deg": flat["initial.roll_deg"],
         "list_deg": flat["sensors.list_deg"],
@@ -587,6 +625,7 @@ def _truth(flat, ship, waves, t, roll, from_deg, imu_samples) -> dict:
 
 
 # ---------------------------------------------------------------- output
+
 
 def _sidecar(path_mcap, kind: str) -> Path:
     path = Path(path_mcap)
@@ -617,9 +656,13 @@ def write_recording(rec: Recording, path_mcap) -> list[Path]:
     with BagWriter(path_mcap) as writer:
         for stamp, _, kind, i in events:
             if kind == "imu":
-                writer.write_imu(stamp, tuple(quat[i]), tuple(gyro[i]),
-                                 tuple(accel[i]) if math.isfinite(accel[i][0]) else None,  # NaN: not provided
-                                 has_orientation=rec.imu_has_orientation)
+                writer.write_imu(
+                    stamp,
+                    tuple(quat[i]),
+                    tuple(gyro[i]),
+                    tuple(accel[i]) if math.isfinite(accel[i][0]) else None,  # NaN: not provided
+                    has_orientation=rec.imu_has_orientation,
+                )
             elif kind == "speed":
                 writer.write_speed(stamp, float(rec.speed_mps[i]))
             elif kind == "heading":
@@ -627,9 +670,13 @@ def write_recording(rec: Recording, path_mcap) -> list[Path]:
             else:
                 writer.write_wave(stamp, float(rec.wave_period_s[i]), float(rec.wave_from_deg[i]))
     truth_path, params_path = _sidecar(path_mcap, "truth"), _sidecar(path_mcap, "params")
-    header = (f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.sim.simulate "
-              f"(scenario {rec.truth['scenario']}).\n")
+    header = (
+        f"# Ground truth of {path_mcap.name}, simulated by roll_monitor.sim.simulate "
+        f"(scenario {rec.truth['scenario']}).\n"
+    )
     truth_path.write_text(header + yaml.safe_dump(rec.truth, sort_keys=False, allow_unicode=True, width=1000))
-    params_path.write_text(f"# Ship parameters for {path_mcap.name} (what the bridge knows).\n"
-                           + yaml.safe_dump(params_document(rec.params), sort_keys=False))
+    params_path.write_text(
+        f"# Ship parameters for {path_mcap.name} (what the bridge knows).\n"
+        + yaml.safe_dump(params_document(rec.params), sort_keys=False)
+    )
     return [path_mcap, truth_path, params_path]

@@ -3,9 +3,11 @@
 Roll is positive starboard down (right-hand rotation about the forward x axis), pitch
 positive bow down, yaw counter-clockwise from east (ENU). Compass heading = 90° − yaw.
 """
+
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -59,10 +61,12 @@ def rpy_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, flo
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
 
 
 def gravity_roll_pitch(ax: float, ay: float, az: float) -> tuple[float, float]:
@@ -86,9 +90,13 @@ class GyroRollFilter:
     over only on time scales beyond τ ≈ √(r/q) ≈ 25 s with the defaults.
     """
 
-    def __init__(self, gyro_density_rad2_s: float = 4e-6, bias_density_rad2_s3: float = 1e-10,
-                 accel_roll_density_rad2s: float = 2.5e-3):
-        self._kf = None  # made at the first update: filterpy (and scipy under it) load only if it runs
+    def __init__(
+        self,
+        gyro_density_rad2_s: float = 4e-6,
+        bias_density_rad2_s3: float = 1e-10,
+        accel_roll_density_rad2s: float = 2.5e-3,
+    ):
+        self._kf: Any = None  # made at the first update: filterpy (and scipy under it) load only if it runs
         self.q_gyro = gyro_density_rad2_s
         self.q_bias = bias_density_rad2_s3
         self.r_accel = accel_roll_density_rad2s

@@ -20,6 +20,7 @@ between them. The detector:
 
 No constant assumes a scale: every time is the signal's own.
 """
+
 from __future__ import annotations
 
 import math
@@ -232,5 +233,6 @@ class CycleDetector:
         self.last_half_period = t_cross - t_open
         _, t1, x1, t0, x0, waiting, t2, x2 = ext
         te, xe = (t1, x1) if waiting or t0 == t1 else parabolic_vertex(t0, x0, t1, x1, t2, x2)
-        return HalfCycle(t_start=t_open, t_end=t_cross, t_extreme=te, extreme=xe - level,
-                         level=level, sequence=self.sequence)
+        return HalfCycle(
+            t_start=t_open, t_end=t_cross, t_extreme=te, extreme=xe - level, level=level, sequence=self.sequence
+        )

@@ -14,6 +14,7 @@ grows linearly with amplitude), reported at a stated amplitude with its standard
 
 T0 = Td·√(1 − D²) (the crossings measure the damped period).
 """
+
 from __future__ import annotations
 
 import math
@@ -100,14 +101,14 @@ def fit_half_period(half_cycles: list[HalfCycle], outlier_sigma: float = 3.0):
 def half_cycle_damping(a1: float, a2: float) -> float:
     """D from two successive opposite amplitudes (exact for linear damping)."""
     lam = math.log(a1 / a2)
-    return lam / math.sqrt(math.pi ** 2 + lam ** 2)
+    return lam / math.sqrt(math.pi**2 + lam**2)
 
 
 def decay_points(half_cycles: list[HalfCycle]) -> tuple[list[float], list[float]]:
     """(φm, D) per pair of successive opposite extremes, amplitudes about the local level."""
     phi_m, d = [], []
     for n in range(1, len(half_cycles) - 2):
-        run = half_cycles[n - 1:n + 3]
+        run = half_cycles[n - 1 : n + 3]
         if any(b.sequence != a.sequence or b.t_start != a.t_end for a, b in pairwise(run)):
             continue
         raw = [hc.extreme + hc.level for hc in run]
@@ -121,8 +122,12 @@ def decay_points(half_cycles: list[HalfCycle]) -> tuple[list[float], list[float]
     return phi_m, d
 
 
-def fit_damping(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
-                outlier_sigma: float = 3.0, amplitude_dependent: bool = True) -> Damping | None:
+def fit_damping(
+    half_cycles: list[HalfCycle],
+    reference_amplitude_rad: float,
+    outlier_sigma: float = 3.0,
+    amplitude_dependent: bool = True,
+) -> Damping | None:
     """Fit D(φm) = D1 + D2·φm (or D1 alone) over successive opposite extremes; None with < 3 pairs."""
     points_phi_m, points_d = decay_points(half_cycles)
     if len(points_d) < 3:
@@ -130,8 +135,9 @@ def fit_damping(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
     phi_m, d = np.asarray(points_phi_m), np.asarray(points_d)
     keep = np.ones(len(d), bool)
     while True:
-        slope = (amplitude_dependent and keep.sum() >= 4
-                 and np.ptp(phi_m[keep]) >= MIN_AMPLITUDE_SPAN * np.mean(phi_m[keep]))
+        slope = (
+            amplitude_dependent and keep.sum() >= 4 and np.ptp(phi_m[keep]) >= MIN_AMPLITUDE_SPAN * np.mean(phi_m[keep])
+        )
         A = np.column_stack([np.ones(len(d)), phi_m]) if slope else np.ones((len(d), 1))
         coef, *_ = np.linalg.lstsq(A[keep], d[keep], rcond=None)
         residual = d - A @ coef
@@ -153,8 +159,12 @@ def fit_damping(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
     return Damping(D=D_at, D_std=D_std, D1=d1, D2_per_rad=d2, at_amplitude_rad=at, points=int(keep.sum()))
 
 
-def analyse(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
-            outlier_sigma: float = 3.0, amplitude_dependent: bool = True) -> DecayResult | None:
+def analyse(
+    half_cycles: list[HalfCycle],
+    reference_amplitude_rad: float,
+    outlier_sigma: float = 3.0,
+    amplitude_dependent: bool = True,
+) -> DecayResult | None:
     """Td, T0 and D(φm) from a run of half cycles; None when there are too few."""
     fitted = fit_half_period(half_cycles, outlier_sigma)
     if fitted is None:
@@ -164,6 +174,11 @@ def analyse(half_cycles: list[HalfCycle], reference_amplitude_rad: float,
     td, td_std = 2 * half, 2 * half_std
     D = min(max(damping.D, 0.0), 0.99) if damping else 0.0
     factor = math.sqrt(1.0 - D * D)
-    return DecayResult(damped_period_s=td, damped_period_std_s=td_std, natural_period_s=td * factor,
-                       natural_period_std_s=td_std * factor, damping=damping,
-                       cycles_used=(crossings - 1) / 2)
+    return DecayResult(
+        damped_period_s=td,
+        damped_period_std_s=td_std,
+        natural_period_s=td * factor,
+        natural_period_std_s=td_std * factor,
+        damping=damping,
+        cycles_used=(crossings - 1) / 2,
+    )

@@ -33,6 +33,7 @@ statistical change detector rather than GM tracked absolutely.
 GM from the rolling period (IMO A.749(18) / 2008 IS Code Part B): GM = (2 C B / T0)², so
 σ(GM)/GM = √((2 σ(T0)/T0)² + (2 σ(C)/C)²).
 """
+
 from __future__ import annotations
 
 import math
@@ -51,8 +52,9 @@ class GmChange:
     z: float  # the test statistic at detection
 
 
-def gm_from_period(t0_s: float, t0_std_s: float, rolling_coefficient: float, beam_m: float,
-                   rolling_coefficient_std: float = 0.0) -> tuple[float, float]:
+def gm_from_period(
+    t0_s: float, t0_std_s: float, rolling_coefficient: float, beam_m: float, rolling_coefficient_std: float = 0.0
+) -> tuple[float, float]:
     """(GM, σ(GM)) from GM = (2CB/T0)² with first-order error propagation."""
     gm = (2 * rolling_coefficient * beam_m / t0_s) ** 2
     rel = math.hypot(2 * t0_std_s / t0_s, 2 * rolling_coefficient_std / rolling_coefficient)
@@ -85,21 +87,32 @@ class GmChangeDetector:
             return None
         self._last_end = estimate.window_end_s
         random_std = getattr(estimate, "natural_period_random_std_s", None)
-        window = _Window(t0, std, std if random_std is None else min(max(random_std, 1e-4 * t0), std),
-                         getattr(estimate, "sea_signature", None) if random_std is not None else None)
+        window = _Window(
+            t0,
+            std,
+            std if random_std is None else min(max(random_std, 1e-4 * t0), std),
+            getattr(estimate, "sea_signature", None) if random_std is not None else None,
+        )
         if len(self._reference) < self.reference_windows:
             self._reference.append(window)
             return None
-        self._after = (self._after + [window])[-self.max_history:]
+        self._after = (self._after + [window])[-self.max_history :]
         ref, ref_std = _weighted_mean([(w.period, w.std) for w in self._reference], consistent=True)
         _, ref_random_std = _weighted_mean([(w.period, w.random_std) for w in self._reference], consistent=True)
         best_z, best_j = 0.0, None
         for j in range(len(self._after)):
             tail = self._after[j:]
             same = all(self._in_reference_sea(w) for w in tail)
-            weights = [1 / ((w.random_std ** 2 + (self.same_sea_floor * ref) ** 2) if same
-                            else (w.std ** 2 + (self.model_floor * ref) ** 2)) for w in tail]
-            mean = sum(w.period * wi for w, wi in zip(tail, weights)) / sum(weights)
+            weights = [
+                1
+                / (
+                    (w.random_std**2 + (self.same_sea_floor * ref) ** 2)
+                    if same
+                    else (w.std**2 + (self.model_floor * ref) ** 2)
+                )
+                for w in tail
+            ]
+            mean = sum(w.period * wi for w, wi in zip(tail, weights, strict=True)) / sum(weights)
             z = (mean - ref) / math.sqrt(1 / sum(weights) + (ref_random_std if same else ref_std) ** 2)
             if abs(z) > abs(best_z) and abs(mean - ref) >= self.min_relative_change * ref:
                 best_z, best_j = z, j
@@ -120,7 +133,7 @@ class GmChangeDetector:
     def _same_sea(self, a, b) -> bool:
         if a is None or b is None:
             return False
-        pairs = [(x, y) for x, y in zip(a[:2], b[:2]) if math.isfinite(x) and math.isfinite(y)]
+        pairs = [(x, y) for x, y in zip(a[:2], b[:2], strict=False) if math.isfinite(x) and math.isfinite(y)]
         if not pairs or any(abs(x / y - 1) > self.same_sea_period_tolerance for x, y in pairs):
             return False
         return not (math.isfinite(a[2]) and math.isfinite(b[2]) and abs(a[2] - b[2]) > self.same_sea_ratio_tolerance)
@@ -137,11 +150,11 @@ class _Window:
 def _weighted_mean(pairs, consistent=False):
     """Inverse-variance mean and its σ; with `consistent`, σ is scaled up by the Birge ratio
     √(χ² / (n − 1)) when the values scatter more than their σ say (Birge 1932, Phys. Rev. 40)."""
-    w = [1 / s ** 2 for _, s in pairs]
+    w = [1 / s**2 for _, s in pairs]
     total = sum(w)
-    mean = sum(v * wi for (v, _), wi in zip(pairs, w)) / total
+    mean = sum(v * wi for (v, _), wi in zip(pairs, w, strict=True)) / total
     std = math.sqrt(1 / total)
     if consistent and len(pairs) > 1:
-        chi2 = sum((v - mean) ** 2 * wi for (v, _), wi in zip(pairs, w))
+        chi2 = sum((v - mean) ** 2 * wi for (v, _), wi in zip(pairs, w, strict=True))
         std *= max(1.0, math.sqrt(chi2 / (len(pairs) - 1)))
     return mean, std

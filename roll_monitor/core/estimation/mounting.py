@@ -17,6 +17,7 @@ angle between the mean specific force in the body frame and the body's z axis; t
 on /diagnostics when it exceeds a tolerance, because then the mounting is wrong (or the IMU is
 not REP-145 compliant: accelerometers must report +g upwards at rest).
 """
+
 from __future__ import annotations
 
 import math
@@ -44,9 +45,13 @@ class Mounting:
         cr, sr = math.cos(self.roll_rad), math.sin(self.roll_rad)
         cp, sp = math.cos(self.pitch_rad), math.sin(self.pitch_rad)
         cy, sy = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                         [-sp, cp * sr, cp * cr]])
+        return np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )
 
     def quaternion_xyzw(self) -> np.ndarray:
         """q_bs, the same rotation as matrix(), as (x, y, z, w)."""
@@ -65,10 +70,15 @@ class Mounting:
         bx, by, bz, bw = self.quaternion_xyzw()
         bx, by, bz = -bx, -by, -bz  # the conjugate
         x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-        return np.stack([w * bx + x * bw + y * bz - z * by,
-                         w * by - x * bz + y * bw + z * bx,
-                         w * bz + x * by - y * bx + z * bw,
-                         w * bw - x * bx - y * by - z * bz], axis=-1)
+        return np.stack(
+            [
+                w * bx + x * bw + y * bz - z * by,
+                w * by - x * bz + y * bw + z * bx,
+                w * bz + x * by - y * bx + z * bw,
+                w * bw - x * bx - y * by - z * bz,
+            ],
+            axis=-1,
+        )
 
 
 def mounting_from_deg(roll_deg: float, pitch_deg: float, yaw_deg: float) -> Mounting:

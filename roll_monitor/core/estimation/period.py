@@ -9,6 +9,7 @@ recent roll is fitted the same way (`randomdec.RandomDecrement`). Either estimat
 when its period is locked to the waves: roll at Te (synchronous) or 2 Te (parametric) in
 regular waves is forced, not free.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -35,8 +36,10 @@ def continues_decay(run, hc: HalfCycle) -> bool:
     if hc.sequence != last.sequence or hc.t_start != last.t_end:
         return hc.amplitude <= DECAY_MAX_GROWTH * last.amplitude
     typical = 0.5 * (last.duration + run[-2].duration) if len(run) > 1 else last.duration
-    return (hc.amplitude <= DECAY_MAX_GROWTH * last.amplitude
-            and abs(hc.duration - typical) <= DECAY_DURATION_TOLERANCE * typical)
+    return (
+        hc.amplitude <= DECAY_MAX_GROWTH * last.amplitude
+        and abs(hc.duration - typical) <= DECAY_DURATION_TOLERANCE * typical
+    )
 
 
 def is_decaying(result: DecayResult) -> bool:
@@ -109,8 +112,9 @@ class NaturalPeriodEstimator:
         if not self.config.random_decrement or decay_recent or self._since_rd < RANDOM_DECREMENT_EVERY:
             return None
         self._since_rd = 0
-        result = self.random_decrement.estimate(self.config.reference_amplitude_rad, self.config.outlier_sigma,
-                                                pitch_te_s)
+        result = self.random_decrement.estimate(
+            self.config.reference_amplitude_rad, self.config.outlier_sigma, pitch_te_s
+        )
         if result is not None and plausible_free_response(result, wave_te_s()):
             return self._accept(result, "random_decrement")
         return None

@@ -1,5 +1,6 @@
 """The encounter period Te measured from pitch: pitch responds at the encounter frequency, so two
 pitch half periods (a least-squares fit over the last PITCH_WINDOW, `decay.fit_half_period`) are Te."""
+
 from __future__ import annotations
 
 from collections import deque

@@ -14,6 +14,7 @@ that is not the encounter frequency measured from pitch (Asmussen 1997 band-pass
 in the same way). The signal is kept on a uniform grid of `points_per_half_period` samples per apparent half
 period (set from the first measured half period: scale-free), in a bounded ring buffer.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from roll_monitor.core.estimation.cycles import CycleDetector
+from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.decay import DecayResult, analyse
 
 POINTS_PER_HALF_PERIOD = 16
@@ -39,16 +40,16 @@ SPECTRAL_AGREEMENT = 0.03  # signature period within this of the spectral peak: 
 
 class RandomDecrement:
     def __init__(self):
-        self.dt = None
-        self.buffer = None
+        self.dt: float | None = None
+        self.buffer = np.zeros(0)
         self.count = 0
-        self._last = None  # (t, x) of the last input sample
-        self._next_t = None
+        self._last: tuple[float, float] | None = None  # (t, x) of the last input sample
+        self._next_t = 0.0  # the next grid time (set with _last)
 
     def reset(self):
         """Forget the history (after a gap): the grid must stay uniform."""
         self._last = None
-        self._next_t = None
+        self._next_t = 0.0
         self.count = 0
 
     def configure(self, half_period_s: float):
@@ -61,7 +62,8 @@ class RandomDecrement:
 
     def add(self, t: float, x: float):
         """Linear interpolation of the samples onto the grid (O(1) amortised per sample)."""
-        if self.dt is None:
+        dt = self.dt
+        if dt is None:
             return
         if self._last is None:
             self._last, self._next_t = (t, x), t
@@ -70,7 +72,7 @@ class RandomDecrement:
             frac = 0.0 if t == t0 else (self._next_t - t0) / (t - t0)
             self.buffer[self.count % len(self.buffer)] = x0 + frac * (x - x0)
             self.count += 1
-            self._next_t += self.dt
+            self._next_t += dt
         self._last = (t, x)
 
     def history(self) -> np.ndarray:
@@ -84,6 +86,7 @@ class RandomDecrement:
         frequency (the waves' own forcing); σ = half the half-power width / √segments."""
         from scipy.signal import find_peaks, welch  # scipy.signal loads only when a signature is computed
 
+        assert self.dt is not None  # a history exists only once the grid is chosen
         nperseg = min(len(x) // 4, 64 * POINTS_PER_HALF_PERIOD)
         f, power = welch(x, fs=1.0 / self.dt, nperseg=nperseg, nfft=8 * nperseg)
         peaks, _ = find_peaks(power)
@@ -116,22 +119,23 @@ class RandomDecrement:
         mode = self.mode_band(x, exclude_period_s)
         if mode is None:
             return None
-        mode = mode[0]
+        mode_hz = mode[0]
         from scipy.signal import butter, sosfiltfilt
 
+        assert self.dt is not None
         nyquist = 0.5 / self.dt
-        low, high = BAND[0] * mode / nyquist, min(BAND[1] * mode / nyquist, 0.95)
+        low, high = BAND[0] * mode_hz / nyquist, min(BAND[1] * mode_hz / nyquist, 0.95)
         x = sosfiltfilt(butter(2, [low, high], btype="bandpass", output="sos"), x)
         a = x.std()
         if a == 0:
             return None
         usable = x[: len(x) - length]
         triggers, signs = [], []
-        for level, sign in ((a, 1.0), (-a, -1.0)):
+        for level, level_sign in ((a, 1.0), (-a, -1.0)):
             above = usable > level
-            idx = np.flatnonzero(above[1:] != above[:-1]) + 1
-            triggers.append(idx)
-            signs.append(np.full(len(idx), sign))
+            crossings = np.flatnonzero(above[1:] != above[:-1]) + 1
+            triggers.append(crossings)
+            signs.append(np.full(len(crossings), level_sign))
         idx, sign = np.concatenate(triggers), np.concatenate(signs)
         if len(idx) < MIN_TRIGGERS:
             return None
@@ -139,8 +143,9 @@ class RandomDecrement:
         signature = (sign[:, None] * segments).mean(axis=0)
         return np.arange(length) * self.dt, signature, len(idx)
 
-    def estimate(self, reference_amplitude_rad: float, outlier_sigma: float,
-                 exclude_period_s: float | None = None) -> DecayResult | None:
+    def estimate(
+        self, reference_amplitude_rad: float, outlier_sigma: float, exclude_period_s: float | None = None
+    ) -> DecayResult | None:
         """Decrement analysis of the signature, over the part that stands above its noise."""
         result = self.signature(exclude_period_s)
         if result is None:
@@ -148,11 +153,13 @@ class RandomDecrement:
         tau, signature, triggers = result
         noise_floor = 3.0 * signature.std() / math.sqrt(triggers) + 1e-12
         detector = CycleDetector(max_gap_s=math.inf)
-        half_cycles = []
-        for t, x in zip(tau, signature):
+        half_cycles: list[HalfCycle] = []
+        for t, x in zip(tau, signature, strict=True):
             hc = detector.update(float(t), float(x))
             if hc is not None:
-                if hc.amplitude < max(noise_floor, SIGNATURE_FLOOR * (half_cycles[0].amplitude if half_cycles else 0.0)):
+                if hc.amplitude < max(
+                    noise_floor, SIGNATURE_FLOOR * (half_cycles[0].amplitude if half_cycles else 0.0)
+                ):
                     break
                 half_cycles.append(hc)
         if len(half_cycles) < 5:
@@ -170,5 +177,10 @@ class RandomDecrement:
         # irregular seas): the spectral peak is then the better damped period.
         std = spectral * frequency_std / frequency
         factor = result.natural_period_s / result.damped_period_s
-        return replace(result, damped_period_s=spectral, damped_period_std_s=std,
-                       natural_period_s=spectral * factor, natural_period_std_s=std * factor)
+        return replace(
+            result,
+            damped_period_s=spectral,
+            damped_period_std_s=std,
+            natural_period_s=spectral * factor,
+            natural_period_std_s=std * factor,
+        )

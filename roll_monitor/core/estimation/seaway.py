@@ -26,6 +26,7 @@ Roberts & Spanos 1990).
 
 The estimator never reads a clock: time is the samples' stamps.
 """
+
 from __future__ import annotations
 
 import math
@@ -86,11 +87,11 @@ class SeawayEstimator:
         self._capacity = int(math.ceil(config.window_s * config.analysis_rate_hz))
         self._bins = np.full(self._capacity, -1, dtype=np.int64)  # bin index of each slot, -1 empty
         self._values = np.full((self._capacity, len(CHANNELS)), np.nan)
-        self._open_bin = None  # bin being accumulated
+        self._open_bin: int | None = None  # bin being accumulated
         self._open_sum = np.zeros(len(CHANNELS))
         self._open_count = np.zeros(len(CHANNELS))
-        self._last_estimate_bin = None
-        self._encounter = None  # (speed m/s, wave directions μ rad) when known
+        self._last_estimate_bin: int | None = None
+        self._encounter: tuple[float, tuple[float, ...]] | None = None  # (speed m/s, wave directions μ rad)
         self.dropped_out_of_order = 0
 
     def set_encounter(self, speed_m_s=None, wave_directions_rad=()) -> None:
@@ -102,8 +103,9 @@ class SeawayEstimator:
         accepts the heave response without a second method. With the speed alone (no directions),
         it knows only where no fold can be (below g / 4V): there the heave response stands alone,
         elsewhere the usual rules hold. speed None (the default, and set_encounter()) means unknown."""
-        directions = tuple(float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float))
-                           if np.isfinite(mu))
+        directions = tuple(
+            float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float)) if np.isfinite(mu)
+        )
         known = speed_m_s is not None and math.isfinite(speed_m_s)
         self._encounter = (abs(float(speed_m_s)), directions) if known else None
 
@@ -112,8 +114,12 @@ class SeawayEstimator:
     def add(self, t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2) -> None:
         """Append samples (arrays or scalars; NaN where a channel is absent), stamps increasing."""
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
-        data = np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), t.shape)
-                                for v in (roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2)])
+        data = np.column_stack(
+            [
+                np.broadcast_to(np.asarray(v, dtype=float), t.shape)
+                for v in (roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2)
+            ]
+        )
         finite_t = np.isfinite(t)
         t, data = t[finite_t], data[finite_t]
         if t.size == 0:
@@ -130,7 +136,7 @@ class SeawayEstimator:
         finite = np.isfinite(data)
         sums = np.add.reduceat(np.where(finite, data, 0.0), starts, axis=0)
         counts = np.add.reduceat(finite.astype(float), starts, axis=0)
-        for b, s, c in zip(bins[starts], sums, counts):
+        for b, s, c in zip(bins[starts], sums, counts, strict=True):
             if self._open_bin is not None and b != self._open_bin:
                 self._flush()
             if self._open_bin != b:
@@ -141,8 +147,10 @@ class SeawayEstimator:
             self._open_count += c
 
     def _flush(self):
-        slot = self._open_bin % self._capacity
-        self._bins[slot] = self._open_bin
+        open_bin = self._open_bin
+        assert open_bin is not None  # called only with a bin open
+        slot = open_bin % self._capacity
+        self._bins[slot] = open_bin
         with np.errstate(invalid="ignore", divide="ignore"):
             self._values[slot] = np.where(self._open_count > 0, self._open_sum / self._open_count, np.nan)
         self._open_bin = None
@@ -188,20 +196,33 @@ class SeawayEstimator:
         start, end = float(t[0]), float(t[-1])
         span = end - start
         if span < cfg.min_duration_s:
-            return _none(f"only {span / 60:.0f} min of roll in the window; a seaway estimate needs "
-                         f"{cfg.min_duration_s / 60:.0f} min", start, end)
+            return _none(
+                f"only {span / 60:.0f} min of roll in the window; a seaway estimate needs "
+                f"{cfg.min_duration_s / 60:.0f} min",
+                start,
+                end,
+            )
         roll = values[:, 0]
         if np.mean(~np.isfinite(roll)) > cfg.max_gap_fraction:
             return _none(f"{100 * np.mean(~np.isfinite(roll)):.0f} % of the window has no roll angle", start, end)
-        channels = {name: _fill(values[:, i]) for i, name in enumerate(CHANNELS)
-                    if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction}
+        channels = {
+            name: _fill(values[:, i])
+            for i, name in enumerate(CHANNELS)
+            if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction
+        }
         roll = channels["roll"]
         roll_std = float(np.std(roll))
         if roll_std < cfg.min_roll_std_rad:
-            return _none(f"roll σ {math.degrees(roll_std):.2f}° is below {math.degrees(cfg.min_roll_std_rad):.2f}°: "
-                         "too little roll to see the resonance", start, end, roll_std)
-        proxies = {name: channels[name] for name in ("heave", "pitch") if name in channels
-                   and np.std(channels[name]) > 0}
+            return _none(
+                f"roll σ {math.degrees(roll_std):.2f}° is below {math.degrees(cfg.min_roll_std_rad):.2f}°: "
+                "too little roll to see the resonance",
+                start,
+                end,
+                roll_std,
+            )
+        proxies = {
+            name: channels[name] for name in ("heave", "pitch") if name in channels and np.std(channels[name]) > 0
+        }
         nperseg = 2 * int(roll.size // (cfg.segments + 1))
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
@@ -232,17 +253,23 @@ def fold_omega(speed_m_s: float, wave_directions_rad) -> float:
     with dωe/dω = 1 − 2ωV cos μ / g = 0 there): around ωf two wave frequencies meet the ship at
     one encounter frequency, the heave and roll spectra pile up (dω/dωe → ∞) and nothing of that
     system reaches above it. cos μ is taken FOLD_SPREAD closer to following, for spreading."""
-    folds = [9.80665 / (4 * speed_m_s * math.cos(max(abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD, 0.0)))
-             for mu in wave_directions_rad
-             if speed_m_s > 0 and abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD < math.pi / 2]
+    folds = [
+        9.80665 / (4 * speed_m_s * math.cos(max(abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD, 0.0)))
+        for mu in wave_directions_rad
+        if speed_m_s > 0 and abs(math.remainder(mu, 2 * math.pi)) - FOLD_SPREAD < math.pi / 2
+    ]
     return min(folds, default=math.inf)
 
 
 def _signature(seg, proxies, omega_range) -> tuple:
-    periods = tuple(seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None
-                    for name in ("heave", "pitch"))
-    ratio = (math.log(np.std(proxies["pitch"]) / np.std(proxies["heave"]))
-             if "heave" in proxies and "pitch" in proxies else None)
+    periods = tuple(
+        seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None for name in ("heave", "pitch")
+    )
+    ratio = (
+        math.log(np.std(proxies["pitch"]) / np.std(proxies["heave"]))
+        if "heave" in proxies and "pitch" in proxies
+        else None
+    )
     return tuple(math.nan if v is None else float(v) for v in (*periods, ratio))
 
 
@@ -271,8 +298,7 @@ class _Candidate:
         return self.fit.std_ln_omega0
 
 
-def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
-            directions_known=False) -> SeawayEstimate:
+def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, directions_known=False) -> SeawayEstimate:
     """Run every method; the first (heave, pitch, roll spectrum) that passes every check is kept if
     another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when
     the lowest possible fold (fold, rad/s; None: unknown) is well above it, the heave response alone.
@@ -314,8 +340,12 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
                 trusted.append(fitted[-1])
         reasons.append(problem) if problem else None
     if not proxies:
-        return _none("roll alone (no heave, no pitch signal) cannot tell the ship's resonance from the waves' "
-                     "peak", start, end, roll_std)
+        return _none(
+            "roll alone (no heave, no pitch signal) cannot tell the ship's resonance from the waves' peak",
+            start,
+            end,
+            roll_std,
+        )
     if not trusted:
         return _none("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
@@ -324,11 +354,17 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
     alone = best.method == "frf_heave" and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
-        return _none(f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it "
-                     f"(others: {others})", start, end, roll_std, best.method, best.fit.coherence)
+        return _none(
+            f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it (others: {others})",
+            start,
+            end,
+            roll_std,
+            best.method,
+            best.fit.coherence,
+        )
     group = [best] + confirming
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
-    t0 = sum(w * c.period_s for w, c in zip(weights, group)) / sum(weights)
+    t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
     spread = max(abs(c.period_s - t0) for c in group)
     std = max(min(c.period_s * c.relative_std for c in group), spread)  # same data: not independent
     random_std = max(min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread)
@@ -336,8 +372,9 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None,
     damping = damping_std = None
     if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
         damping, damping_std = fit.zeta, fit.std_zeta
-    return SeawayEstimate(t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None,
-                          random_std)
+    return SeawayEstimate(
+        t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None, random_std
+    )
 
 
 def _agree(a: _Candidate, b: _Candidate) -> bool:
@@ -347,22 +384,28 @@ def _agree(a: _Candidate, b: _Candidate) -> bool:
 
 def _uncertain(fit, label, cfg) -> str | None:
     if fit.std_ln_omega0 > cfg.max_relative_std:
-        return (f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
-                f"{100 * cfg.max_relative_std:.0f} %")
+        return (
+            f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
+            f"{100 * cfg.max_relative_std:.0f} %"
+        )
     return None
 
 
 def _near_fold(fit, fold) -> str | None:
     if fold is not None and fit.omega0 > FOLD_LIMIT * fold:
-        return (f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s is too close to where the encounter frequency folds "
-                f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance")
+        return (
+            f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s is too close to where the encounter frequency folds "
+            f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance"
+        )
     return None
 
 
 def _at_peak(fit, peak_omega, label) -> str | None:
     if peak_omega is not None and abs(fit.omega0 / peak_omega - 1) < PEAK_TOLERANCE:
-        return (f"the roll peak ({2 * math.pi / fit.omega0:.1f} s) coincides with the {label} peak "
-                f"({2 * math.pi / peak_omega:.1f} s): the waves' period, not the ship's")
+        return (
+            f"the roll peak ({2 * math.pi / fit.omega0:.1f} s) coincides with the {label} peak "
+            f"({2 * math.pi / peak_omega:.1f} s): the waves' period, not the ship's"
+        )
     return None
 
 
@@ -371,6 +414,8 @@ def _frf_problem(fit, label) -> str | None:
     t0 = 2 * math.pi / fit.omega0
     if fit.bins_below < 1 or fit.bins_above < 1:
         side = "shorter" if fit.bins_below < 1 else "longer"
-        return (f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
-                f"the waves carry too little energy at periods {side} than it")
+        return (
+            f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
+            f"the waves carry too little energy at periods {side} than it"
+        )
     return None

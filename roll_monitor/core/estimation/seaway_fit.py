@@ -26,6 +26,7 @@ the frequency response, the shift of ln ω0 when the gain polynomial gets one mo
 gain model's own error). ζ from the fit is the equivalent linear damping at the observed roll level (stochastic
 linearisation, Roberts & Spanos 1990).
 """
+
 from __future__ import annotations
 
 import math
@@ -71,7 +72,7 @@ def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) ->
     ramp = np.linspace(-1.0, 1.0, nperseg)
 
     def ffts(x):
-        seg = np.stack([x[s:s + nperseg] for s in starts])
+        seg = np.stack([x[s : s + nperseg] for s in starts])
         slope = seg @ ramp / (ramp @ ramp)
         seg = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * ramp
         return np.fft.rfft(seg * window, axis=1)
@@ -89,14 +90,14 @@ def _frf_residuals(theta, omega, h1, weight, centre, degree):
 
 
 def _basis(omega, omega0, zeta, centre, degree):
-    resonance = 1.0 / (omega0 ** 2 - omega ** 2 + 2j * zeta * omega0 * omega)
+    resonance = 1.0 / (omega0**2 - omega**2 + 2j * zeta * omega0 * omega)
     x = (omega - centre) / centre
-    return np.stack([resonance * x ** k for k in range(degree + 1)], axis=1)
+    return np.stack([resonance * x**k for k in range(degree + 1)], axis=1)
 
 
 def _spectrum_residuals(theta, omega, log_gyy, centre):
     omega0, zeta, log_a, p = math.exp(theta[0]), math.exp(theta[1]), theta[2], theta[3]
-    resonance = np.abs(omega0 ** 2 - omega ** 2 + 2j * zeta * omega0 * omega) ** 2
+    resonance = np.abs(omega0**2 - omega**2 + 2j * zeta * omega0 * omega) ** 2
     model = log_a + p * np.log(omega / centre) - np.log(resonance)
     return model - log_gyy
 
@@ -137,18 +138,20 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1,
         return None
     score = np.where(good, np.abs(h1) * coh, 0.0)
     omega_init = float(omega[int(np.argmax(score))])
-    fit = None
+    fit: Fit | None = None
     for _ in range(3):  # re-centre the band on the fitted resonance
         band = good & (omega >= omega_init * span[0]) & (omega <= omega_init * span[1])
         if np.count_nonzero(band) < 2 * (degree + 1) + 3:
             return None
-        fit = _fit_frf_band(omega[band], x[:, band], y[:, band], h1[band], coh[band], k, omega_init, degree,
-                             float(omega[1] - omega[0]))
+        fit = _fit_frf_band(
+            omega[band], x[:, band], y[:, band], h1[band], coh[band], k, omega_init, degree, float(omega[1] - omega[0])
+        )
         if fit is None:
             return None
         if abs(fit.omega0 / omega_init - 1) < 0.02:
             break
         omega_init = fit.omega0
+    assert fit is not None  # the loop ran at least once and returned on a failed fit
     near = (coh >= min_coherence) & good
     below = np.count_nonzero(near & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
     above = np.count_nonzero(near & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
@@ -167,11 +170,12 @@ def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
         result = _solve(_frf_residuals, theta0, lower, upper, (omega, h1, weight, centre, degree))
         if best is None or result.cost < best.cost:
             best = result
+    assert best is not None  # three starting points were tried
     cov, s2 = _std_from_cov(best, 2 + 2 * (degree + 1))
     if cov is None:
         return None
     # jackknife: drop one Welch segment at a time
-    estimates = []
+    rows = []
     for drop in range(k):
         keep = np.arange(k) != drop
         gxx = np.mean(np.abs(xb[keep]) ** 2, axis=0)
@@ -181,19 +185,29 @@ def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
         c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
         w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
         r = _solve(_frf_residuals, best.x, lower, upper, (omega, h, w, centre, degree))
-        estimates.append(r.x)
-    estimates = np.array(estimates)
+        rows.append(r.x)
+    estimates = np.array(rows)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
     richer = _solve(_frf_residuals, best.x, lower, upper, (omega, h1, weight, centre, degree + 1))
     random = math.sqrt(jack_var[0])
-    std_ln_w = math.sqrt(max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2
-                         + (richer.x[0] - best.x[0]) ** 2)
+    std_ln_w = math.sqrt(
+        max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2 + (richer.x[0] - best.x[0]) ** 2
+    )
     std_zeta = zeta * math.sqrt(max(cov[1, 1], jack_var[1]))
-    return Fit(omega0, zeta, std_ln_w, std_zeta, (float(omega[0]), float(omega[-1])),
-               int(np.count_nonzero(omega < omega0)), int(np.count_nonzero(omega > omega0)),
-               float(np.mean(coh)), s2, random)
+    return Fit(
+        omega0,
+        zeta,
+        std_ln_w,
+        std_zeta,
+        (float(omega[0]), float(omega[-1])),
+        int(np.count_nonzero(omega < omega0)),
+        int(np.count_nonzero(omega > omega0)),
+        float(np.mean(coh)),
+        s2,
+        random,
+    )
 
 
 def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
@@ -218,24 +232,35 @@ def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, floa
         return _solve(_spectrum_residuals, theta0, lower, upper, (ob, np.log(g), centre))
 
     g_band = gyy[band]
-    log_a0 = float(np.log(np.max(g_band))) + math.log((2 * 0.05 * peak ** 2) ** 2)
-    best = min((fit(g_band, [math.log(peak), math.log(z), log_a0 + 2 * math.log(z / 0.05), 0.0])
-                for z in (0.02, 0.05, 0.15)), key=lambda r: r.cost)
+    log_a0 = float(np.log(np.max(g_band))) + math.log((2 * 0.05 * peak**2) ** 2)
+    best = min(
+        (fit(g_band, [math.log(peak), math.log(z), log_a0 + 2 * math.log(z / 0.05), 0.0]) for z in (0.02, 0.05, 0.15)),
+        key=lambda r: r.cost,
+    )
     cov, s2 = _std_from_cov(best, 4)
     if cov is None:
         return None
-    estimates = []
+    rows = []
     for drop in range(k):
         keep = np.arange(k) != drop
-        estimates.append(fit(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0), best.x).x)
-    estimates = np.array(estimates)
+        rows.append(fit(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0), best.x).x)
+    estimates = np.array(rows)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     random = math.sqrt(jack_var[0])
     std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * (omega[1] - omega[0]) / omega0)
-    fitted = Fit(omega0, zeta, std_ln_w, zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
-                 (float(ob[0]), float(ob[-1])), int(np.count_nonzero(ob < omega0)), int(np.count_nonzero(ob > omega0)),
-                 1.0, s2, random)
+    fitted = Fit(
+        omega0,
+        zeta,
+        std_ln_w,
+        zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+        (float(ob[0]), float(ob[-1])),
+        int(np.count_nonzero(ob < omega0)),
+        int(np.count_nonzero(ob > omega0)),
+        1.0,
+        s2,
+        random,
+    )
     return fitted, float(best.x[3])
 
 

@@ -16,6 +16,7 @@ a newer one replaces it. Before each analysis the estimator is told the ship's s
 below g/(4V) no encounter frequency can fold (St. Denis & Pierson 1953), so the heave response
 may stand there without a second method (`SeawayEstimator.set_encounter`).
 """
+
 from __future__ import annotations
 
 import math
@@ -50,8 +51,12 @@ def heave_accelerations(roll_rad: np.ndarray, pitch_rad: np.ndarray, specific_fo
 
 
 def estimator_config(settings: SeawaySettings) -> SeawayConfig:
-    return replace(SeawayConfig(), window_s=settings.window_s, update_period_s=settings.update_period_s,
-                   min_duration_s=MIN_DURATION_FRACTION * settings.window_s)
+    return replace(
+        SeawayConfig(),
+        window_s=settings.window_s,
+        update_period_s=settings.update_period_s,
+        min_duration_s=MIN_DURATION_FRACTION * settings.window_s,
+    )
 
 
 class SeawaySource:

@@ -13,6 +13,7 @@ makes GM = GM_ref (T0_cal / T0)²: a calibrated reference, not a measurement; it
 change against the calibration, from both periods, σGM/GM = 2 √((σT0/T0)² + (σT0_cal/T0_cal)²)
 (the reference's own error is not in it).
 """
+
 from __future__ import annotations
 
 import math
@@ -84,18 +85,25 @@ class RollingCoefficient:
         if self.beam <= 0:
             return "ship.beam_m is 0 (unknown): no GM possible without the beam", True
         if self.value is None and self.gm_reference <= 0:
-            return ("no rolling coefficient C: give ship.rolling_coefficient, or ship.draught_m and "
-                    "ship.length_m (A.749 formula), or ship.gm_reference_m"), True
+            return (
+                "no rolling coefficient C: give ship.rolling_coefficient, or ship.draught_m and "
+                "ship.length_m (A.749 formula), or ship.gm_reference_m"
+            ), True
         if self.prior_period() is not None:
             return "T0 not measured yet (the prior T0 from ship.gm_reference_m gives no GM)", False
         return "T0 not measured yet", False
 
     def stability(self, natural_period_s: float | None, natural_period_std_s: float | None) -> Stability:
         calibrated = self.source == "calibrated"
-        coefficient = Stability(None, None, rolling_coefficient=self.value, rolling_coefficient_source=self.source,
-                                rolling_coefficient_relative_std=self.relative_std,
-                                reference_gm_m=self.gm_reference if calibrated else None,
-                                reference_period_s=self.calibration_period_s if calibrated else None)
+        coefficient = Stability(
+            None,
+            None,
+            rolling_coefficient=self.value,
+            rolling_coefficient_source=self.source,
+            rolling_coefficient_relative_std=self.relative_std,
+            reference_gm_m=self.gm_reference if calibrated else None,
+            reference_period_s=self.calibration_period_s if calibrated else None,
+        )
         if natural_period_s is None or self.value is None or self.beam <= 0:
             reason, missing = self._no_gm_reason()
             return replace(coefficient, no_gm_reason=reason, particulars_missing=missing)

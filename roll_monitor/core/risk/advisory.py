@@ -17,6 +17,7 @@ so a 10 deg alteration counts as much as 2 kn by default. A course change sweeps
 through the headings in between (ONE Apus, 2020: the turn itself started parametric roll), so
 each option also reports the worst level met on the way (`path_level`), at the new speed.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,6 +27,7 @@ from roll_monitor.core.config import AdvisoryConfig, ResonanceConfig, ShipConfig
 from roll_monitor.core.risk.encounter import KNOT, circ1228_alpha_deg, encounter, mu_from_compass
 from roll_monitor.core.risk.resonance import assess
 from roll_monitor.core.results import ERROR, OK
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -91,10 +93,17 @@ def assess_cell(state: State, heading_deg: float, speed_kn: float, settings: Set
     """(Encounter, RiskAssessment, surf_riding) at one heading (deg true) and speed (kn)."""
     mu = mu_from_compass(heading_deg, state.waves_from_deg)
     enc = encounter(state.wave_period_s, speed_kn * KNOT, mu)
-    risk = assess(state.natural_period_s, enc.period_s, settings.resonance, ship_length_m=settings.ship.length_m,
-                  damping=state.damping, mu_rad=mu,
-                  wavelength_m=enc.wavelength_m, natural_period_source=state.natural_period_source,
-                  margin=margin)
+    risk = assess(
+        state.natural_period_s,
+        enc.period_s,
+        settings.resonance,
+        ship_length_m=settings.ship.length_m,
+        damping=state.damping,
+        mu_rad=mu,
+        wavelength_m=enc.wavelength_m,
+        natural_period_source=state.natural_period_source,
+        margin=margin,
+    )
     surf = surf_riding(speed_kn, mu, settings.ship.length_m, settings.advisory.surf_riding_factor, margin)
     return enc, risk, surf
 
@@ -118,10 +127,21 @@ def evaluate(state: State, heading_deg: float, speed_kn: float, settings: Settin
     d_heading = abs((heading_deg - state.heading_deg + 180.0) % 360.0 - 180.0)
     d_speed = abs(speed_kn - state.speed_m_s / KNOT)
     cost = d_heading / settings.advisory.heading_cost_deg + d_speed / settings.advisory.speed_cost_kn
-    path = max(cell_level(state, h, speed_kn, settings)
-               for h in _turn(state.heading_deg, heading_deg, settings.advisory.heading_step_deg))
-    return Option(heading_deg % 360.0, speed_kn, enc.period_s, risk.synchronous_level, risk.parametric_level,
-                  surf, risk_margin.level == OK and not surf_margin, cost, path)
+    path = max(
+        cell_level(state, h, speed_kn, settings)
+        for h in _turn(state.heading_deg, heading_deg, settings.advisory.heading_step_deg)
+    )
+    return Option(
+        heading_deg % 360.0,
+        speed_kn,
+        enc.period_s,
+        risk.synchronous_level,
+        risk.parametric_level,
+        surf,
+        risk_margin.level == OK and not surf_margin,
+        cost,
+        path,
+    )
 
 
 def advise(state: State, settings: Settings, proposal: tuple[float, float] | None = None) -> Advice:

@@ -8,6 +8,7 @@
   change of T0; WARN for one window length from the change, with T0 and GM before and after.
 - roll_limit: the latest roll amplitude at or above limits.roll_warn_deg / roll_alarm_deg.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,9 +34,12 @@ def low_gm(gm_m: float | None, gm_minimum_m: float, natural_period_s: float | No
     if gm_m is None:
         return None
     low = gm_m < gm_minimum_m
-    return Check(AlertKind.LOW_GM, WARN if low else OK,
-                 f"GM {gm_m:.2f} m {'below' if low else 'back above'} the minimum {gm_minimum_m:.2f} m",
-                 {"gm_m": gm_m, "natural_period_s": natural_period_s})
+    return Check(
+        AlertKind.LOW_GM,
+        WARN if low else OK,
+        f"GM {gm_m:.2f} m {'below' if low else 'back above'} the minimum {gm_minimum_m:.2f} m",
+        {"gm_m": gm_m, "natural_period_s": natural_period_s},
+    )
 
 
 def gm_loss(natural_period_s: float | None, reference_period_s: float | None, source: str) -> Check | None:
@@ -44,10 +48,13 @@ def gm_loss(natural_period_s: float | None, reference_period_s: float | None, so
         return None
     rise = natural_period_s / reference_period_s - 1.0
     lost = rise > GM_LOSS_RISE
-    return Check(AlertKind.GM_LOSS, WARN if lost else OK,
-                 f"natural period {natural_period_s:.2f} s is {100 * rise:+.0f} % on {reference_period_s:.2f} s: "
-                 + ("GM lost (shifted cargo, water on deck, icing?)" if lost else "back to normal"),
-                 {"natural_period_s": natural_period_s, "reference_period_s": reference_period_s})
+    return Check(
+        AlertKind.GM_LOSS,
+        WARN if lost else OK,
+        f"natural period {natural_period_s:.2f} s is {100 * rise:+.0f} % on {reference_period_s:.2f} s: "
+        + ("GM lost (shifted cargo, water on deck, icing?)" if lost else "back to normal"),
+        {"natural_period_s": natural_period_s, "reference_period_s": reference_period_s},
+    )
 
 
 def roll_limit(amplitude_rad: float | None, limits: LimitsConfig) -> Check | None:
@@ -61,17 +68,26 @@ def roll_limit(amplitude_rad: float | None, limits: LimitsConfig) -> Check | Non
 def gm_change(change: GmChange, coefficient, beam_m: float) -> tuple[float, Check]:
     """(time, the WARN check) of a GM change: T0 before → after with σ, and GM = (2CB/T0)² with σ
     from σT0 and σC when C is known (`coefficient`: estimation.stability.RollingCoefficient)."""
-    words = (f"T0 {change.period_before_s:.2f} ± {change.period_before_std_s:.2f} s → "
-             f"{change.period_after_s:.2f} ± {change.period_after_std_s:.2f} s")
-    inputs = {"natural_period_before_s": change.period_before_s,
-              "natural_period_before_std_s": change.period_before_std_s,
-              "natural_period_after_s": change.period_after_s, "natural_period_after_std_s": change.period_after_std_s,
-              "z": change.z}
+    words = (
+        f"T0 {change.period_before_s:.2f} ± {change.period_before_std_s:.2f} s → "
+        f"{change.period_after_s:.2f} ± {change.period_after_std_s:.2f} s"
+    )
+    inputs = {
+        "natural_period_before_s": change.period_before_s,
+        "natural_period_before_std_s": change.period_before_std_s,
+        "natural_period_after_s": change.period_after_s,
+        "natural_period_after_std_s": change.period_after_std_s,
+        "z": change.z,
+    }
     if coefficient.value is not None and beam_m > 0:
         c_std = coefficient.value * (coefficient.relative_std or 0.0)
-        (gm0, gm0_std), (gm1, gm1_std) = (gm_from_period(t, s, coefficient.value, beam_m, c_std) for t, s in
-                                          ((change.period_before_s, change.period_before_std_s),
-                                           (change.period_after_s, change.period_after_std_s)))
+        (gm0, gm0_std), (gm1, gm1_std) = (
+            gm_from_period(t, s, coefficient.value, beam_m, c_std)
+            for t, s in (
+                (change.period_before_s, change.period_before_std_s),
+                (change.period_after_s, change.period_after_std_s),
+            )
+        )
         words += f", GM {gm0:.2f} ± {gm0_std:.2f} m → {gm1:.2f} ± {gm1_std:.2f} m"
         inputs.update(gm_before_m=gm0, gm_before_std_m=gm0_std, gm_after_m=gm1, gm_after_std_m=gm1_std)
     lower = change.period_after_s > change.period_before_s

@@ -19,6 +19,7 @@ In following seas omega_e <= 0 once V cos(mu) >= c (the waves' phase speed): the
 overtakes the waves (`overtaking`); at omega_e = 0 she rides with them and Te is infinite
 (`math.inf`, never a division by zero).
 """
+
 from __future__ import annotations
 
 import math
@@ -57,18 +58,17 @@ def mu_from_circ1228(alpha_deg: float) -> float:
 
 def wavelength(wave_period_s: float, g: float = STANDARD_GRAVITY) -> float:
     """Deep-water wave length lambda = g Tw^2 / (2 pi), m."""
-    return g * wave_period_s ** 2 / (2.0 * math.pi)
+    return g * wave_period_s**2 / (2.0 * math.pi)
 
 
-def encounter(wave_period_s: float, speed_m_s: float, mu_rad: float,
-              g: float = STANDARD_GRAVITY) -> Encounter:
+def encounter(wave_period_s: float, speed_m_s: float, mu_rad: float, g: float = STANDARD_GRAVITY) -> Encounter:
     """Encounter frequency and period for waves of period Tw met at speed V and angle mu.
 
     Raises ValueError for a wave period that is not a positive finite number (callers check inputs)."""
     if not (math.isfinite(wave_period_s) and wave_period_s > 0.0):
         raise ValueError(f"wave period must be positive and finite, got {wave_period_s!r}")
     omega = 2.0 * math.pi / wave_period_s
-    omega_e = omega - omega ** 2 * speed_m_s * math.cos(mu_rad) / g
+    omega_e = omega - omega**2 * speed_m_s * math.cos(mu_rad) / g
     if abs(omega_e) <= 1e-12 * omega:
         omega_e = 0.0
     period = math.inf if omega_e == 0.0 else 2.0 * math.pi / abs(omega_e)
@@ -82,8 +82,9 @@ def encounter(wave_period_s: float, speed_m_s: float, mu_rad: float,
     )
 
 
-def wave_periods_from_encounter(encounter_period_s: float, speed_m_s: float, mu_rad: float,
-                                g: float = STANDARD_GRAVITY) -> list[float]:
+def wave_periods_from_encounter(
+    encounter_period_s: float, speed_m_s: float, mu_rad: float, g: float = STANDARD_GRAVITY
+) -> list[float]:
     """All wave periods Tw that a measured Te is consistent with at speed V and angle mu.
 
     Solves |omega - a omega^2| = omega_e exactly, a = V cos(mu) / g, omega_e = 2 pi / Te::

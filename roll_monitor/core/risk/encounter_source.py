@@ -4,6 +4,7 @@ parameters) with speed and heading (the heading topic, else the IMU yaw), else p
 Te from waves: `encounter.encounter(Tw, V, μ)` (deep-water dispersion, ITTC μ); Te from pitch:
 `PitchEncounter`. The two are compared (`encounter.encounter_periods_disagree`) when both exist.
 """
+
 from __future__ import annotations
 
 import math

@@ -32,6 +32,7 @@ unless the roll it announced stands (`roll_limit` or `parametric_risk` above OK)
 level is kept and one alert at that level says "onset over, parametric roll continues"; a
 fully developed parametric roll is not a cleared onset.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,6 +47,7 @@ from roll_monitor.core.results import ERROR, LEVEL_NAMES, OK
 
 # While one of these stands, an onset whose growth stopped is over, not cleared.
 ONSET_CONTINUES = (AlertKind.ROLL_LIMIT, AlertKind.PARAMETRIC_RISK)
+
 
 class OnsetDetector:
     """Feed `update()` once per roll half-cycle; it returns an Alert when onset starts or ends.
@@ -75,9 +77,16 @@ class OnsetDetector:
     def active(self) -> bool:
         return self.latches.level(AlertKind.PARAMETRIC_ONSET) > OK
 
-    def update(self, time_s: float, amplitude_rad: float, half_period_s: float,
-               encounter_period_s: float | None = None, encounter_source: str = "none",
-               pitch_amplitude_rad: float | None = None, coupling: float | None = None) -> Alert | None:
+    def update(
+        self,
+        time_s: float,
+        amplitude_rad: float,
+        half_period_s: float,
+        encounter_period_s: float | None = None,
+        encounter_source: str = "none",
+        pitch_amplitude_rad: float | None = None,
+        coupling: float | None = None,
+    ) -> Alert | None:
         """One half-cycle: its end time, amplitude about the mean, duration; Te and its source; optional
         pitch amplitude (reported) and roll^2-pitch coupling (`roll_pitch_coupling`, a gate when given)."""
         values = (time_s, amplitude_rad, half_period_s)
@@ -101,28 +110,41 @@ class OnsetDetector:
         onset = locked and steady and coupled and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude
 
         def describe(level: int) -> tuple[str, dict]:
-            inputs = self._inputs(amplitudes, halves, growth, encounter_period_s, encounter_source,
-                                  pitch_amplitude_rad, coupling)
+            inputs = self._inputs(
+                amplitudes, halves, growth, encounter_period_s, encounter_source, pitch_amplitude_rad, coupling
+            )
             if level == OK:
                 return "roll amplitude no longer growing", inputs
             assert te is not None  # the level rises only at an onset, which needs a known Te
             period = sum(halves) * 2.0 / len(halves)
-            return (f"parametric roll starting: amplitude {math.degrees(amplitudes[-1]):.1f} deg growing "
-                    f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / te:.2f} Te "
-                    f"(Te {te:.1f} s from {encounter_source})"), inputs
+            return (
+                f"parametric roll starting: amplitude {math.degrees(amplitudes[-1]):.1f} deg growing "
+                f"x{growth:.2f} per cycle, roll period {period:.1f} s = {period / te:.2f} Te "
+                f"(Te {te:.1f} s from {encounter_source})"
+            ), inputs
 
         was_active = self.active
         standing = {kind: self.latches.level(kind) for kind in ONSET_CONTINUES if self.latches.level(kind) > OK}
-        alert = self.latches.update(AlertKind.PARAMETRIC_ONSET, time_s, ERROR if onset else OK, describe,
-                                    hold_level=ERROR if growth >= 1.0 or (was_active and standing) else OK)
+        alert = self.latches.update(
+            AlertKind.PARAMETRIC_ONSET,
+            time_s,
+            ERROR if onset else OK,
+            describe,
+            hold_level=ERROR if growth >= 1.0 or (was_active and standing) else OK,
+        )
         if not self.active:
             self._continues_said = False
         elif growth < 1.0 and alert is None and standing and not self._continues_said:
             self._continues_said = True
             message, inputs = describe(OK)
             named = ", ".join(f"{kind.value} {LEVEL_NAMES[level]}" for kind, level in standing.items())
-            return Alert(time_s, AlertKind.PARAMETRIC_ONSET, self.latches.level(AlertKind.PARAMETRIC_ONSET),
-                         f"onset over, parametric roll continues ({message}; {named})", inputs)
+            return Alert(
+                time_s,
+                AlertKind.PARAMETRIC_ONSET,
+                self.latches.level(AlertKind.PARAMETRIC_ONSET),
+                f"onset over, parametric roll continues ({message}; {named})",
+                inputs,
+            )
         return alert
 
     @staticmethod
@@ -132,7 +154,7 @@ class OnsetDetector:
             "amplitudes_rad": list(amplitudes),
             "half_periods_s": list(halves),
             "growth_per_cycle": growth,
-            "apparent_damping": lam / math.sqrt(4.0 * math.pi ** 2 + lam ** 2),
+            "apparent_damping": lam / math.sqrt(4.0 * math.pi**2 + lam**2),
             "encounter_period_s": te,
             "encounter_source": source,
             "pitch_amplitude_rad": pitch_amplitude,

@@ -19,6 +19,7 @@ each justified in its description. A level is raised when |ratio - 1| <= half-wi
 lowered only once |ratio - 1| > half-width * (1 + `resonance.hysteresis`) has held for
 `resonance.hold_periods` natural periods (roll_monitor.core.alerts.LevelLatch, on sample stamps).
 """
+
 from __future__ import annotations
 
 import functools
@@ -36,7 +37,7 @@ def mathieu_half_width(damping: float | None, h: float) -> float | None:
     sqrt((h/4)^2 - D^2) when h > 4 D, 0 when the damping suppresses growth, None without D."""
     if damping is None:
         return None
-    excess = (h / 4.0) ** 2 - damping ** 2
+    excess = (h / 4.0) ** 2 - damping**2
     return math.sqrt(excess) if excess > 0.0 else 0.0
 
 
@@ -44,7 +45,7 @@ def magnification(natural_period_s: float, encounter_period_s: float, damping: f
     """Synchronous roll magnification 1/sqrt((1 - L^2)^2 + 4 D^2 L^2), L = T0/Te (D unknown: 0)."""
     tuning = natural_period_s / encounter_period_s
     d = damping or 0.0
-    denominator = math.hypot(1.0 - tuning ** 2, 2.0 * d * tuning)
+    denominator = math.hypot(1.0 - tuning**2, 2.0 * d * tuning)
     return math.inf if denominator == 0.0 else 1.0 / denominator
 
 
@@ -88,10 +89,19 @@ def _band_level(distance: float | None, warn: float, alarm: float, widen: float,
     return OK
 
 
-def assess(natural_period_s: float | None, encounter_period_s: float | None, config: ResonanceConfig, *,
-           ship_length_m: float = 0.0, damping: float | None = None, mu_rad: float | None = None,
-           wavelength_m: float | None = None, natural_period_source: str = "decay",
-           encounter_source: str = "waves", margin: float = 0.0) -> RiskAssessment:
+def assess(
+    natural_period_s: float | None,
+    encounter_period_s: float | None,
+    config: ResonanceConfig,
+    *,
+    ship_length_m: float = 0.0,
+    damping: float | None = None,
+    mu_rad: float | None = None,
+    wavelength_m: float | None = None,
+    natural_period_source: str = "decay",
+    encounter_source: str = "waves",
+    margin: float = 0.0,
+) -> RiskAssessment:
     """Synchronous and parametric levels for T0 and Te (s) with the bands of `config`.
 
     mu_rad (ITTC convention) decides whether parametric roll applies (None: unknown, assumed to
@@ -99,9 +109,14 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
     the λ/L range. `margin` is added to every half-width (the advisory's safety margin).
     """
     notes = []
-    usable = (natural_period_s is not None and encounter_period_s is not None
-              and math.isfinite(natural_period_s) and natural_period_s > 0.0
-              and encounter_period_s > 0.0 and not math.isnan(encounter_period_s))
+    usable = (
+        natural_period_s is not None
+        and encounter_period_s is not None
+        and math.isfinite(natural_period_s)
+        and natural_period_s > 0.0
+        and encounter_period_s > 0.0
+        and not math.isnan(encounter_period_s)
+    )
     if damping is not None and not math.isfinite(damping):
         damping = None
     h = config.gm_variation_fraction
@@ -115,16 +130,33 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
         notes.append("wave direction unknown: parametric roll assumed possible")
     length = ship_length_m
     ratio_l = wavelength_m / length if wavelength_m is not None and length > 0.0 else None
-    off_length = ratio_l is not None and not (
-        config.wavelength_ratio_min <= ratio_l <= config.wavelength_ratio_max)
+    off_length = ratio_l is not None and not (config.wavelength_ratio_min <= ratio_l <= config.wavelength_ratio_max)
     if not usable:
         if natural_period_s is None:
             notes.append("no natural period")
         if encounter_period_s is None:
             notes.append("no encounter period")
-        return RiskAssessment(natural_period_s, natural_period_source, encounter_period_s, encounter_source,
-                              damping, mu_rad, ratio_l, None, None, None, applies, principal_alarm, mathieu,
-                              None, OK, OK, OK, OK, tuple(notes))
+        return RiskAssessment(
+            natural_period_s,
+            natural_period_source,
+            encounter_period_s,
+            encounter_source,
+            damping,
+            mu_rad,
+            ratio_l,
+            None,
+            None,
+            None,
+            applies,
+            principal_alarm,
+            mathieu,
+            None,
+            OK,
+            OK,
+            OK,
+            OK,
+            tuple(notes),
+        )
     assert natural_period_s is not None and encounter_period_s is not None  # `usable` says so
     tuning = encounter_period_s / natural_period_s  # inf when Te is infinite
     sync_distance = abs(tuning - 1.0)
@@ -132,14 +164,13 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
     widened = 1.0 + config.hysteresis
     levels = []
     for widen in (1.0, widened):
-        sync = _band_level(sync_distance, config.synchronous_warn_band,
-                           config.synchronous_alarm_band, widen, margin)
+        sync = _band_level(sync_distance, config.synchronous_warn_band, config.synchronous_alarm_band, widen, margin)
         para = OK
         if applies:
-            para = max(_band_level(principal_distance, config.parametric_warn_band,
-                                   principal_alarm, widen, margin),
-                       _band_level(sync_distance, config.second_zone_warn_band,
-                                   config.second_zone_alarm_band, widen, margin))
+            para = max(
+                _band_level(principal_distance, config.parametric_warn_band, principal_alarm, widen, margin),
+                _band_level(sync_distance, config.second_zone_warn_band, config.second_zone_alarm_band, widen, margin),
+            )
             if off_length:
                 para = min(para, WARN)
         levels.append((sync, para))
@@ -148,10 +179,27 @@ def assess(natural_period_s: float | None, encounter_period_s: float | None, con
     if natural_period_source == "prior":
         notes.append("T0 is a prior from ship.gm_reference_m, not measured")
     mag = None if math.isinf(tuning) else magnification(natural_period_s, encounter_period_s, damping)
-    return RiskAssessment(natural_period_s, natural_period_source, encounter_period_s, encounter_source,
-                          damping, mu_rad, ratio_l, tuning, sync_distance, principal_distance, applies,
-                          principal_alarm, mathieu, mag, levels[0][0], levels[0][1], levels[1][0],
-                          levels[1][1], tuple(notes))
+    return RiskAssessment(
+        natural_period_s,
+        natural_period_source,
+        encounter_period_s,
+        encounter_source,
+        damping,
+        mu_rad,
+        ratio_l,
+        tuning,
+        sync_distance,
+        principal_distance,
+        applies,
+        principal_alarm,
+        mathieu,
+        mag,
+        levels[0][0],
+        levels[0][1],
+        levels[1][0],
+        levels[1][1],
+        tuple(notes),
+    )
 
 
 class RiskTracker:
@@ -172,10 +220,12 @@ class RiskTracker:
             self._hold_s = self.hold_periods * risk.natural_period_s
         alerts = []
         for kind, level, hold in (
-                (AlertKind.SYNCHRONOUS_RISK, risk.synchronous_level, risk.synchronous_hold_level),
-                (AlertKind.PARAMETRIC_RISK, risk.parametric_level, risk.parametric_hold_level)):
-            alert = self.latches.update(kind, time_s, level, functools.partial(_describe, kind, risk),
-                                        hold, self._hold_s)
+            (AlertKind.SYNCHRONOUS_RISK, risk.synchronous_level, risk.synchronous_hold_level),
+            (AlertKind.PARAMETRIC_RISK, risk.parametric_level, risk.parametric_hold_level),
+        ):
+            alert = self.latches.update(
+                kind, time_s, level, functools.partial(_describe, kind, risk), hold, self._hold_s
+            )
             if alert is not None:
                 alerts.append(alert)
         return alerts
@@ -187,8 +237,10 @@ class RiskTracker:
 
 def risk_inputs(risk: RiskAssessment) -> dict:
     """The inputs behind a risk level, JSON-ready (None for unknowns, inf written as None)."""
+
     def finite(x):
         return x if x is not None and math.isfinite(x) else None
+
     return {
         "natural_period_s": risk.natural_period_s,
         "natural_period_source": risk.natural_period_source,
