@@ -67,13 +67,6 @@ def test_no_import_cycle():
             visit(name, [name])
 
 
-# Being split on other branches of issue 10; remove an entry when its split lands (the test says so).
-NOT_YET_SPLIT = {"roll_monitor.sim.simulate"}
-
-
 def test_no_module_over_500_lines():
     long = {name: n for name, path in MODULES.items() if (n := len(path.read_text().splitlines())) > 500}
-    assert not {name: n for name, n in long.items() if name not in NOT_YET_SPLIT}, long
-    assert NOT_YET_SPLIT <= set(long) | (NOT_YET_SPLIT - set(MODULES)), (
-        f"split: remove {sorted(NOT_YET_SPLIT & set(MODULES) - set(long))} from NOT_YET_SPLIT"
-    )
+    assert not long, long

@@ -159,7 +159,7 @@ def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
     (outcome, engine or None, recorder or None)."""
     engine = recorder = None
     if want_report:
-        from roll_monitor.report.report import Recorder  # matplotlib is imported only when a report is asked for
+        from roll_monitor.report.report import Recorder  # the report modules load only when a report is asked for
 
         engine, recorder = RollMonitor(parameters, keep_history=True), Recorder()
     outcome = replay(
@@ -175,13 +175,13 @@ def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
 
 
 def _write_report(path: Path, name: str, voyage, outcome, result, engine, recorder, parameters, topics):
-    from roll_monitor.report import report
+    from roll_monitor.report import figure, report
 
     problems: list[str] = []  # already reported by the replay
     parts = [read_imu_arrays(p, topics["imu"], problems) for p in voyage]
     imu = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     data = report.prepare(name, outcome, result, engine.history, recorder.damping_points, imu, parameters)
-    report.draw(data, path)
+    figure.draw(data, path)
 
 
 REJECTED_WARNING_FRACTION = 0.01  # more rejected IMU samples than this is a sensor or clock fault worth a line

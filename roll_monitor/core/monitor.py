@@ -31,7 +31,7 @@ from roll_monitor.core.estimation.attitude import (
     quaternions_to_rpy,
 )
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
-from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg
+from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg, turned
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
 from roll_monitor.core.estimation.pitch import PitchEncounter
 from roll_monitor.core.estimation.seaway_source import SeawaySource, heave_acceleration, heave_accelerations
@@ -134,24 +134,13 @@ class RollMonitor:
         mounting = self._mounting
         if not mounting.aligned:
             if orientation_xyzw is not None and len(orientation_xyzw) == 4:
-                orientation_xyzw = self._to_body(mounting.orientation_to_body, orientation_xyzw)
-            angular_velocity = self._to_body(mounting.vectors_to_body, angular_velocity)
-            linear_acceleration = self._to_body(mounting.vectors_to_body, linear_acceleration)
+                orientation_xyzw = turned(mounting.orientation_to_body, orientation_xyzw)
+            angular_velocity = turned(mounting.vectors_to_body, angular_velocity)
+            linear_acceleration = turned(mounting.vectors_to_body, linear_acceleration)
         accepted = self._add_imu_body(t_s, orientation_xyzw, angular_velocity, linear_acceleration)
         if accepted and not self._gravity.done and linear_acceleration is not None:
             self._check_gravity(t_s, linear_acceleration)
         return accepted
-
-    @staticmethod
-    def _to_body(rotate, values):
-        """`values` (a vector or quaternion) through `rotate`; what is not numbers stays as it came
-        (and is rejected and counted as such)."""
-        if values is None or len(values) not in (3, 4):
-            return values
-        try:
-            return tuple(rotate(np.asarray(values, dtype=float)).tolist())
-        except (TypeError, ValueError):
-            return values
 
     def _check_gravity(self, t_s, linear_acceleration) -> None:
         """Feed the start-up gravity check; once it concludes, latch mounting_check (WARN: the mean
@@ -170,27 +159,8 @@ class RollMonitor:
                 "absent linear_acceleration with covariance -1)",
             )
             return
-        angle_deg = math.degrees(self._gravity.misalignment_rad)
-        imu = self.config.imu
-        mounting = (
-            f"imu.mount_roll_deg {imu.mount_roll_deg:g}, imu.mount_pitch_deg {imu.mount_pitch_deg:g}, "
-            f"imu.mount_yaw_deg {imu.mount_yaw_deg:g}"
-        )
-        if self._gravity.disagrees:
-            level, message = (
-                WARN,
-                (
-                    f"IMU mounting disagrees with gravity: mean specific force {angle_deg:.0f} deg "
-                    f"from the body's up axis ({mounting}; tolerance "
-                    f"{imu.gravity_tolerance_deg:g} deg): roll and pitch are not the ship's. "
-                    "Set imu.mount_* (REP-103) or check the IMU reports +g up at rest (REP-145)"
-                ),
-            )
-        else:
-            level, message = OK, f"IMU mounting agrees with gravity within {angle_deg:.1f} deg ({mounting})"
         self._latch(
-            t_s,
-            checks.Check(AlertKind.MOUNTING_CHECK, level, message, {"gravity_misalignment_deg": round(angle_deg, 3)}),
+            t_s, checks.mounting_check(self._gravity.misalignment_rad, self._gravity.disagrees, self.config.imu)
         )
 
     def _add_imu_body(self, t_s, orientation_xyzw=None, angular_velocity=None, linear_acceleration=None) -> bool:
@@ -203,7 +173,7 @@ class RollMonitor:
                 return False
             if status == NORMALISED:
                 gate.count(normalised_quaternion=1)
-            heave = heave_acceleration(*rpy[:2], linear_acceleration) if _finite3(linear_acceleration) else math.nan
+            heave = heave_acceleration(*rpy[:2], linear_acceleration)
             return self.add_attitude(t_s, *rpy, heave_accel_m_s2=heave)
         values = tuple(angular_velocity or ()) + tuple(linear_acceleration or ())
         if len(values) != 6:
@@ -386,16 +356,9 @@ class RollMonitor:
     def _set_estimate(self, natural_period_s: float, natural_period_std_s: float, t: float):
         if self._coefficient.calibrate(natural_period_s, natural_period_std_s):
             self._calibrated_from = (natural_period_s, natural_period_std_s)
-            self.events.append(
-                Alert(
-                    float(t),
-                    AlertKind.INPUT,
-                    OK,
-                    f"rolling coefficient C calibrated to {self._coefficient.value:.3f} "
-                    f"from GM_ref {self.config.ship.gm_reference_m:.2f} m",
-                    {},
-                )
-            )
+            value, gm_ref = self._coefficient.value, self.config.ship.gm_reference_m
+            message = f"rolling coefficient C calibrated to {value:.3f} from GM_ref {gm_ref:.2f} m"
+            self.events.append(Alert(float(t), AlertKind.INPUT, OK, message, {}))
         if self._t0_reference is None:
             self._t0_reference = natural_period_s
 
@@ -405,17 +368,7 @@ class RollMonitor:
         te_pitch = self._pitch_te.period_s
         if te is None or te_pitch is None:
             return
-        disagree = encounter.encounter_periods_disagree(te, te_pitch, self.config.resonance.encounter_tolerance)
-        self._latch(
-            self._inputs.last_t or 0.0,
-            checks.Check(
-                AlertKind.ENCOUNTER_CHECK,
-                WARN if disagree else OK,
-                f"encounter period from waves {te:.1f} s and from pitch {te_pitch:.1f} s "
-                + ("disagree: check the wave input" if disagree else "agree again"),
-                {"encounter_period_waves_s": te, "encounter_period_pitch_s": te_pitch},
-            ),
-        )
+        self._latch(self._inputs.last_t or 0.0, checks.encounter_check(te, te_pitch, self.config.resonance))
 
     def _assess(self):
         t0, _, source = self._natural_period()
@@ -504,31 +457,11 @@ class RollMonitor:
         return events
 
     def _damping(self, source: str) -> Damping | None:
-        """D of the source that gave T0. A seaway window gives the equivalent linear D at the roll
-        level it saw (no amplitude dependence is identified: D1 = D, D2 = 0), at the amplitude √2 σφ."""
+        """D of the source that gave T0."""
         if source == "seaway":
-            seaway = self._seaway.accepted
-            if seaway is None or seaway.damping is None or seaway.damping_std is None or seaway.roll_std_rad is None:
-                return None
-            return Damping(
-                seaway.damping, seaway.damping_std, seaway.damping, 0.0, math.sqrt(2.0) * seaway.roll_std_rad, 0
-            )
+            return self._seaway.damping()
         estimate = self._period.estimate
         return estimate.damping if estimate is not None and source in ("decay", "random_decrement") else None
-
-    def _no_estimate_reason(self, source: str) -> str | None:
-        """Why T0 is not measured (None when it is)."""
-        if source not in ("prior", "none"):
-            return None
-        if not self.config.seaway.enabled:
-            return "no free decay yet, and the seaway estimator is off (seaway.enabled)"
-        latest = self._seaway.latest
-        if latest is None:
-            return (
-                f"no free decay yet, and less roll history than the seaway estimator needs "
-                f"({self.config.seaway.window_s * 0.6 / 60:.0f} min)"
-            )
-        return f"no free decay yet; seaway: {latest.no_estimate_reason}"
 
     def snapshot(self) -> Snapshot:
         """The current estimates, with no side effect (`advance` is the clock input; a pending
@@ -549,7 +482,7 @@ class RollMonitor:
             period_source=source,
             cycles_used=int(estimate.cycles_used) if estimate else 0,
             damping=self._damping(source),
-            no_estimate_reason=self._no_estimate_reason(source),
+            no_estimate_reason=self._seaway.no_estimate_reason() if source in ("prior", "none") else None,
             seaway=self._seaway.latest,
             stability=self._stability(),
             encounter_period_s=te,
@@ -560,12 +493,3 @@ class RollMonitor:
             advisory=self._advice(risk),
             health=self.health,
         )
-
-
-def _finite3(vector) -> bool:
-    """A 3-vector of finite numbers (an accelerometer reading that can give the heave)."""
-    return (
-        vector is not None
-        and len(vector) == 3
-        and all(isinstance(v, (int, float)) and math.isfinite(v) for v in vector)
-    )

@@ -135,3 +135,15 @@ class GravityCheck:
     @property
     def disagrees(self) -> bool:
         return self.misalignment_rad is not None and self.misalignment_rad > self.tolerance_rad
+
+
+def turned(rotate, values):
+    """`values` (a vector or a quaternion, as a message gives them) through `rotate` (a
+    `Mounting` method), as a tuple; what is not numbers stays as it came (and is rejected and
+    counted as such by the engine)."""
+    if values is None or len(values) not in (3, 4):
+        return values
+    try:
+        return tuple(rotate(np.asarray(values, dtype=float)).tolist())
+    except (TypeError, ValueError):
+        return values

@@ -28,6 +28,7 @@ import numpy as np
 from roll_monitor.core.config import SeawaySettings
 from roll_monitor.core.estimation.gm_change import GmChange, GmChangeDetector
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
+from roll_monitor.core.results import Damping
 
 G = 9.80665  # standard gravity, m/s²
 BATCH = 64  # samples per hand-over to the estimator
@@ -35,8 +36,10 @@ MIN_DURATION_FRACTION = 0.6  # an estimate needs this share of the window (18 of
 
 
 def heave_acceleration(roll_rad: float, pitch_rad: float, specific_force_body) -> float:
-    """a_heave = (R f)_z - g, m/s² (NaN without an accelerometer)."""
-    if specific_force_body is None:
+    """a_heave = (R f)_z - g, m/s² (NaN without an accelerometer, or with one that is not 3 numbers)."""
+    if specific_force_body is None or len(specific_force_body) != 3:
+        return math.nan
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in specific_force_body):
         return math.nan
     fx, fy, fz = specific_force_body
     cp = math.cos(pitch_rad)
@@ -114,3 +117,20 @@ class SeawaySource:
         if change is not None:
             self.changes.append(change)
         return True
+
+    def damping(self) -> Damping | None:
+        """The accepted window's D: the equivalent linear damping at the roll level it saw (no
+        amplitude dependence is identified: D1 = D, D2 = 0), at the amplitude √2 σφ of that roll."""
+        seaway = self.accepted
+        if seaway is None or seaway.damping is None or seaway.damping_std is None or seaway.roll_std_rad is None:
+            return None
+        return Damping(seaway.damping, seaway.damping_std, seaway.damping, 0.0, math.sqrt(2.0) * seaway.roll_std_rad, 0)
+
+    def no_estimate_reason(self) -> str:
+        """Why T0 is not measured, while it is not (no free decay, and no seaway window gave one)."""
+        if not self.settings.enabled:
+            return "no free decay yet, and the seaway estimator is off (seaway.enabled)"
+        if self.latest is None:
+            need_min = self.settings.window_s * MIN_DURATION_FRACTION / 60
+            return f"no free decay yet, and less roll history than the seaway estimator needs ({need_min:.0f} min)"
+        return f"no free decay yet; seaway: {self.latest.no_estimate_reason}"

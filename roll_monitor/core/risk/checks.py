@@ -15,8 +15,9 @@ import math
 from dataclasses import dataclass, field
 
 from roll_monitor.core.alerts import AlertKind
-from roll_monitor.core.config import LimitsConfig
+from roll_monitor.core.config import LimitsConfig, ResonanceConfig
 from roll_monitor.core.estimation.gm_change import GmChange, gm_from_period
+from roll_monitor.core.risk.encounter import encounter_periods_disagree
 from roll_monitor.core.results import ERROR, OK, WARN
 
 GM_LOSS_RISE = 0.10  # T0 rising by 10 % over its reference: GM down by about 20 %
@@ -103,3 +104,37 @@ def gm_change_level(found: tuple[float, Check] | None, t: float, hold_s: float) 
     if t - time_s < hold_s:
         return check
     return Check(AlertKind.GM_CHANGE, OK, "no GM change within the last window", {})
+
+
+def mounting_check(misalignment_rad: float, disagrees: bool, imu) -> Check:
+    """mounting_check from the start-up gravity check (estimation.mounting.GravityCheck): WARN when
+    the mean specific force lies further than imu.gravity_tolerance_deg from the body's up axis
+    (`imu`: config.ImuConfig)."""
+    angle_deg = math.degrees(misalignment_rad)
+    mounting = (
+        f"imu.mount_roll_deg {imu.mount_roll_deg:g}, imu.mount_pitch_deg {imu.mount_pitch_deg:g}, "
+        f"imu.mount_yaw_deg {imu.mount_yaw_deg:g}"
+    )
+    if disagrees:
+        level, message = (
+            WARN,
+            f"IMU mounting disagrees with gravity: mean specific force {angle_deg:.0f} deg from the body's up axis "
+            f"({mounting}; tolerance {imu.gravity_tolerance_deg:g} deg): roll and pitch are not the ship's. "
+            "Set imu.mount_* (REP-103) or check the IMU reports +g up at rest (REP-145)",
+        )
+    else:
+        level, message = OK, f"IMU mounting agrees with gravity within {angle_deg:.1f} deg ({mounting})"
+    return Check(AlertKind.MOUNTING_CHECK, level, message, {"gravity_misalignment_deg": round(angle_deg, 3)})
+
+
+def encounter_check(te_waves_s: float, te_pitch_s: float, resonance: ResonanceConfig) -> Check:
+    """encounter_check: Te from the wave input against Te from pitch (WARN when they disagree by
+    more than resonance.encounter_tolerance: the wave input is probably wrong)."""
+    disagree = encounter_periods_disagree(te_waves_s, te_pitch_s, resonance.encounter_tolerance)
+    return Check(
+        AlertKind.ENCOUNTER_CHECK,
+        WARN if disagree else OK,
+        f"encounter period from waves {te_waves_s:.1f} s and from pitch {te_pitch_s:.1f} s "
+        + ("disagree: check the wave input" if disagree else "agree again"),
+        {"encounter_period_waves_s": te_waves_s, "encounter_period_pitch_s": te_pitch_s},
+    )
