@@ -149,7 +149,7 @@ def test_irregular_roll_is_narrow_banded_at_t0():
 
 def test_a749_rolling_period():
     """IMO A.749: C = 0.373 + 0.023·11/4 − 0.043·0.6 = 0.41045; T0 = 2CB/√GM = 8.0127 s for GM 1.27 m."""
-    assert simulate.a749_coefficient(11.0, 4.0, 60.0) == pytest.approx(0.41045, abs=1e-9)
+    assert simulate.imo_rolling_coefficient(11.0, 4.0, 60.0) == pytest.approx(0.41045, abs=1e-9)
     truth = simulate.simulate(simulate.load_scenario("harbour_decay")).truth
     assert truth["natural_period_s"] == pytest.approx(2 * 0.41045 * 11 / math.sqrt(1.27), abs=1e-5)
     assert truth["gm_m"] == 1.27

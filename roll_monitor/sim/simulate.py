@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roll_monitor.core import config as rm_params
+from roll_monitor.core.estimation.stability import imo_rolling_coefficient
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.recording import Recording as Recording
 from roll_monitor.sim.recording import params_document as params_document
@@ -68,11 +69,6 @@ G = 9.80665  # standard gravity, m/s²
 
 
 # ---------------------------------------------------------------- physics
-
-
-def a749_coefficient(beam_m: float, draught_m: float, length_m: float) -> float:
-    """IMO A.749(18) rolling coefficient C = 0.373 + 0.023 (B/d) − 0.043 (L/100)."""
-    return 0.373 + 0.023 * beam_m / draught_m - 0.043 * length_m / 100.0
 
 
 def encounter_frequency(omega: np.ndarray | float, speed_mps: float, mu_rad: float):
@@ -211,7 +207,7 @@ def integrate_roll(omega0, zeta, b2, c3, phi0, rate0, step, m_half, gm_half, eve
 
 def _ship(flat: dict) -> dict:
     beam, draught, length = flat["ship.beam_m"], flat["ship.draught_m"], flat["ship.length_m"]
-    c_formula = a749_coefficient(beam, draught, length)
+    c_formula = imo_rolling_coefficient(beam, draught, length)
     c = flat["ship.rolling_coefficient"] or c_formula
     if c <= 0:
         raise ScenarioError(f"ship.rolling_coefficient: the A.749 formula gives C = {c:.3f} <= 0 for these B, d, L")
