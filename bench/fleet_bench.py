@@ -11,7 +11,6 @@ shared with other work it stays below 2.
 
 from __future__ import annotations
 
-import logging
 import os
 import sys
 import time
@@ -72,22 +71,11 @@ def _timed_run(root: str, out: str, execute) -> tuple[float, dict]:
 
 
 def _on_cluster(root: str, out: str, workers: int) -> dict:
-    from dask.distributed import Client, LocalCluster
-
+    from roll_monitor.cli.fleet import cluster_client
     from roll_monitor.fleet import run
 
     start = time.perf_counter()
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with cluster_client(None, workers) as client:
         _warm(client.run)
         pids = client.run(os.getpid)
         started = time.perf_counter() - start

@@ -15,12 +15,10 @@ of the truth line at the reported amplitude, GM 2 % with the simulator's C).
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
 import shutil
 from pathlib import Path
 
-import distributed
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -128,17 +126,7 @@ def fleet(tmp_path_factory):
 @pytest.fixture(scope="module")
 def client():
     """A real local dask.distributed cluster: 2 single-threaded worker processes on 127.0.0.1."""
-    with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-            silence_logs=logging.ERROR,
-        ) as cluster,
-        distributed.Client(cluster) as dask_client,
-    ):
+    with fleet_cli.cluster_client(None, 2) as dask_client:
         yield dask_client
 
 
