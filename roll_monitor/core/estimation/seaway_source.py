@@ -87,10 +87,13 @@ class SeawaySource:
         self.settings = settings
 
     def restart(self) -> None:
-        """The clock re-anchored: the window's stamps belong to the old timeline."""
+        """The clock re-anchored: the window's stamps, and the GM-change test's window times, belong
+        to the old timeline (after a step back the test would take every new window for one that
+        overlaps the last): both start afresh; the latest estimates stay."""
         self._pending.clear()
         self._last = None
         self._estimator = SeawayEstimator(self._estimator.config)
+        self._detector = GmChangeDetector()
 
     def add(self, t: float, roll: float, pitch: float, heave: float) -> bool:
         """One sample; True when a new window estimate was made (see `latest`, `changes`)."""
