@@ -125,6 +125,9 @@ def raw_fits(est: SeawayEstimator, config: SeawayConfig) -> dict:
         out[f"frf_{name}"] = _row(fit)
     fit = seaway_fit.frf_fit(seg, "heave", omega_range, config.min_coherence, degree=2) if "heave" in proxies else None
     out["frf_heave2"] = _row(fit)
+    for name in ("heave", "pitch"):
+        ratio = seaway_fit.ratio_fit(seg, name, omega_range) if name in proxies else None
+        out[f"ratio_{name}"] = _row(ratio[0] if ratio else None)
     result = seaway_fit.spectrum_fit(seg, omega_range)
     out["roll_spectrum"] = _row(result[0] if result else None)
     out["slope"] = (result[1], 0, None) if result else (None, None, None)
@@ -174,7 +177,8 @@ def print_table(results):
         f"  {'method':14s} {'subset':22s} {'n':>3s} {'<=2%':>5s} {'<=5%':>5s} {'none':>5s} {'wrong':>5s} {'2σ cov':>7s}"
     )
     table = {}
-    for method in ("shipped", "shipped_enc", "shipped_speed", "frf_heave", "frf_heave2", "frf_pitch", "roll_spectrum"):
+    methods = ("shipped", "shipped_enc", "shipped_speed", "frf_heave", "frf_heave2", "frf_pitch")
+    for method in (*methods, "ratio_heave", "ratio_pitch", "roll_spectrum"):
         for name, subset in subsets.items():
             s = score(results, method, subset)
             table[f"{method}/{name}"] = s
@@ -197,7 +201,7 @@ def change_voyages(n_voyages: int, window_s: float = 1800.0):
         before = scale_to_roll(Leg(3 * window_s, t0, waves, 8.0), ship, math.radians(2.0))
         after = scale_to_roll(Leg(3 * window_s, t0 / math.sqrt(0.9), waves, 8.0), ship, math.radians(2.0))
         rec = simulate_voyage([before, after], ship, Sensors(), seed=500 + k)
-        events = _detect(rec, window_s)
+        events = _detect(rec, window_s, [before, after])
         windows_after = [e["window_index"] - 3 for e in events if e["window_index"] >= 3]
         early = [e for e in events if e["window_index"] < 3]
         flagged.append(bool(windows_after) and windows_after[0] <= 1 and not early)
@@ -228,7 +232,7 @@ def steady_voyage(hours: float, window_s: float = 1800.0, seed: int = 9):
             )
         )
     rec = simulate_voyage(legs, ship, Sensors(), seed=seed)
-    return _detect(rec, window_s)
+    return _detect(rec, window_s, legs)
 
 
 SAME_SEAS = (  # (T0 s, Tp/T0, mu deg, speed kn, gamma, spreading s, roll deg)
@@ -248,12 +252,13 @@ def steady_same_sea_voyage(hours: float, window_s: float = 1800.0, seed: int = 7
         waves = (WaveSystem(1.0, ratio * t0, gamma, mu, spreading),)
         leg = scale_to_roll(Leg(window_s, t0, waves, speed), ship, math.radians(roll_deg))
         legs = [leg] * int(round(hours / len(SAME_SEAS) * 3600 / window_s))
-        flags += _detect(simulate_voyage(legs, ship, Sensors(), seed=seed + k), window_s)
+        flags += _detect(simulate_voyage(legs, ship, Sensors(), seed=seed + k), window_s, legs)
     return flags
 
 
-def window_estimates(rec, window_s):
-    """The shipped estimator on successive, non-overlapping windows of the recording."""
+def window_estimates(rec, window_s, speeds_kn):
+    """The shipped estimator on successive, non-overlapping windows of the recording, told the
+    ship's speed in each (speeds_kn[w], as the engine tells it from the speed log)."""
     config = SeawayConfig(window_s=window_s, min_duration_s=window_s - 60)
     per_window = int(round(window_s * 5.0))
     estimates = []
@@ -267,6 +272,7 @@ def window_estimates(rec, window_s):
             rec.pitch_rad[part],
             rec.heave_accel_m_s2[part],
         )
+        est.set_encounter(speeds_kn[w] * KNOT)
         estimates.append(est.estimate())
     return estimates
 
@@ -281,8 +287,11 @@ def detect(estimates, **detector_args):
     return events
 
 
-def _detect(rec, window_s):
-    return detect(window_estimates(rec, window_s))
+def _detect(rec, window_s, legs):
+    """Windows of window_s, each told the speed of the leg it lies in."""
+    ends = np.cumsum([leg.duration_s for leg in legs])
+    speeds = [legs[int(np.searchsorted(ends, (w + 0.5) * window_s))].speed_kn for w in range(int(ends[-1] // window_s))]
+    return detect(window_estimates(rec, window_s, speeds))
 
 
 def _shown(r, method):

@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import trapezoid
-from scipy.signal import coherence
+from scipy.signal import butter, coherence, lfilter
 
+from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
 from roll_monitor.core.risk.encounter import KNOT
@@ -63,9 +64,55 @@ def test_without_heave_in_long_waves_tp_over_t0_above_one():
     rec = seaway(10.0, 1.5, 150.0, heave=False, seed=5)
     est = run(rec)
     t0 = rec.legs[0]["natural_period_s"]
-    assert est.method in ("frf_pitch", "roll_spectrum"), est.no_estimate_reason
+    assert est.method in ("ratio_pitch", "frf_pitch", "roll_spectrum"), est.no_estimate_reason
     assert abs(est.natural_period_s / t0 - 1) < 0.02
     assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
+
+
+def _resonant(omega0, zeta, fs_hz, x):
+    """x through 1/(s² + 2ζω0 s + ω0²), bilinear transform prewarped at ω0 (the resonance stays at ω0)."""
+    c = omega0 / math.tan(omega0 / (2 * fs_hz))
+    b, a = _bilinear(omega0, zeta, c)
+    return lfilter(b, a, x)
+
+
+def _bilinear(omega0, zeta, c):
+    """s = c (1 − z⁻¹)/(1 + z⁻¹) in 1/(s² + 2ζω0 s + ω0²)."""
+    a0 = c * c + 2 * zeta * omega0 * c + omega0**2
+    a1 = 2 * omega0**2 - 2 * c * c
+    a2 = c * c - 2 * zeta * omega0 * c + omega0**2
+    return np.array([1.0, 2.0, 1.0]) / a0, np.array([1.0, a1 / a0, a2 / a0])
+
+
+def test_spectral_ratio_recovers_a_known_resonance_where_coherence_is_low():
+    """Roll = H(proxy + an independent sea of the same spectrum): γ² is 0.5 at best, the cross-spectrum
+    is noisy, the auto-spectral ratio is 2|H|² exactly. ω0 and ζ come back, the truth within 2σ."""
+    fs, omega0, zeta = 4.0, 2 * math.pi / 11.0, 0.05
+    rng = np.random.default_rng(21)
+    n = int(1800 * fs)
+    sea = lfilter(*butter(2, 0.4 / (fs / 2)), rng.standard_normal((2, n)), axis=1)  # waves up to 0.4 Hz
+    roll = _resonant(omega0, zeta, fs, sea[0] + sea[1])
+    seg = seaway_fit.segment_ffts(fs, 2 * n // 10, roll, {"heave": sea[0]})
+    fit, slope = seaway_fit.ratio_fit(seg, "heave", (2 * math.pi / 35, 2 * math.pi / 4))
+    assert abs(fit.omega0 / omega0 - 1) < 0.01
+    assert abs(math.log(fit.omega0 / omega0)) < 2 * fit.std_ln_omega0
+    assert abs(fit.zeta - zeta) < 3 * fit.std_zeta + 0.01  # + the Welch window's smearing of the peak
+    assert min(fit.bins_below, fit.bins_above) >= 3
+    assert abs(slope) < 1.0  # the ratio is 2|H|²: no smooth factor to find
+
+
+def test_spectral_ratio_refuses_a_proxy_that_is_only_noise_below_the_resonance():
+    """The proxy carries waves only at periods shorter than T0 (the trap: Tp/T0 0.55): there is
+    nothing to divide by on the resonance's long-period side, so no ratio is trusted there."""
+    fs, omega0 = 4.0, 2 * math.pi / 14.0
+    rng = np.random.default_rng(22)
+    n = int(1800 * fs)
+    sea = lfilter(*butter(4, [1.6 * omega0 / (math.pi * fs), 0.5], "bandpass"), rng.standard_normal(n))
+    proxy = sea + 1e-3 * np.std(sea) * rng.standard_normal(n)
+    roll = _resonant(omega0, 0.04, fs, sea) + 1e-3 * rng.standard_normal(n)
+    seg = seaway_fit.segment_ffts(fs, 2 * n // 10, roll, {"pitch": proxy})
+    result = seaway_fit.ratio_fit(seg, "pitch", (2 * math.pi / 35, 2 * math.pi / 4))
+    assert result is None or result[0].bins_below < 3 or abs(result[0].omega0 / omega0 - 1) < 0.02
 
 
 def test_roll_alone_says_it_cannot_tell_the_resonance_from_the_waves():

@@ -9,7 +9,10 @@ anti-alias filter) covering the last `window_s`, and on `estimate()` analyses it
    Piersol) is fitted by a second-order system with a slowly varying gain
    (`seaway_fit.frf_fit`): ω0 and ζ are the resonance's. The proxy carries the waves' own
    spectrum, so the ship's resonance is separated from the waves' peak physically.
-2. On roll alone, the roll spectrum is fitted by a resonance times a power-law sea
+2. The ratio of the roll spectrum to a proxy's spectrum (`seaway_fit.ratio_fit`): roll and proxy
+   answer the same waves, so the waves' spectrum cancels and |H|² times a smooth factor is left,
+   whatever the coherence (short-crested seas, pitch as the only proxy).
+3. On roll alone, the roll spectrum is fitted by a resonance times a power-law sea
    (`seaway_fit.spectrum_fit`), accepted only where the sea is seen to be smooth and falling
    through the resonance (the roll peak sits in the waves' high-frequency tail, Tp ≥ T0).
 
@@ -282,6 +285,10 @@ FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND 
 FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
+MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
+MAX_RATIO_SLOPE = 5.0  # a spectral ratio's smooth factor may vary at most as ω^±5 (pitch: waves ≥ the ship)
+STANDS_ALONE = ("frf_heave", "ratio_heave", "ratio_pitch")  # below any fold, these need no second method
+METHOD_ORDER = ("frf_heave", "ratio_heave", "ratio_pitch", "frf_pitch", "roll_spectrum")  # most trusted first
 
 
 @dataclass(frozen=True)
@@ -299,9 +306,10 @@ class _Candidate:
 
 
 def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, directions_known=False) -> SeawayEstimate:
-    """Run every method; the first (heave, pitch, roll spectrum) that passes every check is kept if
-    another method confirms it (only needed to fit with σ ≤ max_relative_std and agree), or, when
-    the lowest possible fold (fold, rad/s; None: unknown) is well above it, the heave response alone.
+    """Run every method; the first in METHOD_ORDER that passes every check is kept if another method
+    that passes every check agrees with it, or, when the lowest possible fold (fold, rad/s; None:
+    unknown) is well above it, a proxy method (STANDS_ALONE) alone. T0 is the inverse-variance mean
+    of the agreeing methods, σ the smallest of theirs scaled by the Birge ratio.
     With the waves' directions known, the fold is where it is: fits stay below it and a resonance
     near it is refused."""
     reasons, fitted, trusted = [], [], []
@@ -325,6 +333,21 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dir
             if problem is None:
                 trusted.append(fitted[-1])
         reasons.append(problem) if problem else None
+    for name in ("heave", "pitch"):
+        if name not in proxies:
+            continue
+        ratio = seaway_fit.ratio_fit(seg, name, omega_range)
+        if ratio is None:
+            reasons.append(f"the roll and {name} spectra stand above their noise in too few bins")
+            continue
+        fit, slope = ratio
+        problem = _uncertain(fit, f"roll/{name} spectra", cfg)
+        if problem is None:
+            fitted.append(_Candidate(f"ratio_{name}", fit))
+            problem = _ratio_problem(fit, slope, name) or _near_fold(fit, fold_refusal)
+            if problem is None:
+                trusted.append(fitted[-1])
+        reasons.append(problem) if problem else None
     result = seaway_fit.spectrum_fit(seg, omega_range)
     if result is None:
         reasons.append("the roll spectrum has too few bins around its peak")
@@ -339,6 +362,7 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dir
             if problem is None:
                 trusted.append(fitted[-1])
         reasons.append(problem) if problem else None
+    trusted.sort(key=lambda c: METHOD_ORDER.index(c.method))
     if not proxies:
         return _none(
             "roll alone (no heave, no pitch signal) cannot tell the ship's resonance from the waves' peak",
@@ -349,9 +373,9 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dir
     if not trusted:
         return _none("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
-    confirming = [c for c in fitted if c is not best and _agree(best, c)]
-    # no fold can be near the resonance: the heave response stands alone
-    alone = best.method == "frf_heave" and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
+    confirming = [c for c in trusted if c is not best and _agree(best, c)]
+    # no fold can be near the resonance: a proxy method stands alone
+    alone = best.method in STANDS_ALONE and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
         return _none(
@@ -365,9 +389,15 @@ def _decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dir
     group = [best] + confirming
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
     t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
+    # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
+    # when the methods scatter more than their σ say (Birge 1932, Phys. Rev. 40)
+    chi2 = sum(w * (c.period_s - t0) ** 2 for w, c in zip(weights, group, strict=True))
+    birge = max(1.0, math.sqrt(chi2 / (len(group) - 1))) if len(group) > 1 else 1.0
+    std = birge * min(c.period_s * c.relative_std for c in group)
+    # which methods confirm changes from window to window in one sea, and with them the mean: their
+    # spread is scatter the GM-change test must take as random
     spread = max(abs(c.period_s - t0) for c in group)
-    std = max(min(c.period_s * c.relative_std for c in group), spread)  # same data: not independent
-    random_std = max(min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread)
+    random_std = min(max(birge * min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread), std)
     fit = best.fit
     damping = damping_std = None
     if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
@@ -405,6 +435,24 @@ def _at_peak(fit, peak_omega, label) -> str | None:
         return (
             f"the roll peak ({2 * math.pi / fit.omega0:.1f} s) coincides with the {label} peak "
             f"({2 * math.pi / peak_omega:.1f} s): the waves' period, not the ship's"
+        )
+    return None
+
+
+def _ratio_problem(fit, slope, label) -> str | None:
+    """Why a spectral-ratio fit cannot be trusted, or None: the proxy must stand above its noise on
+    both sides of the resonance, and its response to the waves must stay smooth across it."""
+    t0 = 2 * math.pi / fit.omega0
+    if min(fit.bins_below, fit.bins_above) < MIN_SUPPORT_BINS:
+        side = "shorter" if fit.bins_below < MIN_SUPPORT_BINS else "longer"
+        return (
+            f"roll/{label} spectra: the fitted resonance ({t0:.1f} s) has too little {label} above its noise at "
+            f"periods {side} than it"
+        )
+    if abs(slope) > MAX_RATIO_SLOPE:
+        return (
+            f"roll/{label} spectra: T0 ≈ {t0:.1f} s but the {label} does not follow the waves smoothly across "
+            f"it (log-log slope {slope:+.1f}: waves shorter than the ship?)"
         )
     return None
 

@@ -39,6 +39,9 @@ ZETA_BOUNDS = (0.003, 0.5)
 MIN_FIT_COHERENCE = 0.1  # bins with less γ² carry almost no weight anyway
 SUPPORT = 0.3  # coherent bins are counted within ω0 (1 ± SUPPORT)
 RESOLUTION_FRACTION = 0.25  # σ floor of ln ω0: this fraction of the Welch bin width over ω0
+P_BOUND = 12.0  # bound on the smooth factor's log-log coefficients
+NOISE_MARGIN = 10.0  # spectral ratio: bins where both spectra stand this far above their noise floor
+PROXY_DYNAMIC_RANGE = 1e-3  # and the proxy within this fraction of its peak
 
 
 @dataclass(frozen=True)
@@ -95,11 +98,12 @@ def _basis(omega, omega0, zeta, centre, degree):
     return np.stack([resonance * x**k for k in range(degree + 1)], axis=1)
 
 
-def _spectrum_residuals(theta, omega, log_gyy, centre):
-    omega0, zeta, log_a, p = math.exp(theta[0]), math.exp(theta[1]), theta[2], theta[3]
+def _log_residuals(theta, omega, log_target, centre):
+    omega0, zeta, log_a = math.exp(theta[0]), math.exp(theta[1]), theta[2]
     resonance = np.abs(omega0**2 - omega**2 + 2j * zeta * omega0 * omega) ** 2
-    model = log_a + p * np.log(omega / centre) - np.log(resonance)
-    return model - log_gyy
+    x = np.log(omega / centre)
+    smooth = sum(p * x ** (j + 1) for j, p in enumerate(theta[3:]))
+    return log_a + smooth - np.log(resonance) - log_target
 
 
 def _solve(fun, theta0, lower, upper, args):
@@ -210,45 +214,47 @@ def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
     )
 
 
-def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
-    """Fit the roll spectrum alone: a resonance times a power-law sea (fit, exponent p), jackknife σ."""
-    y = seg.roll
-    k = y.shape[0]
-    omega = seg.omega
-    gyy = np.mean(np.abs(y) ** 2, axis=0)
-    in_range = (omega >= omega_range[0]) & (omega <= omega_range[1])
-    if not np.any(in_range):
-        return None
-    peak = float(omega[in_range][int(np.argmax(gyy[in_range]))])
-    band = (omega >= peak * span[0]) & (omega <= peak * span[1]) & (omega > 0)
-    if np.count_nonzero(band) < 8:
-        return None
+def _log_resonance_fit(omega, band, log_target, k, peak, degree):
+    """Fit ``log G = log A + Σ_j p_j ln^j(ω/ωc) − ln|ω0² − ω² + 2iζω0ω|²`` (j = 1…degree) to
+    log_target(keep) over the band; (Fit without support counts, [p_1…]) or None.
+
+    σ(ln ω0): the larger of the jackknife over the K segments (log_target of all segments but one)
+    and the misfit-scaled covariance; then, in quadrature, the resolution floor and the shift of
+    ln ω0 when the smooth factor gets one more degree (how much the answer rests on its shape)."""
     ob = omega[band]
     centre = float(np.mean(ob))
+    lower = [math.log(ob[0] * 0.8), math.log(ZETA_BOUNDS[0]), -np.inf] + [-P_BOUND] * degree
+    upper = [math.log(ob[-1] * 1.2), math.log(ZETA_BOUNDS[1]), np.inf] + [P_BOUND] * degree
 
-    def fit(g, theta0):
-        lower = [math.log(ob[0] * 0.8), math.log(ZETA_BOUNDS[0]), -np.inf, -12.0]
-        upper = [math.log(ob[-1] * 1.2), math.log(ZETA_BOUNDS[1]), np.inf, 12.0]
-        return _solve(_spectrum_residuals, theta0, lower, upper, (ob, np.log(g), centre))
+    def fit(target, theta0, deg=degree):
+        lo, hi = lower[: 3 + deg] + [-P_BOUND] * (deg - degree), upper[: 3 + deg] + [P_BOUND] * (deg - degree)
+        theta0 = list(theta0[: 3 + deg]) + [0.0] * (3 + deg - len(theta0))
+        return _solve(_log_residuals, theta0, lo, hi, (ob, target, centre))
 
-    g_band = gyy[band]
-    log_a0 = float(np.log(np.max(g_band))) + math.log((2 * 0.05 * peak**2) ** 2)
+    target = log_target(np.ones(k, bool))
+    w_start = min(max(math.log(peak), lower[0] + 1e-6), upper[0] - 1e-6)
+    log_a0 = float(np.max(target)) + math.log((2 * 0.05 * peak**2) ** 2)
     best = min(
-        (fit(g_band, [math.log(peak), math.log(z), log_a0 + 2 * math.log(z / 0.05), 0.0]) for z in (0.02, 0.05, 0.15)),
+        (
+            fit(target, [w_start, math.log(z), log_a0 + 2 * math.log(z / 0.05)] + [0.0] * degree)
+            for z in (0.02, 0.05, 0.15)
+        ),
         key=lambda r: r.cost,
     )
-    cov, s2 = _std_from_cov(best, 4)
+    cov, s2 = _std_from_cov(best, 3 + degree)
     if cov is None:
         return None
-    rows = []
-    for drop in range(k):
-        keep = np.arange(k) != drop
-        rows.append(fit(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0), best.x).x)
+    rows = [fit(log_target(np.arange(k) != drop), best.x).x for drop in range(k)]
     estimates = np.array(rows)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    richer = fit(target, best.x, degree + 1)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     random = math.sqrt(jack_var[0])
-    std_ln_w = math.hypot(math.sqrt(max(cov[0, 0], jack_var[0])), RESOLUTION_FRACTION * (omega[1] - omega[0]) / omega0)
+    std_ln_w = math.sqrt(
+        max(cov[0, 0], jack_var[0])
+        + (RESOLUTION_FRACTION * float(omega[1] - omega[0]) / omega0) ** 2
+        + (richer.x[0] - best.x[0]) ** 2
+    )
     fitted = Fit(
         omega0,
         zeta,
@@ -261,7 +267,83 @@ def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, floa
         s2,
         random,
     )
-    return fitted, float(best.x[3])
+    return fitted, [float(v) for v in best.x[3:]]
+
+
+def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
+    """Fit the roll spectrum alone: a resonance times a power-law sea (fit, exponent p), jackknife σ."""
+    y = seg.roll
+    omega = seg.omega
+    gyy = np.mean(np.abs(y) ** 2, axis=0)
+    in_range = (omega >= omega_range[0]) & (omega <= omega_range[1])
+    if not np.any(in_range):
+        return None
+    peak = float(omega[in_range][int(np.argmax(gyy[in_range]))])
+    band = (omega >= peak * span[0]) & (omega <= peak * span[1]) & (omega > 0)
+    if np.count_nonzero(band) < 8:
+        return None
+    result = _log_resonance_fit(
+        omega, band, lambda keep: np.log(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0)), y.shape[0], peak, 1
+    )
+    if result is None:
+        return None
+    return result[0], result[1][0]
+
+
+def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
+    """Fit the ratio of the roll spectrum to a proxy's, ``Gyy/Gxx = A (ω/ωc)^p |H(ω)|²``: (fit, p).
+
+    Roll and the proxy are driven by the same waves, roll through the ship's resonance. Where both
+    respond to long waves in proportion to the wave slope or the vertical acceleration (roll moment
+    ∝ k sin μ, pitch ∝ k cos μ, heave acceleration ∝ ωe²), the waves' spectrum cancels from the
+    ratio of the two auto-spectra and leaves |H|² times a smooth factor, whatever the coherence:
+    short-crested seas, which decorrelate roll from heave and pitch, leave the ratio alone as long
+    as the spreading does not change across the resonance (the ship as a wave buoy: Nielsen 2006,
+    *Marine Structures* 19, 33–69; auto-spectra as in Bendat & Piersol §9.2). Bins count only where
+    both spectra stand NOISE_MARGIN above their noise floors (the median of the top quarter of the
+    frequency axis, above any sea) and the proxy within PROXY_DYNAMIC_RANGE of its peak. Support
+    counts (bins_below/above) are the usable bins within ω0 (1 ± SUPPORT)."""
+    x, y = seg.proxies[proxy], seg.roll
+    omega = seg.omega
+    gxx = np.mean(np.abs(x) ** 2, axis=0)
+    gyy = np.mean(np.abs(y) ** 2, axis=0)
+    in_range = (omega >= omega_range[0]) & (omega <= omega_range[1]) & (omega > 0)
+    if not np.any(in_range) or not np.any(gxx[in_range] > 0):
+        return None
+    top = omega >= 0.75 * omega[-1]
+    usable = (
+        in_range
+        & (gxx >= NOISE_MARGIN * np.median(gxx[top]))
+        & (gyy >= NOISE_MARGIN * np.median(gyy[top]))
+        & (gxx >= PROXY_DYNAMIC_RANGE * np.max(gxx[in_range]))
+    )
+    if np.count_nonzero(usable) < 8:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(usable, gyy / gxx, 0.0)
+    peak = float(omega[int(np.argmax(ratio))])
+    result = None
+    for _ in range(3):  # re-centre the band on the fitted resonance
+        band = usable & (omega >= peak * span[0]) & (omega <= peak * span[1])
+        if np.count_nonzero(band) < 8:
+            return None
+
+        def log_ratio(keep, band=band):
+            return np.log(
+                np.mean(np.abs(y[keep][:, band]) ** 2, axis=0) / np.mean(np.abs(x[keep][:, band]) ** 2, axis=0)
+            )
+
+        result = _log_resonance_fit(omega, band, log_ratio, y.shape[0], peak, 1)
+        if result is None:
+            return None
+        if abs(result[0].omega0 / peak - 1) < 0.02:
+            break
+        peak = result[0].omega0
+    assert result is not None  # the loop ran at least once and returned on a failed fit
+    fit, (slope,) = result
+    below = np.count_nonzero(usable & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
+    above = np.count_nonzero(usable & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
+    return replace(fit, bins_below=int(below), bins_above=int(above)), slope
 
 
 def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
