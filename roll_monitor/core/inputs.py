@@ -223,6 +223,39 @@ class InputGate:
             return True
         return False
 
+    @property
+    def max_step_s(self) -> float:
+        """The longest step that continues the timeline (`TimeBaseConfig.max_step_s`)."""
+        return self._base.config.max_step_s
+
+    def continues(self, t_s: float) -> bool:
+        """True when `takes_fast(t_s)` would take the stamp (t_s finite)."""
+        return self._base.continues(t_s)
+
+    def take_run(self, stamps: list[float]) -> None:
+        """`takes_fast` of each of `stamps`, known to continue the timeline one after the other."""
+        self._base.accept_run(stamps[-1], len(stamps))
+
+    def sample_many(self, stamps: list[float], start: int, stop: int) -> None:
+        """`sample` of each of stamps[start:stop] (increasing: a run `take_run` took)."""
+        if stop - start < 2 or stamps[stop - 1] - stamps[stop - 2] > RATE_WINDOW_S:
+            for t in stamps[start:stop]:  # the rate keeps an earlier sample's value: say it as sample() does
+                self.sample(t)
+            return
+        health, window, last = self.health, self._window, stamps[stop - 1]
+        window.extend(stamps[start:stop])
+        while last - window[0] > RATE_WINDOW_S:
+            window.popleft()
+        health["imu_rate_hz"] = (len(window) - 1) / (last - window[0])  # 2+ samples within the window
+        self.last_t = last
+        self.now = last if self.now is None else max(self.now, last)
+        health["samples"] += stop - start
+        health["last_imu_time_s"] = last
+        if health["first_imu_time_s"] is None:
+            health["first_imu_time_s"] = stamps[start]
+        if self._run:
+            self._run = {}
+
     def sample(self, t: float) -> None:
         """An accepted IMU sample at `t`: the rate (accepted stamps over the last RATE_WINDOW_S),
         the time base, the count."""

@@ -17,8 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from roll_monitor.core import batch
 from roll_monitor.core import config as params_module
 from roll_monitor.core.alerts import Alert, AlertKind, AlertLatches
 from roll_monitor.core.config import EngineConfig
@@ -28,13 +27,12 @@ from roll_monitor.core.estimation.attitude import (
     GyroRollFilter,
     gravity_roll_pitch,
     quaternion_to_rpy,
-    quaternions_to_rpy,
 )
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
 from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg, turned
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
 from roll_monitor.core.estimation.pitch import PitchEncounter
-from roll_monitor.core.estimation.seaway_source import SeawaySource, heave_acceleration, heave_accelerations
+from roll_monitor.core.estimation.seaway_source import SeawaySource, heave_acceleration
 from roll_monitor.core.estimation.stability import RollingCoefficient
 from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.results import OK, WARN, Damping, InputHealth, Snapshot
@@ -200,43 +198,24 @@ class RollMonitor:
         has_linear_acceleration=None,
         attitude=None,
     ) -> int:
-        """Many Imu samples at once (offline replay): the quaternions convert with numpy, then each
-        sample takes the same path as `add_imu`; a False in has_angular_velocity or
+        """Many Imu samples at once (offline replay): the quaternions convert with numpy, runs of
+        clean samples go through the engine in bulk (`core.batch`, bit for bit what `add_imu` gives
+        sample by sample), every other sample takes `add_imu`'s path; a False in has_angular_velocity or
         has_linear_acceleration is add_imu's None. `attitude`, if given, is
         `quaternions_to_rpy(orientation_xyzw)` already computed (a caller converting a longer
         span at once, row by row the same numbers; ignored with an IMU mounting, which turns q).
         Returns the number accepted."""
-        t_s = np.asarray(t_s, float)
-        q = self._mounting.orientation_to_body(np.asarray(orientation_xyzw, float))
-        has = np.asarray(has_orientation, bool)
-        with np.errstate(all="ignore"):
-            # a precomputed attitude is of the sensor's orientation: only usable when it is the body's
-            rpy, status = quaternions_to_rpy(q) if attitude is None or not self._mounting.aligned else attitude
-        clean = has & (status == 0) & np.isfinite(t_s) & np.all(np.isfinite(rpy), axis=1)
-        accepted = 0
-        gyro = self._mounting.vectors_to_body(np.asarray(angular_velocity, float))
-        accel = self._mounting.vectors_to_body(np.asarray(linear_acceleration, float))
-        with np.errstate(all="ignore"):
-            heave = heave_accelerations(rpy[:, 0], rpy[:, 1], accel)
-        if has_linear_acceleration is not None:
-            heave[~np.asarray(has_linear_acceleration, bool)] = np.nan
-        gravity = self._gravity
-        samples = zip(t_s.tolist(), clean.tolist(), rpy.tolist(), heave.tolist(), strict=True)
-        for i, (t, ok, (roll, pitch, yaw), a_heave) in enumerate(samples):
-            given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
-            if ok and self._inputs.takes_fast(t):
-                took = self._add(t, roll, pitch, yaw, a_heave)
-            elif not has[i]:
-                given_gyro = has_angular_velocity is None or has_angular_velocity[i]
-                took = self._add_imu_body(
-                    t, None, tuple(gyro[i]) if given_gyro else None, tuple(accel[i]) if given_accel else None
-                )
-            else:  # anything doubtful takes the per-sample path, which counts and reports it
-                took = self._add_imu_body(t, tuple(q[i].tolist()), None, tuple(accel[i]) if given_accel else None)
-            accepted += took
-            if took and given_accel and not gravity.done:
-                self._check_gravity(t, accel[i])
-        return accepted
+        return batch.add_imu_batch(
+            self,
+            t_s,
+            orientation_xyzw,
+            has_orientation,
+            angular_velocity,
+            linear_acceleration,
+            has_angular_velocity,
+            has_linear_acceleration,
+            attitude,
+        )
 
     def add_attitude(self, t_s, roll_rad, pitch_rad, yaw_rad, heave_accel_m_s2: float = math.nan) -> bool:
         """One attitude sample (rad, REP-103), with the heave acceleration (m/s², NaN if not known:

@@ -75,6 +75,15 @@ class TimeBase:
         """True when `accept(t_s)` would be ACCEPTED (t_s finite)."""
         return self.last_s is None or 0.0 < t_s - self.last_s <= self.config.max_step_s
 
+    def accept_run(self, last_s: float, count: int) -> None:
+        """`accept` of `count` stamps that each continue the timeline (ACCEPTED), the last `last_s`."""
+        self.last_s = float(last_s)
+        if self._candidate_count:
+            if self._timeline_since + count >= self._candidate_count:
+                self._timeline_since, self._candidate_count = self._candidate_count, 0
+            else:
+                self._timeline_since += count
+
     def accept(self, t_s: float) -> Stamp:
         if not isinstance(t_s, (int, float)) or not math.isfinite(t_s):
             return Stamp.NONFINITE

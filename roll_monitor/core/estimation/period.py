@@ -84,6 +84,10 @@ class NaturalPeriodEstimator:
         """One roll sample about the mean roll, for the random decrement grid."""
         self.random_decrement.add(t, roll_about_mean_rad)
 
+    def add_many(self, times_s: list[float], rolls_about_mean_rad: list[float]) -> None:
+        """`add` of each sample in turn."""
+        self.random_decrement.add_many(times_s, rolls_about_mean_rad)
+
     def restart(self) -> None:
         """A gap or a clock re-anchored: the random decrement grid must stay uniform."""
         self.random_decrement.reset()

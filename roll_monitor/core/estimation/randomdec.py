@@ -75,6 +75,24 @@ class RandomDecrement:
             self._next_t += dt
         self._last = (t, x)
 
+    def add_many(self, ts: list[float], xs: list[float]) -> None:
+        """`add` of each (t, x) in turn, the same arithmetic on local variables."""
+        dt = self.dt
+        if dt is None or not ts:
+            return
+        buffer, size, count, next_t = self.buffer, len(self.buffer), self.count, self._next_t
+        if self._last is None:
+            self._last, next_t = (ts[0], xs[0]), ts[0]
+        t0, x0 = self._last
+        for t, x in zip(ts, xs, strict=True):
+            while next_t <= t:
+                frac = 0.0 if t == t0 else (next_t - t0) / (t - t0)
+                buffer[count % size] = x0 + frac * (x - x0)
+                count += 1
+                next_t += dt
+            t0, x0 = t, x
+        self.count, self._next_t, self._last = count, next_t, (t0, x0)
+
     def history(self) -> np.ndarray:
         n = min(self.count, len(self.buffer))
         start = (self.count - n) % len(self.buffer)

@@ -72,7 +72,9 @@ class SeawaySource:
         self.latest: SeawayEstimate | None = None
         self.accepted: SeawayEstimate | None = None
         self.changes: list[GmChange] = []
-        self._pending: list[tuple[float, float, float, float, float]] = []  # (t, roll, rate, pitch, heave)
+        # rows (t, roll, rate, pitch, heave) not handed over yet: tuples from `add`, (m, 5) arrays from `add_many`
+        self._pending: list = []
+        self._pending_count = 0
         self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
         self._estimator = SeawayEstimator(estimator_config(settings))
         self._detector = GmChangeDetector()
@@ -91,6 +93,7 @@ class SeawaySource:
         to the old timeline (after a step back the test would take every new window for one that
         overlaps the last): both start afresh; the latest estimates stay."""
         self._pending.clear()
+        self._pending_count = 0
         self._last = None
         self._estimator = SeawayEstimator(self._estimator.config)
         self._detector = GmChangeDetector()
@@ -103,14 +106,51 @@ class SeawaySource:
         rate = (roll - last[1]) / (t - last[0]) if last is not None and t > last[0] else math.nan
         self._last = (t, roll)
         self._pending.append((t, roll, rate, pitch, heave))
-        return len(self._pending) >= BATCH and self._hand_over()
+        self._pending_count += 1
+        return self._pending_count >= BATCH and self._hand_over() and self.estimate()
+
+    def add_many(self, t: np.ndarray, roll: np.ndarray, pitch: np.ndarray, heave: np.ndarray, start: int = 0):
+        """`add` of the samples [start:] of the arrays, up to the first that completes a hand-over
+        after which a window estimate is due: that sample's index, or None when none is. Call
+        `estimate` then, with the engine as it is at that sample (the speed at that moment), and
+        again from the next sample on. The roll rate and the hand-overs are `add`'s, in arrays."""
+        if not self.settings.enabled or start >= len(t):
+            return None
+        t, roll, pitch, heave = t[start:], roll[start:], pitch[start:], heave[start:]
+        last = self._last if self._last is not None else (math.nan, math.nan)
+        t_before, roll_before = np.empty_like(t), np.empty_like(roll)
+        t_before[0], roll_before[0] = last
+        t_before[1:], roll_before[1:] = t[:-1], roll[:-1]
+        with np.errstate(all="ignore"):
+            rate = np.where(t > t_before, (roll - roll_before) / (t - t_before), math.nan)
+        rows = np.column_stack([t, roll, rate, pitch, heave])
+        taken = 0
+        while taken < len(rows):
+            need = min(BATCH - self._pending_count, len(rows) - taken)
+            self._pending.append(rows[taken : taken + need])
+            self._pending_count += need
+            taken += need
+            if self._pending_count >= BATCH and self._hand_over():
+                self._last = (float(t[taken - 1]), float(roll[taken - 1]))
+                return start + taken - 1
+        self._last = (float(t[-1]), float(roll[-1]))
+        return None
 
     def _hand_over(self) -> bool:
-        t, roll, rate, pitch, heave = np.array(self._pending, float).T
-        self._pending.clear()
+        """The pending samples to the estimator; True when a window estimate is due."""
+        pending = self._pending
+        if all(isinstance(row, tuple) for row in pending):
+            columns = np.array(pending, float).T
+        else:
+            columns = np.vstack([np.asarray(row, float).reshape(-1, 5) for row in pending]).T
+        pending.clear()
+        self._pending_count = 0
+        t, roll, rate, pitch, heave = columns
         self._estimator.add(t, roll, rate, pitch, heave)
-        if not self._estimator.due():
-            return False
+        return self._estimator.due()
+
+    def estimate(self) -> bool:
+        """The window estimate that is due (`add_many`), with the ship's speed now; True."""
         self._estimator.set_encounter(speed_m_s=self._speed_m_s())
         estimate = self._estimator.estimate()
         self.latest = estimate

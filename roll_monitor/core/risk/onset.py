@@ -35,6 +35,7 @@ fully developed parametric roll is not a cleared onset.
 
 from __future__ import annotations
 
+import bisect
 import math
 from itertools import pairwise
 from collections import deque
@@ -246,6 +247,19 @@ class CouplingWindow:
         if time_s >= self._next_s:
             self.samples.append((time_s, roll_rad, pitch_rad))
             self._next_s = time_s + self._spacing
+
+    def add_many(self, times_s: list[float], rolls_rad: list[float], pitches_rad: list[float]) -> None:
+        """`add` of each sample in turn (times increasing): only the kept ones are visited."""
+        samples, spacing, next_s, start, stop = self.samples, self._spacing, self._next_s, 0, len(times_s)
+        while start < stop:
+            start = bisect.bisect_left(times_s, next_s, start, stop)  # the first time >= next_s
+            if start == stop:
+                break
+            time_s = times_s[start]
+            samples.append((time_s, rolls_rad[start], pitches_rad[start]))
+            next_s = time_s + spacing
+            start += 1
+        self._next_s = next_s
 
     def value(self, encounter_period_s: float | None) -> float | None:
         if not self.samples or encounter_period_s is None or not math.isfinite(encounter_period_s):
