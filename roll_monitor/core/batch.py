@@ -22,6 +22,7 @@ import numpy as np
 from roll_monitor.core.estimation.attitude import quaternions_to_rpy
 from roll_monitor.core.estimation.cycles_batch import update_many
 from roll_monitor.core.estimation.seaway_source import heave_accelerations
+from roll_monitor.core.inputs import feed_input
 
 
 def add_imu_batch(
@@ -34,6 +35,7 @@ def add_imu_batch(
     has_angular_velocity=None,
     has_linear_acceleration=None,
     attitude=None,
+    inputs=(),
 ) -> int:
     """`RollMonitor.add_imu_batch` (see there); returns the number of samples accepted."""
     mounting = engine._mounting
@@ -51,8 +53,6 @@ def add_imu_batch(
     if has_linear_acceleration is not None:
         heave[~np.asarray(has_linear_acceleration, bool)] = np.nan
     n = len(t_s)
-    if n == 0:
-        return 0
     # runs: clean samples whose stamp steps forward by (0, max_step_s] from the one before
     with np.errstate(invalid="ignore"):
         steps = np.diff(t_s)
@@ -64,12 +64,19 @@ def add_imu_batch(
     stamps, roll, pitch, yaw = t_s.tolist(), rpy[:, 0].tolist(), rpy[:, 1].tolist(), rpy[:, 2].tolist()
     columns = (t_s, rpy[:, 0].copy(), rpy[:, 1].copy(), heave)
     gravity, gate = engine._gravity, engine._inputs
+    inputs = list(inputs)
+    next_input = 0  # inputs[next_input:] are not fed yet
     accepted = 0
     i = 0
     while i < n:
+        while next_input < len(inputs) and inputs[next_input][0] <= i:
+            feed_input(engine, *inputs[next_input][1:])
+            next_input += 1
         t = stamps[i]
         if clean[i] and gate.continues(t):
             stop = breaks[bisect.bisect_right(breaks, i)]
+            if next_input < len(inputs):
+                stop = min(stop, inputs[next_input][0])
             if not gravity.done:  # the start-up gravity check takes its samples one by one
                 stop = i if with_accel is None else min(stop, _next_at_or_after(with_accel, i, n))
             if stop > i:
@@ -91,6 +98,8 @@ def add_imu_batch(
         if took and given_accel and not gravity.done:
             engine._check_gravity(t, accel[i])
         i += 1
+    for _, *slow in inputs[next_input:]:
+        feed_input(engine, *slow)
     return accepted
 
 

@@ -197,6 +197,7 @@ class RollMonitor:
         has_angular_velocity=None,
         has_linear_acceleration=None,
         attitude=None,
+        inputs=(),
     ) -> int:
         """Many Imu samples at once (offline replay): the quaternions convert with numpy, runs of
         clean samples go through the engine in bulk (`core.batch`, bit for bit what `add_imu` gives
@@ -204,6 +205,8 @@ class RollMonitor:
         has_linear_acceleration is add_imu's None. `attitude`, if given, is
         `quaternions_to_rpy(orientation_xyzw)` already computed (a caller converting a longer
         span at once, row by row the same numbers; ignored with an IMU mounting, which turns q).
+        `inputs`: (index, name, t_s, value) of the slow inputs that came between the samples, each
+        fed (`core.inputs.feed_input`) just before sample `index` (len(t_s): after the last).
         Returns the number accepted."""
         return batch.add_imu_batch(
             self,
@@ -215,6 +218,7 @@ class RollMonitor:
             has_angular_velocity,
             has_linear_acceleration,
             attitude,
+            inputs,
         )
 
     def add_attitude(self, t_s, roll_rad, pitch_rad, yaw_rad, heave_accel_m_s2: float = math.nan) -> bool:

@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from roll_monitor.io import mcap_reader as bag
 from roll_monitor.io.mcap_reader import read_bag
 from roll_monitor.io.records import (
@@ -37,6 +39,15 @@ class Replay:
     problems: list[str] = field(default_factory=list)
 
 
+SLOW_INPUTS = {
+    SpeedRecord: ("speed", "speed_mps"),
+    HeadingRecord: ("heading", "heading_deg"),
+    WavePeriodRecord: ("wave_period", "period_s"),
+    WaveDirectionRecord: ("wave_direction", "from_deg"),
+}  # record type -> (core.inputs.feed_input name, the record's field in the message's unit)
+MERGED_SAMPLES = 4096  # IMU samples per add_imu_batch call, the slow inputs between them passed along
+
+
 def feed(engine: RollMonitor, record) -> None:
     """Hand one bag record (or ImuBatch) to the engine: IMU fields as the node gives them, the slow
     inputs through `core.inputs.feed_input`, the mapping the node uses too."""
@@ -53,14 +64,52 @@ def feed(engine: RollMonitor, record) -> None:
         )
     elif isinstance(record, ImuRecord):
         engine.add_imu(record.t_s, record.orientation_xyzw, record.angular_velocity, record.linear_acceleration)
-    elif isinstance(record, SpeedRecord):
-        feed_input(engine, "speed", record.t_s, record.speed_mps)
-    elif isinstance(record, HeadingRecord):
-        feed_input(engine, "heading", record.t_s, record.heading_deg)
-    elif isinstance(record, WavePeriodRecord):
-        feed_input(engine, "wave_period", record.t_s, record.period_s)
-    elif isinstance(record, WaveDirectionRecord):
-        feed_input(engine, "wave_direction", record.t_s, record.from_deg)
+    elif type(record) in SLOW_INPUTS:
+        name, value = SLOW_INPUTS[type(record)]
+        feed_input(engine, name, record.t_s, getattr(record, value))
+
+
+class _Merged:
+    """ImuBatch runs and the slow inputs between them, fed as one `add_imu_batch` call of about
+    MERGED_SAMPLES samples: the engine sees the same sequence, with fewer calls."""
+
+    def __init__(self, engine: RollMonitor):
+        self.engine = engine
+        self.batches: list[ImuBatch] = []
+        self.inputs: list[tuple[int, str, float, float]] = []  # (samples before it, name, t_s, value)
+        self.samples = 0
+
+    def add(self, record) -> None:
+        if isinstance(record, ImuBatch):
+            self.batches.append(record)
+            self.samples += len(record.t_s)
+            if self.samples >= MERGED_SAMPLES:
+                self.flush()
+        elif self.batches and type(record) in SLOW_INPUTS:
+            name, value = SLOW_INPUTS[type(record)]
+            self.inputs.append((self.samples, name, record.t_s, getattr(record, value)))
+        else:
+            feed(self.engine, record)
+
+    def flush(self) -> None:
+        if not self.batches:
+            return
+        batches = self.batches
+        fields = (
+            "t_s",
+            "orientation",
+            "has_orientation",
+            "angular_velocity",
+            "linear_acceleration",
+            "has_angular_velocity",
+            "has_linear_acceleration",
+        )  # add_imu_batch's arguments in its order
+        joined = [np.concatenate([getattr(b, name) for b in batches]) for name in fields]
+        attitude = None
+        if all(b.attitude is not None for b in batches):
+            attitude = tuple(np.concatenate([b.attitude[k] for b in batches]) for k in (0, 1))
+        self.engine.add_imu_batch(*joined, attitude=attitude, inputs=self.inputs)
+        self.batches, self.inputs, self.samples = [], [], 0
 
 
 class _Voyage:
@@ -93,9 +142,9 @@ def replay(
     """Replay one voyage (one or more bags, in order) through one engine.
 
     Records reach the engine in file order. Without `on_record`, runs of IMU messages come
-    decoded in bulk (`bag.read_batches`) and go to `RollMonitor.add_imu_batch`, which sends
-    each sample through the same path as `add_imu`; the runs are cut at every speed, heading
-    and wave record, so the engine sees the sequence of the per-record path. With
+    decoded in bulk (`bag.read_batches`) and go to `RollMonitor.add_imu_batch` about
+    MERGED_SAMPLES at a time, with the speed, heading and wave records between them passed
+    along at their place in the sequence, so the engine sees the sequence of the per-record path. With
     `on_record(engine, record)`, every record is fed on its own and `on_record` called after it.
 
     `progress(path)` is called after each file; `progress_records(done, total)` about once
@@ -108,11 +157,16 @@ def replay(
     voyage = _Voyage()
     for path in paths:
         counter = _Progress(path, topics, progress_records)
-        read = bag.read_batches if on_record is None else read_bag
-        for record in read(path, topics, problems, on_message=counter.step):
-            voyage.saw(record)
-            feed(engine, record)
-            if on_record is not None:
+        if on_record is None:
+            merged = _Merged(engine)
+            for record in bag.read_batches(path, topics, problems, on_message=counter.on_message):
+                voyage.saw(record)
+                merged.add(record)
+            merged.flush()
+        else:
+            for record in read_bag(path, topics, problems, on_message=counter.on_message):
+                voyage.saw(record)
+                feed(engine, record)
                 on_record(engine, record)
         counter.finish()
         events.extend(engine.pop_events())
@@ -143,6 +197,11 @@ class _Progress:
         self.done = 0
         self.total, chunks = bag.summary_counts(path, topics) if callback is not None else (None, 0)
         self.every = max(1, self.total // chunks) if self.total and chunks else 4096
+
+    @property
+    def on_message(self):
+        """The per-message hook for the reader: None (no call per message) without a callback."""
+        return self.step if self.callback is not None else None
 
     def step(self):
         self.done += 1

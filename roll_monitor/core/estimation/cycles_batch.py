@@ -90,7 +90,8 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
                     clipped = 3 * ema
                     ema = ema + 0.05 * ((clipped if clipped < dt else dt) - ema)
                 if has_prev2:
-                    r = abs(px - (p2x + (x - p2x) * (pt - p2t) / (t - p2t)))
+                    r = px - (p2x + (x - p2x) * (pt - p2t) / (t - p2t))
+                    r = r if r > 0 else 0.0 - r  # abs(r), -0.0 included, without a call
                     if noise is None:
                         noise = r
                     else:
@@ -107,7 +108,7 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
         if z_dir != 0 and has_zig:
             if (x - z_x) * z_dir >= 0:
                 z_t, z_x = t, x
-            elif abs(x - z_x) > h:
+            elif (z_x - x) * z_dir > h:  # abs(x - z_x) > h: x is on the other side of z_x
                 turned = z_x
                 z_dir, z_t, z_x = -z_dir, t, x
         elif not has_zig:
@@ -160,9 +161,10 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
             if has_ext and e_wait:
                 e_wait = False
                 e_tn, e_xn = t, x
-            if state != 0 and dev * state > 0 and (not has_ext or abs(dev) > e_abs):
+            beyond = dev * state  # abs(dev) where it is > 0
+            if state != 0 and beyond > 0 and (not has_ext or beyond > e_abs):
                 tp, xp = (pt, px) if has_prev else (t, x)
-                has_ext, e_abs, e_t, e_x, e_tp, e_xp, e_wait, e_tn, e_xn = True, abs(dev), t, x, tp, xp, True, t, x
+                has_ext, e_abs, e_t, e_x, e_tp, e_xp, e_wait, e_tn, e_xn = True, beyond, t, x, tp, xp, True, t, x
         levels.append(level)
         has_prev2, p2t, p2x = has_prev, pt, px
         has_prev, pt, px = True, t, x

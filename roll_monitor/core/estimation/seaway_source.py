@@ -22,13 +22,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from roll_monitor.core.config import SeawaySettings
 from roll_monitor.core.estimation.gm_change import GmChange, GmChangeDetector
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
 from roll_monitor.core.results import Damping
+
+if TYPE_CHECKING:
+    from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
 
 G = 9.80665  # standard gravity, m/s²
 BATCH = 64  # samples per hand-over to the estimator
@@ -54,6 +57,8 @@ def heave_accelerations(roll_rad: np.ndarray, pitch_rad: np.ndarray, specific_fo
 
 
 def estimator_config(settings: SeawaySettings) -> SeawayConfig:
+    from roll_monitor.core.estimation.seaway import SeawayConfig  # with the estimator: scipy.optimize under it
+
     return replace(
         SeawayConfig(),
         window_s=settings.window_s,
@@ -76,15 +81,22 @@ class SeawaySource:
         self._pending: list = []
         self._pending_count = 0
         self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
-        self._estimator = SeawayEstimator(estimator_config(settings))
+        self._made: SeawayEstimator | None = None  # the estimator, made at the first hand-over
         self._detector = GmChangeDetector()
         self.settings = settings
 
+    @property
+    def _estimator(self) -> SeawayEstimator:
+        if self._made is None:  # imported here: with seaway.enabled false scipy.optimize never loads
+            from roll_monitor.core.estimation.seaway import SeawayEstimator
+
+            self._made = SeawayEstimator(estimator_config(self.settings))
+        return self._made
+
     def configure(self, settings: SeawaySettings) -> None:
         """New settings; a new window or cadence starts a new estimator (history lost, said by `latest`)."""
-        config = estimator_config(settings)
-        if self._estimator.config != config:
-            self._estimator = SeawayEstimator(config)
+        if self._made is not None and self._made.config != estimator_config(settings):
+            self._made = None  # made afresh, with the new settings, at the next hand-over
             self._detector = GmChangeDetector()
         self.settings = settings
 
@@ -95,7 +107,7 @@ class SeawaySource:
         self._pending.clear()
         self._pending_count = 0
         self._last = None
-        self._estimator = SeawayEstimator(self._estimator.config)
+        self._made = None  # made afresh at the next hand-over
         self._detector = GmChangeDetector()
 
     def add(self, t: float, roll: float, pitch: float, heave: float) -> bool:
