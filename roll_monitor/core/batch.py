@@ -6,8 +6,8 @@ check concluded) goes through the engine's steps in bulk: the two half-cycle det
 whole run (`cycles_batch.update_many`), the time base and the input rate once, the seaway
 samples as arrays (`SeawaySource.add_many`), the random-decrement grid and the coupling window
 fed from lists. Only at the samples where something happens (a roll or pitch half cycle, a gap,
-a seaway window estimate, a pending speed/heading/wave change) does the engine do per-sample
-work, in the order `RollMonitor._add` does it. Every other sample takes `add_imu`'s path.
+a seaway window estimate, a speed/heading/wave input fed before it or still pending) does the
+engine do per-sample work, in the order `RollMonitor._add` does it. Every other sample takes `add_imu`'s path.
 
 The results are bit for bit those of `add_imu` sample by sample (`test/test_batch_equivalence.py`,
 on every bundled bag and on gaps, clock steps, NaNs and duplicates).
@@ -75,12 +75,14 @@ def add_imu_batch(
         t = stamps[i]
         if clean[i] and gate.continues(t):
             stop = breaks[bisect.bisect_right(breaks, i)]
-            if next_input < len(inputs):
-                stop = min(stop, inputs[next_input][0])
             if not gravity.done:  # the start-up gravity check takes its samples one by one
                 stop = i if with_accel is None else min(stop, _next_at_or_after(with_accel, i, n))
             if stop > i:
-                _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop)
+                first_input = next_input
+                while next_input < len(inputs) and inputs[next_input][0] < stop:
+                    next_input += 1
+                during = [(at - i, *slow) for at, *slow in inputs[first_input:next_input]]
+                _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop, during)
                 accepted += stop - i
                 i = stop
                 continue
@@ -108,17 +110,20 @@ def _next_at_or_after(indices: list[int], i: int, default: int) -> int:
     return indices[k] if k < len(indices) else default
 
 
-def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int) -> None:
-    """`RollMonitor._add` for each sample of [start, stop): clean, each stamp continuing the timeline."""
+def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, inputs: list) -> None:
+    """`RollMonitor._add` for each sample of [start, stop): clean, each stamp continuing the timeline;
+    `inputs`: (index in the run, name, t_s, value) of the slow inputs fed before a sample (index >= 1)."""
     gate = engine._inputs
-    changed = gate.changed
+    input_at: dict[int, list] = {}
+    for at, *slow in inputs:
+        input_at.setdefault(at, []).append(slow)
     ts, rolls, pitches = stamps[start:stop], roll[start:stop], pitch[start:stop]
     gate.take_run(ts)
     roll_cycles, restarts, levels = update_many(engine._roll_detector, ts, rolls)
     pitch_cycles, _, _ = update_many(engine._pitch_detector, ts, pitches)
     roll_at, pitch_at = dict(roll_cycles), dict(pitch_cycles)
     restart_at = set(restarts)
-    marks = sorted(roll_at.keys() | pitch_at.keys() | restart_at | ({0} if changed else set()))
+    marks = sorted(roll_at.keys() | pitch_at.keys() | restart_at | input_at.keys() | ({0} if gate.changed else set()))
     t_arr, roll_arr, pitch_arr, heave_arr = (column[start:stop] for column in columns)
     seaway = engine._seaway
     due = seaway.add_many(t_arr, roll_arr, pitch_arr, heave_arr)
@@ -151,6 +156,9 @@ def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int) 
             break
         quiet(position, upcoming)
         i, t = upcoming, ts[upcoming]
+        for slow in input_at.get(i, ()):
+            feed_input(engine, *slow)
+        changed = gate.changed  # a change pending at this sample is checked at its end, as in _add
         if i in restart_at:  # a gap: as in RollMonitor._add
             period.restart()
             if gate.last_t is not None:
@@ -173,7 +181,7 @@ def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int) 
         pitch_hc = pitch_at.get(i)
         if pitch_hc is not None:
             engine._pitch_te.add(pitch_hc, engine.config.estimation.outlier_sigma)
-        if pitch_hc is not None or (i == 0 and changed):
+        if pitch_hc is not None or changed:
             engine._evaluate(t)
         position = i + 1
         while mark < len(marks) and marks[mark] <= i:
