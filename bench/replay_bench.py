@@ -5,7 +5,8 @@ no decoding, (b) a loop that deserialises every message with `rclpy.serializatio
 Also shown: our tolerant reader alone (per message and in bulk) and the per-record replay
 path, to tell decoding from engine time.
 
-Whole processes (what a user waits for, imports included): `roll-monitor analyze` against a
+Whole processes (what a user waits for, imports included): `roll-monitor analyze` (defaults,
+and with `seaway.enabled: false`, which leaves the seaway estimator's own cost out) against a
 process that only iterates the file with `mcap`, on the recording and on one six times as long,
 for time per recording hour (linear?) and peak RSS (independent of the length?). With the
 environment variable REPLAY_BENCH_BEFORE=DIR (a source tree of an earlier commit, e.g. made
@@ -38,6 +39,16 @@ def generate(directory: str, seconds: float, rate_hz: float = 50.0) -> tuple[str
         )
         simulate.write_recording(simulate.simulate(scenario), path)
     return path, path.replace(".mcap", ".params.yaml")
+
+
+def seaway_off_params(params_path: str) -> str:
+    """A copy of the params file with `seaway.enabled: false` (beside it)."""
+    path = params_path.replace(".params.yaml", ".seaway_off.params.yaml")
+    with open(params_path) as source:
+        text = source.read()
+    with open(path, "w") as out:
+        out.write(text.rstrip("\n") + "\n    seaway:\n      enabled: false\n")
+    return path
 
 
 def plain_mcap(path):
@@ -126,9 +137,15 @@ def processes(directory: str, seconds: float, repeat: int) -> dict:
         path, params_path = generate(directory, length)
         out = os.path.join(directory, f"replay_bench_{length:.0f}s.json")
         analyze_args = ["analyze", path, "--params", params_path, "--json", out, "--quiet"]
-        runs = {"plain_mcap": (_PLAIN_MCAP, [path], None), "analyze": (_ANALYZE, analyze_args, None)}
+        off = ["analyze", path, "--params", seaway_off_params(params_path), "--json", out + ".off", "--quiet"]
+        runs = {
+            "plain_mcap": (_PLAIN_MCAP, [path], None),
+            "analyze": (_ANALYZE, analyze_args, None),
+            "analyze_no_seaway": (_ANALYZE, off, None),
+        }
         if before:
             runs["analyze_before"] = (_ANALYZE, analyze_args, before)
+            runs["analyze_no_seaway_before"] = (_ANALYZE, off, before)
         figures = {name: [] for name in runs}
         for _ in range(turns):
             for name, (code, args, source) in runs.items():
@@ -143,7 +160,8 @@ def print_processes(seconds: float, results: dict) -> dict:
     short, long = results[seconds], results[6 * seconds]
     print(
         f"  whole processes (imports included): {seconds / 60:g} min and {6 * seconds / 60:g} min recordings "
-        "(scipy.signal, 73 MB, loads at the first random-decrement signature, after 250 roll half periods)"
+        "(scipy.optimize loads with the seaway estimator, at its first samples; scipy.signal only with the "
+        "random decrement, estimation.random_decrement)"
     )
     for name in short:
         s, g = short[name], long[name]
@@ -153,8 +171,14 @@ def print_processes(seconds: float, results: dict) -> dict:
             f"CPU ratio {g['cpu_s'] / s['cpu_s']:5.2f} (linear: 6), "
             f"RSS ratio {g['peak_rss_mb'] / s['peak_rss_mb']:5.2f}"
         )
-    a, t = short["analyze"], short["plain_mcap"]
+    a, t, off = short["analyze"], short["plain_mcap"], short["analyze_no_seaway"]
     over_plain = a["cpu_s"] / t["cpu_s"]  # CPU time: the machine may be shared, wall time says less
+    off_over_plain = off["cpu_s"] / t["cpu_s"]
+    print(
+        f"  seaway.enabled false: analyze process / plain mcap process (CPU) {off_over_plain:.2f} x -> "
+        f"{'PASS' if off_over_plain < 1 else 'FAIL'}, {seconds / off['cpu_s']:.0f} x real time; the seaway "
+        f"estimator adds {a['cpu_s'] - off['cpu_s']:.2f} s CPU"
+    )
     growth = long["analyze"]["peak_rss_mb"] / a["peak_rss_mb"]
     linear = long["analyze"]["cpu_s"] / (6 * a["cpu_s"])
     print(
@@ -168,6 +192,8 @@ def print_processes(seconds: float, results: dict) -> dict:
     )
     if "analyze_before" in short:
         b, lb = short["analyze_before"], long["analyze_before"]
+        nb = short["analyze_no_seaway_before"]
+        print(f"  seaway.enabled false, now / before: {off['cpu_s'] / nb['cpu_s']:.2f} x CPU")
         print(
             f"  analyze now / before: {a['cpu_s'] / b['cpu_s']:.2f} x CPU, {a['wall_s'] / b['wall_s']:.2f} x wall, "
             f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; 6x longer: "
@@ -177,6 +203,7 @@ def print_processes(seconds: float, results: dict) -> dict:
     return {
         "processes": results,
         "analyze_over_plain_process": over_plain,
+        "analyze_no_seaway_over_plain_process": off_over_plain,
         "rss_growth_6x": growth,
         "time_per_hour_6x_over_1x": linear,
     }
