@@ -1,4 +1,5 @@
-"""Engine cost per sample: every `RollMonitor.add_imu` call timed on its own.
+"""Engine cost per sample: every `RollMonitor.add_imu` call timed on its own (the node's path),
+and the mean of `add_imu_batch` (the replay's bulk path) over the same samples.
 
 The signal is narrow-band irregular roll (T0 10 s) and pitch (Te 7 s) at 50 Hz with speed
 and heading at 1 Hz, so half cycles, decrement fits, random decrement and risk checks all
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import cProfile
 import io
+import math
 import os
 import pstats
 import sys
@@ -58,6 +60,36 @@ def feed(engine, stamps, quaternions):
     return costs, np.array(slow)
 
 
+def feed_batched(engine, stamps, quaternions) -> float:
+    """The same samples and 1 Hz speed/heading through `add_imu_batch` (the replay's path), 4096
+    samples a call with the inputs passed along; the CPU seconds it took."""
+    t = np.array(stamps)
+    q = np.array(quaternions)
+    n = len(t)
+    slow_at = np.flatnonzero(np.diff(np.floor(t - t[0]), prepend=-1.0) > 0).tolist()  # first sample of each second
+    nan3 = np.full((n, 3), np.nan)
+    start_cpu = time.process_time()
+    for start in range(0, n, 4096):
+        stop = min(n, start + 4096)
+        inputs = [
+            (i - start, name, float(t[i]), value)
+            for i in slow_at
+            if start <= i < stop
+            for name, value in (("speed", 6.0), ("heading", math.degrees(0.8)))
+        ]
+        engine.add_imu_batch(
+            t[start:stop],
+            q[start:stop],
+            np.ones(stop - start, bool),
+            nan3[start:stop],
+            nan3[start:stop],
+            np.zeros(stop - start, bool),
+            np.zeros(stop - start, bool),
+            inputs=inputs,
+        )
+    return time.process_time() - start_cpu
+
+
 def deserialise_costs(n: int) -> np.ndarray:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import Imu
@@ -101,7 +133,19 @@ def bench(seconds: float, profile: bool = False) -> dict:
         f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x"
     )
     print(f"  target median <= 20 us: {'PASS' if imu['median_us'] <= 20 else 'FAIL'}")
-    result = {"samples": len(stamps), "add_imu": imu, "speed_heading": speed_heading, "baseline_deserialize": base}
+    batched_s = feed_batched(RollMonitor(parameters), stamps, quaternions)
+    batched_us = 1e6 * batched_s / len(stamps)
+    print(
+        f"  add_imu_batch (replay's path, 4096 a call): {batched_us:.2f} us CPU per sample on average "
+        f"= {common.ratio(batched_us, imu['mean_us']):.2f} x add_imu's mean"
+    )
+    result = {
+        "samples": len(stamps),
+        "add_imu": imu,
+        "add_imu_batch_mean_us": batched_us,
+        "speed_heading": speed_heading,
+        "baseline_deserialize": base,
+    }
     if profile:
         result["profile"] = hot_spots(stamps, quaternions, parameters)
     return result
