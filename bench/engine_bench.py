@@ -1,5 +1,6 @@
 """Engine cost per sample: every `RollMonitor.add_imu` call timed on its own (the node's path),
-and the mean of `add_imu_batch` (the replay's bulk path) over the same samples.
+and, with the seaway estimator off, the mean CPU per sample of `add_imu` and of `add_imu_batch`
+(the replay's bulk path) over the same samples.
 
 The signal is narrow-band irregular roll (T0 10 s) and pitch (Te 7 s) at 50 Hz with speed
 and heading at 1 Hz, so half cycles, decrement fits, random decrement and risk checks all
@@ -58,6 +59,18 @@ def feed(engine, stamps, quaternions):
         engine.add_imu(t, q)
         costs[i] = clock() - start
     return costs, np.array(slow)
+
+
+def feed_per_sample(engine, stamps, quaternions) -> float:
+    """`feed` without timing each call: the CPU seconds of the whole loop."""
+    start_cpu, next_slow = time.process_time(), stamps[0]
+    for t, q in zip(stamps, quaternions, strict=True):
+        if t >= next_slow:
+            next_slow += 1.0
+            engine.set_speed(t, 6.0)
+            engine.set_heading(t, 0.8)
+        engine.add_imu(t, q)
+    return time.process_time() - start_cpu
 
 
 def feed_batched(engine, stamps, quaternions) -> float:
@@ -133,16 +146,18 @@ def bench(seconds: float, profile: bool = False) -> dict:
         f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x"
     )
     print(f"  target median <= 20 us: {'PASS' if imu['median_us'] <= 20 else 'FAIL'}")
-    batched_s = feed_batched(RollMonitor(parameters), stamps, quaternions)
-    batched_us = 1e6 * batched_s / len(stamps)
+    no_seaway = {**parameters, "seaway.enabled": False}  # the engine's own cost: the estimator's is bench/seaway_bench
+    per_sample_us = 1e6 * feed_per_sample(RollMonitor(no_seaway), stamps, quaternions) / len(stamps)
+    batched_us = 1e6 * feed_batched(RollMonitor(no_seaway), stamps, quaternions) / len(stamps)
     print(
-        f"  add_imu_batch (replay's path, 4096 a call): {batched_us:.2f} us CPU per sample on average "
-        f"= {common.ratio(batched_us, imu['mean_us']):.2f} x add_imu's mean"
+        f"  seaway.enabled false, CPU per sample on average: add_imu {per_sample_us:.2f} us, add_imu_batch "
+        f"(the replay's path, 4096 a call) {batched_us:.2f} us = {common.ratio(batched_us, per_sample_us):.2f} x"
     )
     result = {
         "samples": len(stamps),
         "add_imu": imu,
-        "add_imu_batch_mean_us": batched_us,
+        "no_seaway_add_imu_mean_us": per_sample_us,
+        "no_seaway_add_imu_batch_mean_us": batched_us,
         "speed_heading": speed_heading,
         "baseline_deserialize": base,
     }
