@@ -88,7 +88,8 @@ class _Merged:
         elif self.batches and type(record) in SLOW_INPUTS:
             name, value = SLOW_INPUTS[type(record)]
             self.inputs.append((self.samples, name, record.t_s, getattr(record, value)))
-        else:
+        else:  # anything else in its place: after what came before it
+            self.flush()
             feed(self.engine, record)
 
     def flush(self) -> None:
@@ -144,7 +145,7 @@ def replay(
     Records reach the engine in file order. Without `on_record`, runs of IMU messages come
     decoded in bulk (`bag.read_batches`) and go to `RollMonitor.add_imu_batch` about
     MERGED_SAMPLES at a time, with the speed, heading and wave records between them passed
-    along at their place in the sequence, so the engine sees the sequence of the per-record path. With
+    along at their place, so the engine sees the sequence of the per-record path. With
     `on_record(engine, record)`, every record is fed on its own and `on_record` called after it.
 
     `progress(path)` is called after each file; `progress_records(done, total)` about once
