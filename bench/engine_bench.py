@@ -1,4 +1,6 @@
-"""Engine cost per sample: every `RollMonitor.add_imu` call timed on its own.
+"""Engine cost per sample: every `RollMonitor.add_imu` call timed on its own (the node's path),
+and, with the seaway estimator off, the mean CPU per sample of `add_imu` and of `add_imu_batch`
+(the replay's bulk path) over the same samples.
 
 The signal is narrow-band irregular roll (T0 10 s) and pitch (Te 7 s) at 50 Hz with speed
 and heading at 1 Hz, so half cycles, decrement fits, random decrement and risk checks all
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import cProfile
 import io
+import math
 import os
 import pstats
 import sys
@@ -58,6 +61,48 @@ def feed(engine, stamps, quaternions):
     return costs, np.array(slow)
 
 
+def feed_per_sample(engine, stamps, quaternions) -> float:
+    """`feed` without timing each call: the CPU seconds of the whole loop."""
+    start_cpu, next_slow = time.process_time(), stamps[0]
+    for t, q in zip(stamps, quaternions, strict=True):
+        if t >= next_slow:
+            next_slow += 1.0
+            engine.set_speed(t, 6.0)
+            engine.set_heading(t, 0.8)
+        engine.add_imu(t, q)
+    return time.process_time() - start_cpu
+
+
+def feed_batched(engine, stamps, quaternions) -> float:
+    """The same samples and 1 Hz speed/heading through `add_imu_batch` (the replay's path), 4096
+    samples a call with the inputs passed along; the CPU seconds it took."""
+    t = np.array(stamps)
+    q = np.array(quaternions)
+    n = len(t)
+    slow_at = np.flatnonzero(np.diff(np.floor(t - t[0]), prepend=-1.0) > 0).tolist()  # first sample of each second
+    nan3 = np.full((n, 3), np.nan)
+    start_cpu = time.process_time()
+    for start in range(0, n, 4096):
+        stop = min(n, start + 4096)
+        inputs = [
+            (i - start, name, float(t[i]), value)
+            for i in slow_at
+            if start <= i < stop
+            for name, value in (("speed", 6.0), ("heading", math.degrees(0.8)))
+        ]
+        engine.add_imu_batch(
+            t[start:stop],
+            q[start:stop],
+            np.ones(stop - start, bool),
+            nan3[start:stop],
+            nan3[start:stop],
+            np.zeros(stop - start, bool),
+            np.zeros(stop - start, bool),
+            inputs=inputs,
+        )
+    return time.process_time() - start_cpu
+
+
 def deserialise_costs(n: int) -> np.ndarray:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import Imu
@@ -101,7 +146,21 @@ def bench(seconds: float, profile: bool = False) -> dict:
         f"p99 {common.ratio(imu['p99_us'], base['median_us']):.1f} x"
     )
     print(f"  target median <= 20 us: {'PASS' if imu['median_us'] <= 20 else 'FAIL'}")
-    result = {"samples": len(stamps), "add_imu": imu, "speed_heading": speed_heading, "baseline_deserialize": base}
+    no_seaway = {**parameters, "seaway.enabled": False}  # the engine's own cost: the estimator's is bench/seaway_bench
+    per_sample_us = 1e6 * feed_per_sample(RollMonitor(no_seaway), stamps, quaternions) / len(stamps)
+    batched_us = 1e6 * feed_batched(RollMonitor(no_seaway), stamps, quaternions) / len(stamps)
+    print(
+        f"  seaway.enabled false, CPU per sample on average: add_imu {per_sample_us:.2f} us, add_imu_batch "
+        f"(the replay's path, 4096 a call) {batched_us:.2f} us = {common.ratio(batched_us, per_sample_us):.2f} x"
+    )
+    result = {
+        "samples": len(stamps),
+        "add_imu": imu,
+        "no_seaway_add_imu_mean_us": per_sample_us,
+        "no_seaway_add_imu_batch_mean_us": batched_us,
+        "speed_heading": speed_heading,
+        "baseline_deserialize": base,
+    }
     if profile:
         result["profile"] = hot_spots(stamps, quaternions, parameters)
     return result
