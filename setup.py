@@ -13,7 +13,7 @@ setup(
     license="Apache-2.0",
     python_requires=">=3.10",
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={PACKAGE: ["sim/scenarios/*.yaml", "display/static/*"]},
+    package_data={PACKAGE: ["sim/scenarios/*.yaml", "sim/voyages/*.yaml", "display/static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

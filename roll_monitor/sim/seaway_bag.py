@@ -23,10 +23,11 @@ def to_recording(
     ship: Ship,
     name: str,
     heading_deg: float = 0.0,
-    speed_kn: float = 0.0,
+    speed_kn=0.0,
     start_time_s: float = 1_700_000_000.0,
 ) -> Recording:
-    """The voyage as a `simulate.Recording` (IMU at the voyage's rate, speed and heading at 1 Hz)."""
+    """The voyage as a `simulate.Recording` (IMU at the voyage's rate, speed and heading at 1 Hz);
+    speed_kn is one speed, or one per leg."""
     dt = float(rec.t_s[1] - rec.t_s[0])
     yaw = np.full(rec.t_s.size, math.radians((90.0 - heading_deg + 180.0) % 360.0 - 180.0))
     pitch_rate = np.gradient(rec.pitch_rad, dt)
@@ -37,6 +38,8 @@ def to_recording(
         accel[:] = np.nan
     t_in = np.arange(int(rec.t_s[-1]) + 1, dtype=float)
     legs = [{key: value for key, value in leg.items()} for leg in rec.legs]
+    speeds_kn = np.broadcast_to(np.asarray(speed_kn, float), (len(legs),))
+    leg_of = np.minimum(np.searchsorted([leg["end_s"] for leg in legs], t_in, side="right"), len(legs) - 1)
     truth = {
         "scenario": name,
         "description": f"seaway voyage of {len(legs)} leg(s)",
@@ -52,7 +55,7 @@ def to_recording(
         "ship.length_m": ship.length_m,
         "ship.draught_m": ship.draught_m,
         "ship.rolling_coefficient": ship.rolling_coefficient,
-        "ship.max_speed_kn": max(speed_kn, 1.0),
+        "ship.max_speed_kn": max(float(np.max(speeds_kn)), 1.0),
     }
     empty = np.zeros(0)
     return Recording(
@@ -66,7 +69,7 @@ def to_recording(
         imu_linear_acceleration=accel,
         imu_has_orientation=True,
         speed_t_s=start_time_s + t_in,
-        speed_mps=np.full(t_in.size, speed_kn * 1852.0 / 3600.0),
+        speed_mps=speeds_kn[leg_of] * 1852.0 / 3600.0,
         heading_t_s=start_time_s + t_in,
         heading_deg=np.full(t_in.size, heading_deg % 360.0),
         wave_t_s=empty,
