@@ -108,14 +108,22 @@ def stop(process: subprocess.Popen | None, timeout_s: float = STOP_TIMEOUT_S) ->
     """SIGINT, wait, then kill: the node and the player shut down ROS cleanly on SIGINT."""
     if process is None:
         return None
-    if process.poll() is None:
+    stop_all([process], timeout_s)
+    return process.returncode
+
+
+def stop_all(processes, timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """`stop` for several processes at once: SIGINT to all, then one shared wait, then kill."""
+    running = [p for p in processes if p is not None and p.poll() is None]
+    for process in running:
         process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout_s
+    for process in running:
         try:
-            process.wait(timeout_s)
+            process.wait(max(deadline - time.monotonic(), 0.0))
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
-    return process.returncode
 
 
 @dataclass

@@ -102,8 +102,7 @@ class Replay:
             )
 
     def stop(self) -> None:
-        demo.stop(self.player)
-        demo.stop(self.node)
+        demo.stop_all([self.player, self.node])
 
 
 def wait_for_node(listener, node: subprocess.Popen) -> str | None:

@@ -423,6 +423,11 @@ def main(argv=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # SIGINT/SIGTERM: rclpy's handler shut the context down as the executor began its next
+        # wait, which then fails on the dead context: a clean stop all the same
     except params.ParameterError as error:
         rclpy.logging.get_logger(params.NODE_NAME).fatal(f"cannot start: {error}")
         return 2
