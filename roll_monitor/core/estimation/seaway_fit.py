@@ -106,8 +106,21 @@ def _log_residuals(theta, omega, log_target, centre):
     return log_a + smooth - np.log(resonance) - log_target
 
 
+def _log_jacobian(theta, omega, log_target, centre):
+    """∂r/∂θ of `_log_residuals`: with R = (ω0² − ω²)² + (2ζω0ω)², ∂ ln R/∂ ln ω0 =
+    (4ω0²(ω0² − ω²) + 8ζ²ω0²ω²)/R and ∂ ln R/∂ ln ζ = 8ζ²ω0²ω²/R; 1 for ln A, x^j for p_j."""
+    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
+    w2, o2 = omega**2, omega0**2
+    damping_term = 8 * zeta**2 * o2 * w2
+    resonance = (o2 - w2) ** 2 + damping_term / 2
+    x = np.log(omega / centre)
+    columns = [-(4 * o2 * (o2 - w2) + damping_term) / resonance, -damping_term / resonance, np.ones_like(omega)]
+    return np.stack(columns + [x ** (j + 1) for j in range(len(theta) - 3)], axis=1)
+
+
 def _solve(fun, theta0, lower, upper, args):
-    return least_squares(fun, theta0, bounds=(lower, upper), args=args, x_scale="jac")
+    jac = _log_jacobian if fun is _log_residuals else "2-point"
+    return least_squares(fun, theta0, jac=jac, bounds=(lower, upper), args=args, x_scale="jac")
 
 
 def _std_from_cov(result, n_params_total):
