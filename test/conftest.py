@@ -5,13 +5,13 @@ one the wheels ship, ROS logs go to a temporary folder, the message interfaces a
 the venv, and rclpy checks message field types. The Makefile exports the same; these defaults
 make a plain `pytest` equally safe.
 
-Fast DDS keeps to its UDPv4 transport here, not its shared-memory one: the suite starts and
-kills hundreds of ROS processes, a killed one leaves its segments in /dev/shm, and in two
-fresh-clone runs on 2026-12-16 a later player and the display's node then hung at exit (the
-tests' 10-15 s limits; both pass alone). On UDPv4 the same suite passed with no process left.
+SIGINT is given back its default handler when the suite was started with it ignored (as a shell
+does for a job started with `&` without job control): the tests stop nodes, players and the
+display with SIGINT, and a child process inherits an ignored signal.
 """
 
 import os
+import signal
 import sys
 import tempfile
 
@@ -21,6 +21,8 @@ for _name, _value in (
     ("AMENT_PREFIX_PATH", sys.prefix),
     ("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "roslog")),
     ("ROS_PYTHON_CHECK_FIELDS", "1"),
-    ("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"),
 ):
     os.environ.setdefault(_name, _value)
+
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
