@@ -7,7 +7,8 @@ engine accepted) and the node's CPU time from /proc/<pid>/stat. Baseline: a bare
 subscriber (no engine) receiving the same stream, for the CPU floor of rclpy itself.
 
 Also the child entry points: `node_bench.py publish RATE SECONDS [--faults]` and
-`node_bench.py bare`.
+`node_bench.py bare`; and `node_bench.py seaway [MINUTES]`, the node at 100 Hz with the seaway
+estimator estimating (21 min: it needs 18 min of history).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import common  # noqa: E402
 HERE = os.path.abspath(__file__)
 FAULT_PER_SAMPLE = 0.002  # 2 faults a second at 1 kHz
 FAULT_KINDS = ("nan", "inf", "zero", "scale", "huge", "back", "duplicate", "burst", "gap")
+SEAWAY_KEYS = ("seaway_method", "seaway_natural_period_s", "seaway_no_estimate_reason")
 FAULT_WEIGHTS = (1, 1, 1, 1, 1, 1, 1, 1, 0.1)  # gaps (0.1 to 3 s of silence) about every 45 s
 
 
@@ -186,6 +188,8 @@ class DiagnosticsListener:
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("roll_monitor_bench_listener", context=self.context)
         self.values: dict = {}
+        self.stability: dict = {}
+        self.seaway_seen: list = []  # distinct seaway window results, in order
         self.messages = 0
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -205,6 +209,11 @@ class DiagnosticsListener:
             if status.name.endswith(": inputs"):
                 self.values = {kv.key: kv.value for kv in status.values}
                 self.messages += 1
+            elif status.name.endswith(": stability"):
+                self.stability = {kv.key: kv.value for kv in status.values}
+                seaway = tuple(self.stability.get(k) for k in SEAWAY_KEYS)
+                if any(v not in (None, "", "None", "n/a") for v in seaway) and seaway not in self.seaway_seen[-1:]:
+                    self.seaway_seen.append(seaway)
 
     def samples(self) -> int:
         try:
@@ -244,9 +253,10 @@ def _publisher(rate_hz, seconds, env, faults=False, seed=1) -> subprocess.Popen:
     return subprocess.Popen(command + (["--faults"] if faults else []), env=env, stdout=subprocess.PIPE, text=True)
 
 
-def run_node(rate_hz: float, seconds: float, env: dict, listener: DiagnosticsListener) -> dict:
+def run_node(rate_hz: float, seconds: float, env: dict, listener: DiagnosticsListener, ros_args=()) -> dict:
     """One sustained-rate run: published vs the node's samples, and the node's CPU share."""
-    node = subprocess.Popen(_node_command(), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    command = _node_command() + (["--ros-args", *ros_args] if ros_args else [])
+    node = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         listener.values = {}
         if not listener.wait_for(lambda: "samples" in listener.values, 30.0):
@@ -330,6 +340,28 @@ def bench(seconds: float) -> dict:
     return results
 
 
+def seaway_node(minutes: float) -> dict:
+    """The node at 100 Hz for `minutes` with the seaway estimator analysing its window every 60 s
+    once it holds the 18 min an estimate needs (default window 30 min): CPU over the whole run."""
+    common.setup_ros_environment()
+    env = common.ros_environment(int(os.environ["ROS_DOMAIN_ID"]))
+    listener = DiagnosticsListener()
+    try:
+        result = run_node(100.0, minutes * 60.0, env, listener, ("-p", "seaway.update_period_s:=60.0"))
+        result["seaway_results"] = [dict(zip(SEAWAY_KEYS, seen, strict=True)) for seen in listener.seaway_seen]
+    finally:
+        listener.close()
+    print(
+        f"  node @100 Hz for {result['seconds'] / 60:.0f} min with the seaway estimator: "
+        f"{result['samples']}/{result['sent']} samples, CPU {result['cpu_percent']:.1f} % of one core, "
+        f"{len(result['seaway_results'])} distinct seaway results on /diagnostics "
+        f"(target < 10 %: {'PASS' if result['cpu_percent'] < 10 else 'FAIL'})"
+    )
+    for seen in result["seaway_results"]:
+        print(f"    {seen}")
+    return result
+
+
 def soak(minutes: float) -> dict:
     """The node under 1 kHz with random faults for `minutes`: alive at the end, RSS flat."""
     common.setup_ros_environment()
@@ -386,9 +418,13 @@ def main(argv=None):
     pub.add_argument("--faults", action="store_true")
     pub.add_argument("--seed", type=int, default=1)
     sub.add_parser("bare")
+    sea = sub.add_parser("seaway", help="the node at 100 Hz with the seaway estimator estimating")
+    sea.add_argument("minutes", type=float, nargs="?", default=21.0)
     args = parser.parse_args(argv)
     common.setup_ros_environment()
-    if args.command == "publish":
+    if args.command == "seaway":
+        seaway_node(args.minutes)
+    elif args.command == "publish":
         print(json.dumps(publish(args.rate_hz, args.seconds, args.faults, args.seed)), flush=True)
     else:
         bare()
