@@ -354,8 +354,8 @@ class SeawaySettings(Section):
     SECTION: ClassVar[str] = "seaway"
     enabled: bool = param(
         True,
-        "Estimate T0 and D from roll in a seaway: the frequency response of roll "
-        "against heave and pitch over a sliding window (docs/seaway.md).",
+        "Estimate T0 and D from roll in a seaway over a sliding window: the frequency response of "
+        "roll against heave and pitch, and the ratio of its spectrum to theirs (docs/seaway.md).",
     )
     window_s: float = param(
         1800.0,

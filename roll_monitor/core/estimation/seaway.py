@@ -68,7 +68,7 @@ class SeawayEstimate:
     natural_period_std_s: float | None
     damping: float | None  # equivalent linear damping ratio D at the observed roll level
     damping_std: float | None
-    method: str  # "frf_heave", "frf_pitch", "roll_spectrum" or "none"
+    method: str  # one of METHOD_ORDER, or "none"
     window_start_s: float | None
     window_end_s: float | None
     roll_std_rad: float | None
