@@ -118,9 +118,15 @@ def _log_jacobian(theta, omega, log_target, centre):
     return np.stack(columns + [x ** (j + 1) for j in range(len(theta) - 3)], axis=1)
 
 
-def _solve(fun, theta0, lower, upper, args):
-    jac = _log_jacobian if fun is _log_residuals else "2-point"
+def _solve(fun, theta0, lower, upper, args, jac="2-point"):
     return least_squares(fun, theta0, jac=jac, bounds=(lower, upper), args=args, x_scale="jac")
+
+
+def _with_support(fit: Fit, omega, usable) -> Fit:
+    """The fit with bins_below / bins_above: the usable bins within ω0 (1 ± SUPPORT) on each side."""
+    below = np.count_nonzero(usable & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
+    above = np.count_nonzero(usable & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
+    return replace(fit, bins_below=int(below), bins_above=int(above))
 
 
 def _std_from_cov(result, n_params_total):
@@ -169,10 +175,7 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1,
             break
         omega_init = fit.omega0
     assert fit is not None  # the loop ran at least once and returned on a failed fit
-    near = (coh >= min_coherence) & good
-    below = np.count_nonzero(near & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
-    above = np.count_nonzero(near & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
-    return replace(fit, bins_below=int(below), bins_above=int(above))
+    return _with_support(fit, omega, (coh >= min_coherence) & good)
 
 
 def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
@@ -242,7 +245,7 @@ def _log_resonance_fit(omega, band, log_target, k, peak, degree):
     def fit(target, theta0, deg=degree):
         lo, hi = lower[: 3 + deg] + [-P_BOUND] * (deg - degree), upper[: 3 + deg] + [P_BOUND] * (deg - degree)
         theta0 = list(theta0[: 3 + deg]) + [0.0] * (3 + deg - len(theta0))
-        return _solve(_log_residuals, theta0, lo, hi, (ob, target, centre))
+        return _solve(_log_residuals, theta0, lo, hi, (ob, target, centre), _log_jacobian)
 
     target = log_target(np.ones(k, bool))
     w_start = min(max(math.log(peak), lower[0] + 1e-6), upper[0] - 1e-6)
@@ -354,9 +357,7 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
         peak = result[0].omega0
     assert result is not None  # the loop ran at least once and returned on a failed fit
     fit, (slope,) = result
-    below = np.count_nonzero(usable & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
-    above = np.count_nonzero(usable & (omega <= fit.omega0 * (1 + SUPPORT)) & (omega > fit.omega0))
-    return replace(fit, bins_below=int(below), bins_above=int(above)), slope
+    return _with_support(fit, omega, usable), slope
 
 
 def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
