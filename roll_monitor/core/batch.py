@@ -160,10 +160,7 @@ def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, 
             feed_input(engine, *slow)
         changed = gate.changed  # a change pending at this sample is checked at its end, as in _add
         if i in restart_at:  # a gap: as in RollMonitor._add
-            period.restart()
-            if gate.last_t is not None:
-                gate.count(gaps=1)
-                engine._notice(t, f"gap of {t - gate.last_t:.3f} s in the IMU samples: cycle sequence restarted")
+            engine._restart_cycles(t)
         gate.sample(t)
         if due == i:
             seaway.estimate()

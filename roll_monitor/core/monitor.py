@@ -237,10 +237,7 @@ class RollMonitor:
         sequence = self._roll_detector.sequence
         hc = self._roll_detector.update(t, roll)
         if self._roll_detector.sequence != sequence:  # a gap, or a clock re-anchored
-            self._period.restart()
-            if gate.last_t is not None:
-                gate.count(gaps=1)
-                self._notice(t, f"gap of {t - gate.last_t:.3f} s in the IMU samples: cycle sequence restarted")
+            self._restart_cycles(t)
         gate.sample(t)
         if self._seaway.add(t, roll, pitch, heave):
             self._on_seaway_estimate(t)
@@ -258,6 +255,14 @@ class RollMonitor:
         if pitch_hc is not None or inputs_changed:
             self._evaluate(t)
         return True
+
+    def _restart_cycles(self, t) -> None:
+        """The roll detector restarted its cycle sequence at sample t (a gap, or the clock re-anchored)."""
+        self._period.restart()
+        gate = self._inputs
+        if gate.last_t is not None:
+            gate.count(gaps=1)
+            self._notice(t, f"gap of {t - gate.last_t:.3f} s in the IMU samples: cycle sequence restarted")
 
     def set_speed(self, t_s, speed_mps):
         if self._inputs.valid(t_s, speed_mps, "speed", 0.0, 50.0, "m/s"):
