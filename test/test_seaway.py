@@ -9,6 +9,7 @@ from scipy.integrate import trapezoid
 from scipy.signal import butter, coherence, lfilter
 
 from roll_monitor.core.estimation import seaway_fit
+from roll_monitor.core.estimation import seaway as seaway_rules
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
 from roll_monitor.core.risk.encounter import KNOT
@@ -113,6 +114,15 @@ def test_spectral_ratio_refuses_a_proxy_that_is_only_noise_below_the_resonance()
     seg = seaway_fit.segment_ffts(fs, 2 * n // 10, roll, {"pitch": proxy})
     result = seaway_fit.ratio_fit(seg, "pitch", (2 * math.pi / 35, 2 * math.pi / 4))
     assert result is None or result[0].bins_below < 3 or abs(result[0].omega0 / omega0 - 1) < 0.02
+
+
+@pytest.mark.parametrize(("below", "above", "side"), [(0, 6, "longer"), (6, 0, "shorter")])
+def test_a_one_sided_resonance_names_the_side_the_waves_leave_empty(below, above, side):
+    """Bins below ω0 are the periods longer than T0: a fit with none there (waves shorter than the
+    ship, Tp/T0 0.55) lacks the long periods, and the reason must say so."""
+    fit = seaway_fit.Fit(2 * math.pi / 20.0, 0.05, 0.01, 0.01, (0.2, 0.5), below, above, 0.8, 1.0)
+    assert f"periods {side} than it" in seaway_rules._frf_problem(fit, "heave")
+    assert f"periods {side} than it" in seaway_rules._ratio_problem(fit, 0.0, "heave")
 
 
 def test_roll_alone_says_it_cannot_tell_the_resonance_from_the_waves():

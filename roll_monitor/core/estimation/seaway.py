@@ -444,7 +444,7 @@ def _ratio_problem(fit, slope, label) -> str | None:
     both sides of the resonance, and its response to the waves must stay smooth across it."""
     t0 = 2 * math.pi / fit.omega0
     if min(fit.bins_below, fit.bins_above) < MIN_SUPPORT_BINS:
-        side = "shorter" if fit.bins_below < MIN_SUPPORT_BINS else "longer"
+        side = "longer" if fit.bins_below < MIN_SUPPORT_BINS else "shorter"  # below ω0: longer periods
         return (
             f"roll/{label} spectra: the fitted resonance ({t0:.1f} s) has too little {label} above its noise at "
             f"periods {side} than it"
@@ -461,7 +461,7 @@ def _frf_problem(fit, label) -> str | None:
     """Why a frequency-response fit cannot be trusted, or None."""
     t0 = 2 * math.pi / fit.omega0
     if fit.bins_below < 1 or fit.bins_above < 1:
-        side = "shorter" if fit.bins_below < 1 else "longer"
+        side = "longer" if fit.bins_below < 1 else "shorter"  # below ω0: longer periods
         return (
             f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
             f"the waves carry too little energy at periods {side} than it"
