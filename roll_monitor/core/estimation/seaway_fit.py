@@ -161,129 +161,144 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1,
         return None
     score = np.where(good, np.abs(h1) * coh, 0.0)
     omega_init = float(omega[int(np.argmax(score))])
-    fit: Fit | None = None
+    point: _FrfBand | None = None
     for _ in range(3):  # re-centre the band on the fitted resonance
         band = good & (omega >= omega_init * span[0]) & (omega <= omega_init * span[1])
         if np.count_nonzero(band) < 2 * (degree + 1) + 3:
             return None
-        fit = _fit_frf_band(
-            omega[band], x[:, band], y[:, band], h1[band], coh[band], k, omega_init, degree, float(omega[1] - omega[0])
-        )
-        if fit is None:
-            return None
-        if abs(fit.omega0 / omega_init - 1) < 0.02:
+        point = _FrfBand(omega[band], x[:, band], y[:, band], h1[band], coh[band], k, degree, omega_init)
+        if abs(point.omega0 / omega_init - 1) < 0.02:
             break
-        omega_init = fit.omega0
-    assert fit is not None  # the loop ran at least once and returned on a failed fit
-    return _with_support(fit, omega, (coh >= min_coherence) & good)
+        omega_init = point.omega0
+    assert point is not None  # the loop ran at least once
+    fit = point.with_uncertainty(float(omega[1] - omega[0]))
+    return None if fit is None else _with_support(fit, omega, (coh >= min_coherence) & good)
 
 
-def _fit_frf_band(omega, xb, yb, h1, coh, k, omega_init, degree, resolution):
-    centre = float(np.mean(omega))
-    weight = 1.0 / (np.abs(h1) * np.sqrt((1 - np.clip(coh, 0, 0.999)) / (2 * k * np.clip(coh, 1e-3, 1))))
-    lower = [math.log(omega[0] * 0.8), math.log(ZETA_BOUNDS[0])]
-    upper = [math.log(omega[-1] * 1.2), math.log(ZETA_BOUNDS[1])]
-    theta0 = [min(max(math.log(omega_init), lower[0] + 1e-6), upper[0] - 1e-6), math.log(0.05)]
-    best = None
-    for zeta0 in (0.02, 0.05, 0.15):
-        theta0[1] = math.log(zeta0)
-        result = _solve(_frf_residuals, theta0, lower, upper, (omega, h1, weight, centre, degree))
-        if best is None or result.cost < best.cost:
-            best = result
-    assert best is not None  # three starting points were tried
-    cov, s2 = _std_from_cov(best, 2 + 2 * (degree + 1))
-    if cov is None:
-        return None
-    # jackknife: drop one Welch segment at a time
-    rows = []
-    for drop in range(k):
-        keep = np.arange(k) != drop
-        gxx = np.mean(np.abs(xb[keep]) ** 2, axis=0)
-        gyy = np.mean(np.abs(yb[keep]) ** 2, axis=0)
-        gxy = np.mean(np.conj(xb[keep]) * yb[keep], axis=0)
-        h = gxy / gxx
-        c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
-        w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
-        r = _solve(_frf_residuals, best.x, lower, upper, (omega, h, w, centre, degree))
-        rows.append(r.x)
-    estimates = np.array(rows)
-    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
-    omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
-    # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
-    richer = _solve(_frf_residuals, best.x, lower, upper, (omega, h1, weight, centre, degree + 1))
-    random = math.sqrt(jack_var[0])
-    std_ln_w = math.sqrt(
-        max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2 + (richer.x[0] - best.x[0]) ** 2
-    )
-    std_zeta = zeta * math.sqrt(max(cov[1, 1], jack_var[1]))
-    return Fit(
-        omega0,
-        zeta,
-        std_ln_w,
-        std_zeta,
-        (float(omega[0]), float(omega[-1])),
-        int(np.count_nonzero(omega < omega0)),
-        int(np.count_nonzero(omega > omega0)),
-        float(np.mean(coh)),
-        s2,
-        random,
-    )
+class _FrfBand:
+    """The weighted least-squares fit of the frequency-response model over one band (three damping
+    starts); its uncertainty (jackknife, gain-model term) only for the band finally kept."""
+
+    def __init__(self, omega, xb, yb, h1, coh, k, degree, omega_init):
+        self.omega, self.xb, self.yb, self.h1, self.coh, self.k, self.degree = omega, xb, yb, h1, coh, k, degree
+        self.centre = float(np.mean(omega))
+        self.weight = 1.0 / (np.abs(h1) * np.sqrt((1 - np.clip(coh, 0, 0.999)) / (2 * k * np.clip(coh, 1e-3, 1))))
+        self.lower = [math.log(omega[0] * 0.8), math.log(ZETA_BOUNDS[0])]
+        self.upper = [math.log(omega[-1] * 1.2), math.log(ZETA_BOUNDS[1])]
+        theta0 = [min(max(math.log(omega_init), self.lower[0] + 1e-6), self.upper[0] - 1e-6), 0.0]
+        self.best = min(
+            (self._solve([theta0[0], math.log(zeta0)], h1, self.weight, degree) for zeta0 in (0.02, 0.05, 0.15)),
+            key=lambda r: r.cost,
+        )
+        self.omega0 = math.exp(self.best.x[0])
+
+    def _solve(self, theta0, h1, weight, degree):
+        return _solve(_frf_residuals, theta0, self.lower, self.upper, (self.omega, h1, weight, self.centre, degree))
+
+    def with_uncertainty(self, resolution) -> Fit | None:
+        """The Fit with σ: the larger of the delete-one-segment jackknife and the misfit-scaled
+        covariance, with the resolution floor and the gain-model term in quadrature; None if singular."""
+        best, k, degree = self.best, self.k, self.degree
+        cov, s2 = _std_from_cov(best, 2 + 2 * (degree + 1))
+        if cov is None:
+            return None
+        rows = []
+        for drop in range(k):  # jackknife: drop one Welch segment at a time
+            keep = np.arange(k) != drop
+            gxx = np.mean(np.abs(self.xb[keep]) ** 2, axis=0)
+            gyy = np.mean(np.abs(self.yb[keep]) ** 2, axis=0)
+            gxy = np.mean(np.conj(self.xb[keep]) * self.yb[keep], axis=0)
+            h = gxy / gxx
+            c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
+            w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
+            rows.append(self._solve(best.x, h, w, degree).x)
+        estimates = np.array(rows)
+        jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+        omega0, zeta = self.omega0, math.exp(best.x[1])
+        # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
+        richer = self._solve(best.x, self.h1, self.weight, degree + 1)
+        std_ln_w = math.sqrt(
+            max(cov[0, 0], jack_var[0])
+            + (RESOLUTION_FRACTION * resolution / omega0) ** 2
+            + (richer.x[0] - best.x[0]) ** 2
+        )
+        omega = self.omega
+        return Fit(
+            omega0,
+            zeta,
+            std_ln_w,
+            zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+            (float(omega[0]), float(omega[-1])),
+            int(np.count_nonzero(omega < omega0)),
+            int(np.count_nonzero(omega > omega0)),
+            float(np.mean(self.coh)),
+            s2,
+            math.sqrt(jack_var[0]),
+        )
 
 
-def _log_resonance_fit(omega, band, log_target, k, peak, degree):
+class _LogBand:
     """Fit ``log G = log A + Σ_j p_j ln^j(ω/ωc) − ln|ω0² − ω² + 2iζω0ω|²`` (j = 1…degree) to
-    log_target(keep) over the band; (Fit without support counts, [p_1…]) or None.
+    log_target(keep) over the band (three damping starts); its uncertainty only for the band kept.
 
     σ(ln ω0): the larger of the jackknife over the K segments (log_target of all segments but one)
     and the misfit-scaled covariance; then, in quadrature, the resolution floor and the shift of
     ln ω0 when the smooth factor gets one more degree (how much the answer rests on its shape)."""
-    ob = omega[band]
-    centre = float(np.mean(ob))
-    lower = [math.log(ob[0] * 0.8), math.log(ZETA_BOUNDS[0]), -np.inf] + [-P_BOUND] * degree
-    upper = [math.log(ob[-1] * 1.2), math.log(ZETA_BOUNDS[1]), np.inf] + [P_BOUND] * degree
 
-    def fit(target, theta0, deg=degree):
-        lo, hi = lower[: 3 + deg] + [-P_BOUND] * (deg - degree), upper[: 3 + deg] + [P_BOUND] * (deg - degree)
+    def __init__(self, omega, band, log_target, k, peak, degree):
+        self.ob, self.log_target, self.k, self.degree = omega[band], log_target, k, degree
+        self.resolution = float(omega[1] - omega[0])
+        self.centre = float(np.mean(self.ob))
+        self.lower = [math.log(self.ob[0] * 0.8), math.log(ZETA_BOUNDS[0]), -np.inf] + [-P_BOUND] * degree
+        self.upper = [math.log(self.ob[-1] * 1.2), math.log(ZETA_BOUNDS[1]), np.inf] + [P_BOUND] * degree
+        self.target = log_target(np.ones(k, bool))
+        w_start = min(max(math.log(peak), self.lower[0] + 1e-6), self.upper[0] - 1e-6)
+        log_a0 = float(np.max(self.target)) + math.log((2 * 0.05 * peak**2) ** 2)
+        self.best = min(
+            (
+                self._fit(self.target, [w_start, math.log(z), log_a0 + 2 * math.log(z / 0.05)] + [0.0] * degree)
+                for z in (0.02, 0.05, 0.15)
+            ),
+            key=lambda r: r.cost,
+        )
+        self.omega0 = math.exp(self.best.x[0])
+
+    def _fit(self, target, theta0, deg=None):
+        deg = self.degree if deg is None else deg
+        extra = [-P_BOUND] * (deg - self.degree), [P_BOUND] * (deg - self.degree)
+        lo, hi = self.lower[: 3 + deg] + extra[0], self.upper[: 3 + deg] + extra[1]
         theta0 = list(theta0[: 3 + deg]) + [0.0] * (3 + deg - len(theta0))
-        return _solve(_log_residuals, theta0, lo, hi, (ob, target, centre), _log_jacobian)
+        return _solve(_log_residuals, theta0, lo, hi, (self.ob, target, self.centre), _log_jacobian)
 
-    target = log_target(np.ones(k, bool))
-    w_start = min(max(math.log(peak), lower[0] + 1e-6), upper[0] - 1e-6)
-    log_a0 = float(np.max(target)) + math.log((2 * 0.05 * peak**2) ** 2)
-    best = min(
-        (
-            fit(target, [w_start, math.log(z), log_a0 + 2 * math.log(z / 0.05)] + [0.0] * degree)
-            for z in (0.02, 0.05, 0.15)
-        ),
-        key=lambda r: r.cost,
-    )
-    cov, s2 = _std_from_cov(best, 3 + degree)
-    if cov is None:
-        return None
-    rows = [fit(log_target(np.arange(k) != drop), best.x).x for drop in range(k)]
-    estimates = np.array(rows)
-    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
-    richer = fit(target, best.x, degree + 1)
-    omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
-    random = math.sqrt(jack_var[0])
-    std_ln_w = math.sqrt(
-        max(cov[0, 0], jack_var[0])
-        + (RESOLUTION_FRACTION * float(omega[1] - omega[0]) / omega0) ** 2
-        + (richer.x[0] - best.x[0]) ** 2
-    )
-    fitted = Fit(
-        omega0,
-        zeta,
-        std_ln_w,
-        zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
-        (float(ob[0]), float(ob[-1])),
-        int(np.count_nonzero(ob < omega0)),
-        int(np.count_nonzero(ob > omega0)),
-        1.0,
-        s2,
-        random,
-    )
-    return fitted, [float(v) for v in best.x[3:]]
+    def with_uncertainty(self) -> tuple[Fit, list] | None:
+        """(Fit with σ, [p_1…]); None if the covariance is singular."""
+        best, k, ob = self.best, self.k, self.ob
+        cov, s2 = _std_from_cov(best, 3 + self.degree)
+        if cov is None:
+            return None
+        rows = [self._fit(self.log_target(np.arange(k) != drop), best.x).x for drop in range(k)]
+        estimates = np.array(rows)
+        jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+        richer = self._fit(self.target, best.x, self.degree + 1)
+        omega0, zeta = self.omega0, math.exp(best.x[1])
+        std_ln_w = math.sqrt(
+            max(cov[0, 0], jack_var[0])
+            + (RESOLUTION_FRACTION * self.resolution / omega0) ** 2
+            + (richer.x[0] - best.x[0]) ** 2
+        )
+        fitted = Fit(
+            omega0,
+            zeta,
+            std_ln_w,
+            zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+            (float(ob[0]), float(ob[-1])),
+            int(np.count_nonzero(ob < omega0)),
+            int(np.count_nonzero(ob > omega0)),
+            1.0,
+            s2,
+            math.sqrt(jack_var[0]),
+        )
+        return fitted, [float(v) for v in best.x[3:]]
 
 
 def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:
@@ -298,9 +313,9 @@ def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, floa
     band = (omega >= peak * span[0]) & (omega <= peak * span[1]) & (omega > 0)
     if np.count_nonzero(band) < 8:
         return None
-    result = _log_resonance_fit(
+    result = _LogBand(
         omega, band, lambda keep: np.log(np.mean(np.abs(y[keep][:, band]) ** 2, axis=0)), y.shape[0], peak, 1
-    )
+    ).with_uncertainty()
     if result is None:
         return None
     return result[0], result[1][0]
@@ -338,7 +353,7 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(usable, gyy / gxx, 0.0)
     peak = float(omega[int(np.argmax(ratio))])
-    result = None
+    point: _LogBand | None = None
     for _ in range(3):  # re-centre the band on the fitted resonance
         band = usable & (omega >= peak * span[0]) & (omega <= peak * span[1])
         if np.count_nonzero(band) < 8:
@@ -349,13 +364,14 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
                 np.mean(np.abs(y[keep][:, band]) ** 2, axis=0) / np.mean(np.abs(x[keep][:, band]) ** 2, axis=0)
             )
 
-        result = _log_resonance_fit(omega, band, log_ratio, y.shape[0], peak, 1)
-        if result is None:
-            return None
-        if abs(result[0].omega0 / peak - 1) < 0.02:
+        point = _LogBand(omega, band, log_ratio, y.shape[0], peak, 1)
+        if abs(point.omega0 / peak - 1) < 0.02:
             break
-        peak = result[0].omega0
-    assert result is not None  # the loop ran at least once and returned on a failed fit
+        peak = point.omega0
+    assert point is not None  # the loop ran at least once
+    result = point.with_uncertainty()
+    if result is None:
+        return None
     fit, (slope,) = result
     return _with_support(fit, omega, usable), slope
 
