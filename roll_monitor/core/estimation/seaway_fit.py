@@ -85,11 +85,39 @@ def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) ->
 
 
 def _frf_residuals(theta, omega, h1, weight, centre, degree):
-    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
-    basis = _basis(omega, omega0, zeta, centre, degree)
-    coef, *_ = np.linalg.lstsq(basis * weight[:, None], h1 * weight, rcond=None)
-    r = (basis @ coef - h1) * weight
+    """Weighted residuals of the frequency-response model with the gains projected out, as
+    [real; imaginary] (variable projection, Golub & Pereyra 1973)."""
+    a, y, q, _ = _projection(theta, omega, h1, weight, centre, degree)
+    r = q @ (q.conj().T @ y) - y
     return np.concatenate([r.real, r.imag])
+
+
+def _frf_jacobian(theta, omega, h1, weight, centre, degree):
+    """∂r/∂θ of `_frf_residuals` (Golub & Pereyra 1973, eq. 4.6): with A = W B(θ), A = QR, c = A⁺y,
+    r = Ac − y and P⊥ = I − QQᴴ, ∂r/∂θj = P⊥ (∂A/∂θj) c − Q R⁻ᴴ (∂A/∂θj)ᴴ r. Every column of B is
+    the resonance R(ω) = 1/(ω0² − ω² + 2iζω0ω) times a polynomial, so ∂A/∂θj = (∂ ln R/∂θj) A with
+    ∂ ln R/∂ ln ω0 = −R (2ω0² + 2iζω0ω) and ∂ ln R/∂ ln ζ = −R 2iζω0ω."""
+    a, y, q, upper = _projection(theta, omega, h1, weight, centre, degree)
+    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
+    resonance = 1.0 / (omega0**2 - omega**2 + 2j * zeta * omega0 * omega)
+    damping = 2j * zeta * omega0 * omega
+    fitted = q @ (q.conj().T @ y)
+    r = fitted - y
+    columns = []
+    for dlog in (-resonance * (2 * omega0**2 + damping), -resonance * damping):
+        da_c = dlog * fitted  # (∂A/∂θj) c, since A c is the fitted response
+        first = da_c - q @ (q.conj().T @ da_c)
+        second = q @ np.linalg.solve(upper.conj().T, a.conj().T @ (np.conj(dlog) * r))
+        columns.append(first - second)
+    jac = np.stack(columns, axis=1)
+    return np.concatenate([jac.real, jac.imag])
+
+
+def _projection(theta, omega, h1, weight, centre, degree):
+    """(A = W B(θ), y = W h1, Q, R) with A = QR, the reduced QR factorisation."""
+    a = _basis(omega, math.exp(theta[0]), math.exp(theta[1]), centre, degree) * weight[:, None]
+    q, upper = np.linalg.qr(a)
+    return a, h1 * weight, q, upper
 
 
 def _basis(omega, omega0, zeta, centre, degree):
@@ -193,7 +221,8 @@ class _FrfBand:
         self.omega0 = math.exp(self.best.x[0])
 
     def _solve(self, theta0, h1, weight, degree):
-        return _solve(_frf_residuals, theta0, self.lower, self.upper, (self.omega, h1, weight, self.centre, degree))
+        args = (self.omega, h1, weight, self.centre, degree)
+        return _solve(_frf_residuals, theta0, self.lower, self.upper, args, _frf_jacobian)
 
     def with_uncertainty(self, resolution) -> Fit | None:
         """The Fit with σ: the larger of the delete-one-segment jackknife and the misfit-scaled
