@@ -139,15 +139,27 @@ class SeawayEstimator:
         finite = np.isfinite(data)
         sums = np.add.reduceat(np.where(finite, data, 0.0), starts, axis=0)
         counts = np.add.reduceat(finite.astype(float), starts, axis=0)
-        for b, s, c in zip(bins[starts], sums, counts, strict=True):
-            if self._open_bin is not None and b != self._open_bin:
-                self._flush()
-            if self._open_bin != b:
-                self._open_bin = int(b)
-                self._open_sum[:] = 0.0
-                self._open_count[:] = 0.0
-            self._open_sum += s
-            self._open_count += c
+        groups = bins[starts]
+        first = 0
+        if self._open_bin is not None and groups[0] == self._open_bin:  # the open bin goes on
+            self._open_sum += sums[0]
+            self._open_count += counts[0]
+            first = 1
+        if first == groups.size:
+            return
+        if self._open_bin is not None:
+            self._flush()
+        # every group but the last is a closed bin; only those within one window of the last matter
+        closed = slice(first, groups.size - 1)
+        keep = groups[closed] >= groups[-1] - self._capacity
+        closed_bins = groups[closed][keep]
+        slots = closed_bins % self._capacity
+        self._bins[slots] = closed_bins
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self._values[slots] = np.where(counts[closed][keep] > 0, sums[closed][keep] / counts[closed][keep], np.nan)
+        self._open_bin = int(groups[-1])
+        self._open_sum[:] = sums[-1]
+        self._open_count[:] = counts[-1]
 
     def _flush(self):
         open_bin = self._open_bin
