@@ -9,7 +9,7 @@ from scipy.integrate import trapezoid
 from scipy.signal import butter, coherence, lfilter
 
 from roll_monitor.core.estimation import seaway_fit
-from roll_monitor.core.estimation import seaway as seaway_rules
+from roll_monitor.core.estimation import seaway_rules
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
 from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
 from roll_monitor.core.risk.encounter import KNOT
@@ -68,6 +68,23 @@ def test_without_heave_in_long_waves_tp_over_t0_above_one():
     assert est.method in ("ratio_pitch", "frf_pitch", "roll_spectrum"), est.no_estimate_reason
     assert abs(est.natural_period_s / t0 - 1) < 0.02
     assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
+
+
+def test_swell_and_wind_sea_from_two_directions_is_never_a_confident_wrong_t0():
+    """Swell at 1.6 T0 off the bow (μ 150°) and a wind sea at 0.8 T0 from 60° further round: the
+    roll/heave gain jumps between the two systems, and the heave and pitch responses both find a
+    resonance 13 % short of T0 while the spectral ratios find T0. Methods that pass their checks and
+    disagree: no estimate, with the reason, rather than either number with a 1 % σ."""
+    ship = Ship(beam_m=18.0, length_m=110.0, draught_m=7.0, zeta=0.044, b2_per_rad=0.2)
+    waves = (WaveSystem(1.0, 17.93, 5.0, 150.0, 2.0), WaveSystem(0.8, 8.97, 1.0, 210.0, 2.0))
+    leg = scale_to_roll(Leg(2400.0, 11.0, waves, 0.0), ship, 1.0 * DEG)
+    rec = simulate_voyage([leg], ship, Sensors(rate_hz=5.0, heave=True, accel_bias_m_s2=0.06), seed=1026)
+    est = run(rec, window_s=2400.0, min_duration_s=2340.0)
+    t0 = rec.legs[0]["natural_period_s"]
+    if est.natural_period_s is None:
+        assert "the methods disagree" in est.no_estimate_reason
+    else:
+        assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
 
 
 def _resonant(omega0, zeta, fs_hz, x):

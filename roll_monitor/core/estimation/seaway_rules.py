@@ -1,0 +1,258 @@
+"""Which of the seaway estimator's methods gives T0, and why none does: the checks each method
+must pass, the confirmation and disagreement rules, and the combination of the methods that agree.
+
+The methods (``seaway_fit``) are ranked: heave response, roll/heave ratio, roll/pitch ratio,
+pitch response, roll spectrum. The first that passes every check is reported when a second one
+that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
+no encounter fold can be near it, a proxy method alone (STANDS_ALONE), and never when another
+method that passes every check disagrees with it: then the sea does not show one resonance
+(swell and wind sea from other directions bend one method's smooth factor, and which cannot be
+told). Two methods are weak, known to find resonances that are not roll's in some seas: the pitch
+response (pitch's own response, no pitch in beam seas) and the roll spectrum on the waves'
+steeply rising flank. They may confirm, never overrule. The report is the inverse-variance mean
+of the agreeing methods with the smallest σ scaled up by the Birge ratio (Birge 1932, Phys. Rev. 40).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from roll_monitor.core.estimation import seaway_fit
+
+
+@dataclass(frozen=True)
+class SeawayEstimate:
+    """One window's result; natural_period_s is None with no_estimate_reason saying why."""
+
+    natural_period_s: float | None
+    natural_period_std_s: float | None
+    damping: float | None  # equivalent linear damping ratio D at the observed roll level
+    damping_std: float | None
+    method: str  # one of METHOD_ORDER, or "none"
+    window_start_s: float | None
+    window_end_s: float | None
+    roll_std_rad: float | None
+    coherence: float | None  # mean γ² over the fitted band (frequency-response methods)
+    no_estimate_reason: str | None
+    # the statistical part of σ(T0) alone (delete-one-segment jackknife), without the scaled fit
+    # covariance, the resolution floor and the gain-model term: biases that stay put while the sea does
+    natural_period_random_std_s: float | None = None
+    # what the sea looks like to the ship, independent of its roll: (mean encounter period of the
+    # heave acceleration s, of pitch s, ln(σ pitch / σ heave)); NaN where a channel is absent
+    sea_signature: tuple | None = None
+
+
+def no_estimate(reason, start, end, roll_std=None, method="none", coherence=None) -> SeawayEstimate:
+    return SeawayEstimate(None, None, None, None, method, start, end, roll_std, coherence, reason)
+
+
+FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND ωf only
+FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
+PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
+AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
+MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
+MAX_SEA_SLOPE = 8.0  # the roll spectrum is weak where its sea factor rises faster than ω^8 through T0
+MAX_RATIO_SLOPE = 5.0  # a spectral ratio's smooth factor may vary at most as ω^±5 (pitch: waves ≥ the ship)
+STANDS_ALONE = ("frf_heave", "ratio_heave", "ratio_pitch")  # below any fold, these need no second method
+METHOD_ORDER = ("frf_heave", "ratio_heave", "ratio_pitch", "frf_pitch", "roll_spectrum")  # most trusted first
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    method: str
+    fit: seaway_fit.Fit
+    # a method known to find resonances that are not roll's in some seas: it may confirm another
+    # method, but its disagreement does not overrule one
+    weak: bool = False
+
+    @property
+    def period_s(self):
+        return 2 * math.pi / self.fit.omega0
+
+    @property
+    def relative_std(self):
+        return self.fit.std_ln_omega0
+
+
+def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, directions_known=False) -> SeawayEstimate:
+    """Run every method; the first in METHOD_ORDER that passes every check is kept if another method
+    that passes every check agrees with it, or, when the lowest possible fold (fold, rad/s; None:
+    unknown) is well above it, a proxy method (STANDS_ALONE) alone; but never when another method
+    that passes every check, and is not weak, disagrees with it. T0 is the inverse-variance mean
+    of the agreeing methods, σ the smallest of theirs scaled by the Birge ratio.
+    With the waves' directions known, the fold is where it is: fits stay below it and a resonance
+    near it is refused."""
+    reasons, fitted, trusted = [], [], []
+    fold_refusal = fold if directions_known else None
+    if fold_refusal is not None and math.isfinite(fold_refusal):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold_refusal))
+    peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
+    for name in ("heave", "pitch"):
+        if name not in proxies:
+            continue
+        fit = seaway_fit.frf_fit(seg, name, omega_range, cfg.min_coherence, degree=cfg.gain_degree)
+        if fit is None:
+            reasons.append(f"roll and {name} are not coherent over a band that holds a resonance")
+            continue
+        problem = _uncertain(fit, name, cfg)
+        if problem is None:
+            # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
+            # wavelengths) can make a roll/pitch resonance that is not roll's
+            fitted.append(_Candidate(f"frf_{name}", fit, weak=name == "pitch"))
+            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal)
+            if name == "pitch" and problem is None:
+                problem = _at_peak(fit, peaks.get("pitch"), "pitch")
+            if problem is None:
+                trusted.append(fitted[-1])
+        reasons.append(problem) if problem else None
+    for name in ("heave", "pitch"):
+        if name not in proxies:
+            continue
+        ratio = seaway_fit.ratio_fit(seg, name, omega_range)
+        if ratio is None:
+            reasons.append(f"the roll and {name} spectra stand above their noise in too few bins")
+            continue
+        fit, slope = ratio
+        problem = _uncertain(fit, f"roll/{name} spectra", cfg)
+        if problem is None:
+            fitted.append(_Candidate(f"ratio_{name}", fit))
+            problem = _ratio_problem(fit, slope, name) or _near_fold(fit, fold_refusal)
+            if problem is None:
+                trusted.append(fitted[-1])
+        reasons.append(problem) if problem else None
+    result = seaway_fit.spectrum_fit(seg, omega_range)
+    if result is None:
+        reasons.append("the roll spectrum has too few bins around its peak")
+    else:
+        fit, sea_slope = result
+        problem = _uncertain(fit, "roll spectrum", cfg)
+        if problem is None:
+            # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
+            # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
+            fitted.append(_Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE))
+            problem = _near_fold(fit, fold_refusal)
+            for name, peak in peaks.items():
+                problem = problem or _at_peak(fit, peak, name)
+            if problem is None:
+                trusted.append(fitted[-1])
+        reasons.append(problem) if problem else None
+    trusted.sort(key=lambda c: METHOD_ORDER.index(c.method))
+    if not proxies:
+        return no_estimate(
+            "roll alone (no heave, no pitch signal) cannot tell the ship's resonance from the waves' peak",
+            start,
+            end,
+            roll_std,
+        )
+    if not trusted:
+        return no_estimate("; ".join(reasons) or "no method applies", start, end, roll_std)
+    best = trusted[0]
+    confirming = [c for c in trusted if c is not best and _agree(best, c)]
+    # two methods that pass every check and disagree: a sea of more than one system (swell and wind
+    # sea from other directions) bends one method's smooth factor; which one cannot be told
+    conflicting = [c for c in trusted if c is not best and not c.weak and not _agree(best, c)]
+    if conflicting:
+        others = ", ".join(f"{c.method} {c.period_s:.1f} ± {c.period_s * c.relative_std:.1f} s" for c in conflicting)
+        return no_estimate(
+            f"the methods disagree: {best.method} gives T0 ≈ {best.period_s:.1f} ± "
+            f"{best.period_s * best.relative_std:.1f} s, {others}: the sea does not show one resonance",
+            start,
+            end,
+            roll_std,
+            best.method,
+            best.fit.coherence,
+        )
+    # no fold can be near the resonance: a proxy method stands alone
+    alone = best.method in STANDS_ALONE and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
+    if not confirming and not alone:
+        others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
+        return no_estimate(
+            f"{best.method} gives T0 ≈ {best.period_s:.1f} s but no independent method confirms it (others: {others})",
+            start,
+            end,
+            roll_std,
+            best.method,
+            best.fit.coherence,
+        )
+    group = [best] + confirming
+    weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
+    t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
+    # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
+    # when the methods scatter more than their σ say (Birge 1932, Phys. Rev. 40)
+    chi2 = sum(w * (c.period_s - t0) ** 2 for w, c in zip(weights, group, strict=True))
+    birge = max(1.0, math.sqrt(chi2 / (len(group) - 1))) if len(group) > 1 else 1.0
+    std = birge * min(c.period_s * c.relative_std for c in group)
+    # which methods confirm changes from window to window in one sea, and with them the mean: their
+    # spread is scatter the GM-change test must take as random
+    spread = max(abs(c.period_s - t0) for c in group)
+    random_std = min(max(birge * min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread), std)
+    fit = best.fit
+    damping = damping_std = None
+    if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
+        damping, damping_std = fit.zeta, fit.std_zeta
+    return SeawayEstimate(
+        t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None, random_std
+    )
+
+
+def _agree(a: _Candidate, b: _Candidate) -> bool:
+    tolerance = 2 * math.hypot(a.period_s * a.relative_std, b.period_s * b.relative_std) + AGREEMENT_FLOOR * a.period_s
+    return abs(a.period_s - b.period_s) <= tolerance
+
+
+def _uncertain(fit, label, cfg) -> str | None:
+    if fit.std_ln_omega0 > cfg.max_relative_std:
+        return (
+            f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
+            f"{100 * cfg.max_relative_std:.0f} %"
+        )
+    return None
+
+
+def _near_fold(fit, fold) -> str | None:
+    if fold is not None and fit.omega0 > FOLD_LIMIT * fold:
+        return (
+            f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s is too close to where the encounter frequency folds "
+            f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance"
+        )
+    return None
+
+
+def _at_peak(fit, peak_omega, label) -> str | None:
+    if peak_omega is not None and abs(fit.omega0 / peak_omega - 1) < PEAK_TOLERANCE:
+        return (
+            f"the roll peak ({2 * math.pi / fit.omega0:.1f} s) coincides with the {label} peak "
+            f"({2 * math.pi / peak_omega:.1f} s): the waves' period, not the ship's"
+        )
+    return None
+
+
+def _ratio_problem(fit, slope, label) -> str | None:
+    """Why a spectral-ratio fit cannot be trusted, or None: the proxy must stand above its noise on
+    both sides of the resonance, and its response to the waves must stay smooth across it."""
+    t0 = 2 * math.pi / fit.omega0
+    if min(fit.bins_below, fit.bins_above) < MIN_SUPPORT_BINS:
+        side = "longer" if fit.bins_below < MIN_SUPPORT_BINS else "shorter"  # below ω0: longer periods
+        return (
+            f"roll/{label} spectra: the fitted resonance ({t0:.1f} s) has too little {label} above its noise at "
+            f"periods {side} than it"
+        )
+    if abs(slope) > MAX_RATIO_SLOPE:
+        return (
+            f"roll/{label} spectra: T0 ≈ {t0:.1f} s but the {label} does not follow the waves smoothly across "
+            f"it (log-log slope {slope:+.1f}: waves shorter than the ship?)"
+        )
+    return None
+
+
+def _frf_problem(fit, label) -> str | None:
+    """Why a frequency-response fit cannot be trusted, or None."""
+    t0 = 2 * math.pi / fit.omega0
+    if fit.bins_below < 1 or fit.bins_above < 1:
+        side = "longer" if fit.bins_below < 1 else "shorter"  # below ω0: longer periods
+        return (
+            f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
+            f"the waves carry too little energy at periods {side} than it"
+        )
+    return None
