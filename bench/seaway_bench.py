@@ -21,7 +21,7 @@ import numpy as np
 
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.gm_change import GmChangeDetector
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator, segment_length
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 
@@ -116,8 +116,7 @@ def raw_fits(est: SeawayEstimator, config: SeawayConfig) -> dict:
     t, values = est._window()
     roll = values[:, 0]
     proxies = {name: values[:, k] for name, k in (("heave", 3), ("pitch", 2)) if np.all(np.isfinite(values[:, k]))}
-    nperseg = 2 * int(roll.size // (config.segments + 1))
-    seg = seaway_fit.segment_ffts(config.analysis_rate_hz, nperseg, roll, proxies)
+    seg = seaway_fit.segment_ffts(config.analysis_rate_hz, segment_length(roll.size, config), roll, proxies)
     omega_range = (2 * math.pi / config.period_range_s[1], 2 * math.pi / config.period_range_s[0])
     out = {}
     for name in ("heave", "pitch"):

@@ -11,7 +11,13 @@ from scipy.signal import butter, coherence, lfilter
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation import seaway_rules
 from roll_monitor.core.estimation.gm_change import GmChangeDetector, gm_from_period
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator, fold_omega
+from roll_monitor.core.estimation.seaway import (
+    SeawayConfig,
+    SeawayEstimate,
+    SeawayEstimator,
+    fold_omega,
+    segment_length,
+)
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import (
     Leg,
@@ -85,6 +91,19 @@ def test_swell_and_wind_sea_from_two_directions_is_never_a_confident_wrong_t0():
         assert "the methods disagree" in est.no_estimate_reason
     else:
         assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
+
+
+@pytest.mark.parametrize("minutes", [18, 20, 25, 30, 40, 60])
+def test_welch_segments_are_never_shorter_than_min_segment_s_nor_more_than_segments(minutes):
+    """The bin width 2π/T_seg places the resonance: segments stay at least min_segment_s long (10
+    periods of a 30 s ship), and there are never more than `segments` of them over the window."""
+    cfg = SeawayConfig()
+    n = int(minutes * 60 * cfg.analysis_rate_hz)
+    length = segment_length(n, cfg)
+    count = (n - length) // (length // 2) + 1  # half-overlapping segments that fit
+    assert length / cfg.analysis_rate_hz >= cfg.min_segment_s
+    assert count <= cfg.segments
+    assert count == cfg.segments or length / cfg.analysis_rate_hz < 1.25 * cfg.min_segment_s
 
 
 def _resonant(omega0, zeta, fs_hz, x):

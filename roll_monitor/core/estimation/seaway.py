@@ -54,7 +54,8 @@ class SeawayConfig:
     min_duration_s: float = 1080.0  # no estimate on less history than this (18 min)
     analysis_rate_hz: float = 4.0  # bin rate of the ring buffer (Nyquist 2 Hz)
     period_range_s: tuple = (4.0, 35.0)  # T0 searched within this range
-    segments: int = 9  # Welch segments (50 % overlap) over the window
+    segments: int = 9  # Welch segments (50 % overlap) over the window, at most
+    min_segment_s: float = 300.0  # and fewer when they would be shorter: 10 periods of a ship of T0 = 30 s
     min_coherence: float = 0.3  # a resonance needs bins with at least this γ² on both sides of it
     max_relative_std: float = 0.04  # withhold T0 when σ(T0)/T0 is larger
     max_damping_relative_std: float = 0.5  # report D only when σ(D)/D is at most this
@@ -219,8 +220,7 @@ class SeawayEstimator:
         proxies = {
             name: channels[name] for name in ("heave", "pitch") if name in channels and np.std(channels[name]) > 0
         }
-        nperseg = 2 * int(roll.size // (cfg.segments + 1))
-        seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies)
+        seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, segment_length(roll.size, cfg), roll, proxies)
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
         fold, directions_known = None, False
         if self._encounter is not None:
@@ -228,6 +228,14 @@ class SeawayEstimator:
             fold, directions_known = fold_omega(speed, directions or (0.0,)), bool(directions)
         result = decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold, directions_known)
         return replace(result, sea_signature=_signature(seg, proxies, omega_range))
+
+
+def segment_length(n_samples: int, cfg: SeawayConfig) -> int:
+    """Welch segment length in samples: `segments` half-overlapping segments over the window, fewer
+    where that would make them shorter than `min_segment_s`. The bin width 2π/T_seg sets how finely
+    a resonance is placed: 300 s puts 10 periods of a 30 s ship in a segment, a bin of 10 % of ω0."""
+    longest = int(2 * n_samples / (cfg.min_segment_s * cfg.analysis_rate_hz)) - 1
+    return 2 * int(n_samples // (max(3, min(cfg.segments, longest)) + 1))
 
 
 def _fill(x: np.ndarray) -> np.ndarray:
