@@ -1,6 +1,6 @@
 """Seaway T0 benchmark: the estimator on a grid of simulated seaways, and the GM-change test.
 
-    .venv/bin/python bench/seaway_bench.py            # 48 seaways + change tests (a few minutes, one core)
+    .venv/bin/python bench/seaway_bench.py            # 60 seaways + change tests (a few minutes, one core)
     .venv/bin/python bench/seaway_bench.py --quick    # 16 seaways, fewer voyages
 
 Each seaway is drawn (fixed seed) over ship size (T0 8–27 s), Tp/T0 0.55–1.6, spectrum shape
@@ -326,7 +326,7 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--grid-seed", type=int, default=GRID_SEED, help="draw another grid of seaways (an out-of-sample check)"
     )
-    parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 48, 16 with --quick)")
+    parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 60: each Tp/T0 ten times; 16 with --quick)")
     args = parser.parse_args(argv)
     bench(args.quick, args.verbose, args.grid_seed, args.cases)
     return 0
@@ -334,7 +334,7 @@ def main(argv=None) -> int:
 
 def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED, n_cases: int | None = None) -> dict:
     config = SeawayConfig()
-    n_cases = n_cases or (16 if quick else 48)
+    n_cases = n_cases or (16 if quick else 60)
     start = time.perf_counter()
     results = []
     for i in range(n_cases):
