@@ -326,7 +326,9 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--grid-seed", type=int, default=GRID_SEED, help="draw another grid of seaways (an out-of-sample check)"
     )
-    parser.add_argument("--cases", type=int, default=None, help="number of seaways (default 60: each Tp/T0 ten times; 16 with --quick)")
+    parser.add_argument(
+        "--cases", type=int, default=None, help="number of seaways (default 60, each Tp/T0 ten times; 16 with --quick)"
+    )
     args = parser.parse_args(argv)
     bench(args.quick, args.verbose, args.grid_seed, args.cases)
     return 0

@@ -168,6 +168,31 @@ def _std_from_cov(result, n_params_total):
     return cov, s2
 
 
+def _fit_with_sigma(best, cov, s2, jackknife_rows, richer, resolution, band_omega, coherence) -> Fit:
+    """The Fit at the solution θ = (ln ω0, ln ζ, …) with σ(ln ω0): the larger of the delete-one-segment
+    jackknife (Efron & Stein 1981: (K − 1)/K Σ (θ_(i) − θ̄)²) and the misfit-scaled covariance, with
+    the resolution floor and the shift to the richer model's ω0 in quadrature."""
+    k = len(jackknife_rows)
+    estimates = np.array(jackknife_rows)
+    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
+    std_ln_w = math.sqrt(
+        max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2 + (richer.x[0] - best.x[0]) ** 2
+    )
+    return Fit(
+        omega0,
+        zeta,
+        std_ln_w,
+        zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+        (float(band_omega[0]), float(band_omega[-1])),
+        int(np.count_nonzero(band_omega < omega0)),
+        int(np.count_nonzero(band_omega > omega0)),
+        coherence,
+        s2,
+        math.sqrt(jack_var[0]),
+    )
+
+
 def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1, span=(0.6, 1.7)) -> Fit | None:
     """Fit H1(roll / proxy) with the second-order model; None if no coherent band holds a resonance.
 
@@ -241,29 +266,9 @@ class _FrfBand:
             c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
             w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
             rows.append(self._solve(best.x, h, w, degree).x)
-        estimates = np.array(rows)
-        jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
-        omega0, zeta = self.omega0, math.exp(best.x[1])
         # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
         richer = self._solve(best.x, self.h1, self.weight, degree + 1)
-        std_ln_w = math.sqrt(
-            max(cov[0, 0], jack_var[0])
-            + (RESOLUTION_FRACTION * resolution / omega0) ** 2
-            + (richer.x[0] - best.x[0]) ** 2
-        )
-        omega = self.omega
-        return Fit(
-            omega0,
-            zeta,
-            std_ln_w,
-            zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
-            (float(omega[0]), float(omega[-1])),
-            int(np.count_nonzero(omega < omega0)),
-            int(np.count_nonzero(omega > omega0)),
-            float(np.mean(self.coh)),
-            s2,
-            math.sqrt(jack_var[0]),
-        )
+        return _fit_with_sigma(best, cov, s2, rows, richer, resolution, self.omega, float(np.mean(self.coh)))
 
 
 class _LogBand:
@@ -306,27 +311,8 @@ class _LogBand:
         if cov is None:
             return None
         rows = [self._fit(self.log_target(np.arange(k) != drop), best.x).x for drop in range(k)]
-        estimates = np.array(rows)
-        jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
         richer = self._fit(self.target, best.x, self.degree + 1)
-        omega0, zeta = self.omega0, math.exp(best.x[1])
-        std_ln_w = math.sqrt(
-            max(cov[0, 0], jack_var[0])
-            + (RESOLUTION_FRACTION * self.resolution / omega0) ** 2
-            + (richer.x[0] - best.x[0]) ** 2
-        )
-        fitted = Fit(
-            omega0,
-            zeta,
-            std_ln_w,
-            zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
-            (float(ob[0]), float(ob[-1])),
-            int(np.count_nonzero(ob < omega0)),
-            int(np.count_nonzero(ob > omega0)),
-            1.0,
-            s2,
-            math.sqrt(jack_var[0]),
-        )
+        fitted = _fit_with_sigma(best, cov, s2, rows, richer, self.resolution, ob, 1.0)
         return fitted, [float(v) for v in best.x[3:]]
 
 
