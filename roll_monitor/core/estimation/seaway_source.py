@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimate, SeawayEstimator
 
 G = 9.80665  # standard gravity, m/s²
-BATCH = 256  # samples per hand-over to the estimator: 2.6 s at 100 Hz, against a 60 s cadence of estimates
+BATCH = 256  # samples per hand-over to the estimator: 2.6 s at 100 Hz, 26 s at 10 Hz, against 60 s between estimates
 MIN_DURATION_FRACTION = 0.6  # an estimate needs this share of the window (18 of 30 min)
 
 
