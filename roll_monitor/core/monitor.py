@@ -295,7 +295,7 @@ class RollMonitor:
             self._decay_time_s = hc.t_end
             self._set_estimate(result.natural_period_s, result.natural_period_std_s, hc.t_end)
         te, te_source, _ = self._encounter_source.encounter()
-        coupling = self._coupling.value(te) if self._pitch_te.cycles else None  # needs a pitch signal
+        coupling = self._coupling.coupling_at(te) if self._pitch_te.cycles else None  # needs a pitch signal
         alert = self._onset.update(
             hc.t_end,
             hc.amplitude,

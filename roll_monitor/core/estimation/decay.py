@@ -39,9 +39,20 @@ class DecayResult:
     cycles_used: float  # full cycles spanned by the accepted crossings
 
 
-def robust_sigma(values: np.ndarray) -> float:
+def robust_sigma(values) -> float:
     """1.4826 × median absolute deviation: the standard deviation for normal data."""
-    return 1.4826 * float(np.median(np.abs(values - np.median(values))))
+    values = values.tolist() if isinstance(values, np.ndarray) else list(values)
+    centre = _median(values)
+    return 1.4826 * _median([abs(v - centre) for v in values])
+
+
+def _median(values: list[float]) -> float:
+    """np.median of a short list of finite floats, the same float: the middle value, or the two
+    middle values' (a + b) / 2 (np.mean of two), without numpy's per-call cost."""
+    ordered = sorted(values)
+    n = len(ordered)
+    half = n // 2
+    return ordered[half] if n % 2 else (ordered[half - 1] + ordered[half]) / 2
 
 
 def _crossings(half_cycles: list[HalfCycle]):
@@ -51,8 +62,8 @@ def _crossings(half_cycles: list[HalfCycle]):
     index: list[int] = []
     run: list[int] = []
     direction: list[float] = []
-    for i, hc in enumerate(half_cycles):
-        previous = half_cycles[i - 1] if i else None
+    previous = None
+    for hc in half_cycles:
         up = 1.0 if hc.extreme > 0 else -1.0
         if previous is None or hc.sequence != previous.sequence or hc.t_start != previous.t_end:
             times.append(hc.t_start)
@@ -63,39 +74,55 @@ def _crossings(half_cycles: list[HalfCycle]):
         index.append(index[-1] + 1)
         run.append(run[-1])
         direction.append(-up)
-    return np.asarray(times), np.asarray(index, float), np.asarray(run), np.asarray(direction)
+        previous = hc
+    return times, index, run, direction
 
 
-def fit_half_period(half_cycles: list[HalfCycle], outlier_sigma: float = 3.0):
+def fit_half_period(half_cycles: list[HalfCycle], outlier_sigma: float = 3.0, with_std: bool = True):
     """(Td/2, its standard error, crossings used), or None with too few crossings.
 
     Least squares t_k = k Td/2 + δ·s_k + c_run: s_k = ±1 by crossing direction absorbs a
     constant offset between up- and down-crossings (a level error), and each uninterrupted run
-    has its own intercept, so a gap neither bridges nor biases the period."""
-    t, k, run, direction = _crossings(half_cycles)
-    runs = np.unique(run)
-    A = np.column_stack([k, direction] + [(run == r).astype(float) for r in runs])
-    keep = np.ones(len(t), bool)
+    has its own intercept, so a gap neither bridges nor biases the period. Without `with_std`
+    the standard error is None (not computed: a caller that needs only Td/2)."""
+    times, index, run, direction = _crossings(half_cycles)
+    t = np.array(times)
+    # design matrix [k, s, one indicator column per run] (runs numbered 0, 1, ... in order)
+    A = np.zeros((len(times), 2 + run[-1] + 1))
+    A[:, 0] = index
+    A[:, 1] = direction
+    A[np.arange(len(times)), np.add(run, 2)] = 1.0
+    keep = [True] * len(times)
+    kept = len(times)
     for _ in range(6):
-        columns = np.any(A[keep] != 0, axis=0)
-        used = A[keep][:, columns]
-        if keep.sum() < used.shape[1] + 2:
+        # the columns not all zero over the kept rows: k (unless only k = 0 is kept), s, the runs kept
+        kept_rows = [i for i, k in enumerate(keep) if k]
+        nonzero = [any(index[i] for i in kept_rows), bool(kept_rows)] + [False] * (run[-1] + 1)
+        for i in kept_rows:
+            nonzero[2 + run[i]] = True
+        rows, columns = np.array(keep), np.array(nonzero)
+        used = A[rows][:, columns]  # indexed as before this was written out: same layout, same BLAS sums
+        if kept < used.shape[1] + 2:
             return None
-        coef, *_ = np.linalg.lstsq(used, t[keep], rcond=None)
-        residual = t - A[:, columns] @ coef
-        scale = max(robust_sigma(residual[keep]), 1e-4 * abs(coef[0]))  # floor: 0.01 % of Td/2
-        new_keep = keep & (np.abs(residual) <= outlier_sigma * scale)
-        if np.array_equal(new_keep, keep):
+        coef, *_ = np.linalg.lstsq(used, t[rows], rcond=None)
+        residual = (t - A[:, columns] @ coef).tolist()
+        scale = max(robust_sigma([r for r, k in zip(residual, keep, strict=True) if k]), 1e-4 * abs(coef[0]))
+        limit = outlier_sigma * scale  # floor: 0.01 % of Td/2
+        new_keep = [k and abs(r) <= limit for r, k in zip(residual, keep, strict=True)]
+        if new_keep == keep:
             break
-        keep = new_keep
+        keep, kept = new_keep, sum(new_keep)
     else:
         return None  # no stable set of crossings
-    dof = keep.sum() - used.shape[1]
+    dof = kept - used.shape[1]
     if dof < 1 or coef[0] <= 0:
         return None
-    rss = float(np.sum((t[keep] - used @ coef) ** 2))
+    if not with_std:
+        return float(coef[0]), None, kept
+    rows = np.array(keep)
+    rss = float(np.sum((t[rows] - used @ coef) ** 2))
     cov = np.linalg.pinv(used.T @ used) * rss / dof
-    return float(coef[0]), float(math.sqrt(max(cov[0, 0], 0.0))), int(keep.sum())
+    return float(coef[0]), float(math.sqrt(max(cov[0, 0], 0.0))), kept
 
 
 def half_cycle_damping(a1: float, a2: float) -> float:

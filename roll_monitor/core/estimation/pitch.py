@@ -26,7 +26,7 @@ class PitchEncounter:
         self.cycles.append(hc)
         self.period_s = None
         if len(self.cycles) >= MIN_PITCH_HALF_CYCLES:
-            fitted = fit_half_period(list(self.cycles), outlier_sigma)
+            fitted = fit_half_period(list(self.cycles), outlier_sigma, with_std=False)
             if fitted is not None:
                 self.period_s = 2 * fitted[0]
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 from itertools import pairwise
 from collections import deque
 
@@ -86,10 +87,12 @@ class OnsetDetector:
         encounter_period_s: float | None = None,
         encounter_source: str = "none",
         pitch_amplitude_rad: float | None = None,
-        coupling: float | None = None,
+        coupling: float | None | Callable[[], float | None] = None,
     ) -> Alert | None:
         """One half-cycle: its end time, amplitude about the mean, duration; Te and its source; optional
-        pitch amplitude (reported) and roll^2-pitch coupling (`roll_pitch_coupling`, a gate when given)."""
+        pitch amplitude (reported) and roll^2-pitch coupling (`roll_pitch_coupling`, a gate when given).
+        `coupling` may be a function giving it (`CouplingWindow.coupling_at`), called only when the
+        decision or an alert needs the value: once the other conditions of an onset hold."""
         values = (time_s, amplitude_rad, half_period_s)
         if not all(math.isfinite(v) for v in values) or amplitude_rad <= 0.0 or half_period_s <= 0.0:
             self.rejected += 1
@@ -107,12 +110,22 @@ class OnsetDetector:
         cycles = [a + b for a, b in pairwise(halves)]
         locked = te is not None and all(abs(c / (2.0 * te) - 1.0) <= self.period_tolerance for c in cycles)
         steady = all(b > a for a, b in zip(amplitudes, amplitudes[2:], strict=False))
-        coupled = coupling is None or coupling >= self.min_coupling
-        onset = locked and steady and coupled and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude
+        measured: list[float | None] = []  # the coupling, once asked for
+
+        def coupling_value() -> float | None:
+            if not measured:
+                measured.append(coupling() if callable(coupling) else coupling)
+            return measured[0]
+
+        def coupled() -> bool:
+            value = coupling_value()
+            return value is None or value >= self.min_coupling
+
+        onset = locked and steady and growth >= self.min_growth and amplitudes[-1] >= self.min_amplitude and coupled()
 
         def describe(level: int) -> tuple[str, dict]:
             inputs = self._inputs(
-                amplitudes, halves, growth, encounter_period_s, encounter_source, pitch_amplitude_rad, coupling
+                amplitudes, halves, growth, encounter_period_s, encounter_source, pitch_amplitude_rad, coupling_value()
             )
             if level == OK:
                 return "roll amplitude no longer growing", inputs
@@ -262,12 +275,27 @@ class CouplingWindow:
         self._next_s = next_s
 
     def value(self, encounter_period_s: float | None) -> float | None:
+        """`roll_pitch_coupling` over the last `coupling_window_periods` Te (None without samples or Te)."""
+        return self.coupling_at(encounter_period_s)()
+
+    def coupling_at(self, encounter_period_s: float | None) -> Callable[[], float | None]:
+        """`value`'s step on the window (the spacing from Te, the samples older than the window
+        dropped), and a function computing the coupling of the window as it is now: the numpy work
+        only when asked for, and to be asked before the next `add`."""
         if not self.samples or encounter_period_s is None or not math.isfinite(encounter_period_s):
-            return None
+            return _no_coupling
         self._spacing = encounter_period_s / self.POINTS_PER_PERIOD
         self._next_s = self.samples[-1][0] + self._spacing
         start = self.samples[-1][0] - self.periods * encounter_period_s
         while self.samples and self.samples[0][0] < start:
             self.samples.popleft()
-        t, roll, pitch = (np.array(column) for column in zip(*self.samples, strict=True))
-        return roll_pitch_coupling(t, roll, pitch, encounter_period_s)
+
+        def coupling() -> float | None:
+            t, roll, pitch = (np.array(column) for column in zip(*self.samples, strict=True))
+            return roll_pitch_coupling(t, roll, pitch, encounter_period_s)
+
+        return coupling
+
+
+def _no_coupling() -> None:
+    return None
