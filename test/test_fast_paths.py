@@ -1,13 +1,16 @@
 """The engine's shortcuts give the numbers of the plain computations they replace, bit for bit.
 
-Each shortcut is compared with `==` against the computation it stands for, written out here as
-it was before (numpy calls on the whole arrays): the half-period fit with its medians taken in
-Python (`decay.fit_half_period`, `decay.robust_sigma`), the roll^2-pitch coupling computed only
-when the onset decision needs it (`onset.CouplingWindow.coupling_at`).
+Each shortcut is compared with `==` against the computation it stands for (written out here as
+it was before, numpy calls on the whole arrays, or the per-message path): the half-period fit
+with its medians taken in Python (`decay.fit_half_period`, `decay.robust_sigma`), the roll^2-pitch
+coupling computed only when the onset decision needs it (`onset.CouplingWindow.coupling_at`), the
+speed, heading and wave messages of an indexed chunk decoded as numpy tables
+(`mcap_reader.read_batches(..., spans=True)`).
 """
 
 import math
 import random
+import struct
 
 import numpy as np
 import pytest
@@ -15,7 +18,10 @@ import pytest
 from roll_monitor.core.estimation import decay
 from roll_monitor.core.estimation.cycles import HalfCycle
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector
+from roll_monitor.io import bag_writer, mcap_reader, records
 from test_onset import V, W0, half_cycles, mathieu
+
+T0 = 1_700_000_000.0
 
 
 def numpy_robust_sigma(values):
@@ -131,3 +137,74 @@ def test_coupling_asked_for_only_at_a_candidate_onset_gives_the_same_alerts(coup
     assert lazy == eager
     assert (eager[0].inputs["roll_pitch_coupling"] > 0.9) if coupled else eager == []
     assert 0 < asked < len(half_cycles(t, phi))  # asked only once the other conditions held
+
+
+# --- the slow inputs of an indexed chunk, decoded as numpy tables ---------------------------
+def _twist(t_s, frame_id: bytes, vx, vy, order="<"):
+    """A TwistStamped payload in XCDR1, little- or big-endian (`order`)."""
+    sec, nsec = bag_writer.split_stamp(t_s)
+    kind = b"\x00\x01" if order == "<" else b"\x00\x00"
+    head = kind + b"\x00\x00" + struct.pack(f"{order}iII", sec, nsec, len(frame_id) + 1) + frame_id + b"\x00"
+    head += b"\x00" * ((-(len(head) - 4)) % 8)
+    return head + struct.pack(f"{order}6d", vx, vy, 0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def mixed_inputs_bag(tmp_path_factory):
+    """60 s of 20 Hz roll; speed with frame_ids of several lengths, some big-endian, one cut short;
+    heading and wave messages plain, big-endian, empty or garbage; in small chunks."""
+    path = tmp_path_factory.mktemp("inputs") / "mixed_inputs.mcap"
+    with bag_writer.BagWriter(path, chunk_size=8 * 1024) as writer:
+        speed = writer._channel(records.DEFAULT_TOPICS["speed"], records.SPEED_TYPE)
+        heading = writer._channel(records.DEFAULT_TOPICS["heading"], records.FLOAT_TYPE)
+
+        def raw(channel, t, data):
+            ns = round(t * 1e9)
+            writer._writer.add_message(channel_id=channel, log_time=ns, publish_time=ns, data=data)
+
+        for i in range(60 * 20):
+            t = T0 + i / 20
+            roll = 0.1 * math.exp(-0.02 * i / 20) * math.cos(2 * math.pi * i / 20 / 8.0)
+            writer.write_imu(t, (math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)))
+            if i % 20 == 3:
+                second = i // 20
+                frame = b"base_link"[: 1 + second % 9]
+                big_endian = second % 7 == 0  # decoded by the fallback decoder
+                data = _twist(t, frame, 3.0 + 0.1 * second, -0.4 * (second % 3), ">" if big_endian else "<")
+                if second % 11 == 5:
+                    data = data[:30]
+                raw(speed, t, data)
+                value = 90.0 + second
+                heading_data = {
+                    2: b"\x00\x00\x00\x00" + struct.pack(">d", value),  # big-endian: the fallback decoder
+                    4: b"\x00\x01\x00\x00",  # no room for the float
+                    6: b"garbage",
+                }.get(second % 13, b"\x00\x01\x00\x00" + struct.pack("<d", value))
+                raw(heading, t, heading_data)
+            if i % 100 == 50:
+                writer.write_wave(t, 9.0 + i / 1000, 210.0)
+    return path
+
+
+def test_slow_inputs_of_an_indexed_chunk_are_the_records_read_one_by_one(mixed_inputs_bag):
+    bulk_problems, one_by_one_problems = [], []
+    spans = list(mcap_reader.read_batches(mixed_inputs_bag, None, bulk_problems, spans=True))
+    assert spans and all(isinstance(span, records.ImuSpan) for span in spans)  # indexed: whole chunks
+    bulk, rows = [], 0
+    for span in spans:
+        bulk += [(rows + before, key, t, value) for before, key, t, value in span.inputs]
+        rows += len(span.batch.t_s)
+    expected, rows = [], 0
+    names = {value[0]: (key, value[1]) for key, value in mcap_reader._SLOW_RECORDS.items()}
+    for record in mcap_reader.read_bag(mixed_inputs_bag, None, one_by_one_problems):
+        if isinstance(record, records.ImuRecord):
+            rows += 1
+        else:
+            key, field = names[type(record)]
+            expected.append((rows, key, record.t_s, getattr(record, field)))
+    assert bulk == expected and bulk_problems == one_by_one_problems
+    assert any("undecodable" in p for p in bulk_problems)
+    speeds = [value for _, key, _, value in bulk if key == "speed"]
+    assert speeds[0] == pytest.approx(3.0) and speeds[2] == pytest.approx(math.hypot(3.2, 0.8))  # |(vx, vy)|
+    assert len(speeds) == 60 - len(range(5, 60, 11))  # the ones cut short are left out  # |(vx, vy)|
+    assert {key for _, key, _, _ in bulk} == {"speed", "heading", "wave_period", "wave_direction"}

@@ -131,6 +131,47 @@ def imu_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     return t_s, values, ok
 
 
+def _words(table: np.ndarray, at, count: int, dtype: str) -> np.ndarray:
+    """`count` little-endian words of `dtype` from byte `at` of each row (`at` one int or one per row)."""
+    size = np.dtype(dtype).itemsize
+    columns = np.asarray(at).reshape(-1, 1) + np.arange(count * size)
+    rows = np.arange(len(table)).reshape(-1, 1)
+    return table[rows, columns].copy().view(dtype)
+
+
+def float64_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(data, ok) of an (n, length) uint8 table of std_msgs/Float64 payloads of one length, as
+    `fast_decode` reads each: ok where the row is little-endian XCDR1 and holds the float64."""
+    n, length = table.shape
+    if length < 12:
+        return np.full(n, np.nan), np.zeros(n, bool)
+    ok = (table[:, 0] == 0) & (table[:, 1] == 1)
+    return _words(table, 4, 1, "<f8")[:, 0], ok
+
+
+def twist_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t_s, linear.x, linear.y, ok) of an (n, length) uint8 table of geometry_msgs/TwistStamped
+    payloads of one length, as `fast_decode` reads each: ok where the row is little-endian XCDR1
+    with a NUL-terminated frame_id and room for the twist's six float64 after it."""
+    n, length = table.shape
+    t_s, vx, vy, ok = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, bool)
+    if length < 17:
+        return t_s, vx, vy, ok
+    string_length = _words(table, 12, 1, "<u4")[:, 0].astype(np.int64)
+    end = 16 + string_length
+    start = 4 + (end - 4 + 7) // 8 * 8
+    rows = np.flatnonzero(
+        (table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0) & (end <= length) & (start + 6 * 8 <= length)
+    )
+    rows = rows[table[rows, end[rows] - 1] == 0]  # the frame_id's NUL is there
+    sec = _words(table[rows], 4, 1, "<i4")[:, 0]
+    nsec = _words(table[rows], 8, 1, "<u4")[:, 0]
+    t_s[rows] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
+    velocity = _words(table[rows], start[rows], 2, "<f8")
+    vx[rows], vy[rows], ok[rows] = velocity[:, 0], velocity[:, 1], True
+    return t_s, vx, vy, ok
+
+
 def imu_columns(t_s: np.ndarray, values: np.ndarray) -> dict:
     """The `read_imu_arrays` columns of decoded rows (t_s and the 37 words after the header)."""
     columns = {"t_s": t_s}

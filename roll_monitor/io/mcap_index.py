@@ -54,10 +54,21 @@ class NotIndexed(Exception):
 @dataclass
 class IndexedChunk:
     """The wanted messages of one chunk in file order: the Imu rows decoded (`read_imu_arrays`
-    columns), and the other messages as (Imu rows before it, channel, channel_id, log_time, payload)."""
+    columns), and the other messages undecoded, as arrays with one entry per message in file
+    order: the Imu rows before it, its channel id, log time, and where its payload lies in
+    `records` (the chunk's uncompressed records: offset and length)."""
 
     imu: dict
-    others: list
+    other_rows: np.ndarray
+    other_channels: np.ndarray
+    other_log_times: np.ndarray
+    other_starts: np.ndarray
+    other_lengths: np.ndarray
+    records: bytearray
+
+    def other_payload(self, i: int) -> memoryview:
+        start = int(self.other_starts[i])
+        return memoryview(self.records)[start : start + int(self.other_lengths[i])]
 
 
 class IndexedReader:
@@ -210,14 +221,17 @@ class IndexedReader:
             t_s[rows], values[rows], ok = imu_fixed_layout(table)
             if not ok.all():
                 raise NotIndexed("an Imu payload outside the plain layout")
-        others = []
-        rows_before = np.cumsum(is_imu) - is_imu
-        view = memoryview(records)
-        for i in np.flatnonzero(is_other).tolist():
-            channel_id, at = int(channels[i]), int(offsets[i])
-            payload = view[at + _PAYLOAD_AT : at + _RECORD_HEAD.size + int(lengths[i])]
-            others.append((int(rows_before[i]), self.scan.channels[channel_id], channel_id, int(times[i]), payload))
-        return IndexedChunk(imu_columns(t_s, values), others)
+        other_at = np.flatnonzero(is_other)
+        rows_before = (np.cumsum(is_imu) - is_imu)[other_at]
+        return IndexedChunk(
+            imu_columns(t_s, values),
+            rows_before,
+            channels[other_at],
+            times[other_at],
+            offsets[other_at] + _PAYLOAD_AT,
+            lengths[other_at] - MESSAGE_HEADER.size,
+            records,
+        )
 
     def _check_tiling(self, records, buf, offsets, channels, times) -> np.ndarray:
         """The record lengths of the indexed messages, after checking that they are Message records

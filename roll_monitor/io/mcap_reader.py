@@ -19,7 +19,15 @@ from mcap.records import Channel
 from mcap.well_known import MessageEncoding
 
 from roll_monitor.core.estimation.attitude import quaternions_to_rpy
-from roll_monitor.io.cdr import NotFastPath, fallback_decoder, fast_decode, from_decoded, imu_batch
+from roll_monitor.io.cdr import (
+    NotFastPath,
+    fallback_decoder,
+    fast_decode,
+    float64_fixed_layout,
+    from_decoded,
+    imu_batch,
+    twist_fixed_layout,
+)
 from roll_monitor.io.db3_reader import Db3Error, Db3Scan, is_db3
 from roll_monitor.io.mcap_index import IndexedReader, NotIndexed
 from roll_monitor.io.mcap_scan import McapScan
@@ -32,6 +40,7 @@ from roll_monitor.io.records import (
     HeadingRecord,
     ImuBatch,
     ImuRecord,
+    ImuSpan,
     RawMessage,
     SpeedRecord,
     WaveDirectionRecord,
@@ -39,6 +48,7 @@ from roll_monitor.io.records import (
     resolve_topics,
     stamp_s,
 )
+from roll_monitor.core.inputs import speed_from_twist
 
 # What a reader's caller needs: the readers, the records they return, and the one error.
 __all__ = [
@@ -48,6 +58,7 @@ __all__ = [
     "HeadingRecord",
     "ImuBatch",
     "ImuRecord",
+    "ImuSpan",
     "RawMessage",
     "SpeedRecord",
     "WaveDirectionRecord",
@@ -161,7 +172,7 @@ def _refusing(error: Exception):
 def read_bag(path, topics: dict | None = None, problems: list | None = None, on_message=None) -> Iterator:
     """Records (ImuRecord, SpeedRecord, HeadingRecord, WavePeriodRecord, WaveDirectionRecord)
     in file order. t_s is header.stamp for stamped messages and the log time for Float64.
-    `on_message()`, if given, is called for every message read on the wanted topics (progress).
+    `on_message(1)`, if given, is called for every message read on the wanted topics (progress).
 
     Raises BagError at once if the file is missing or not MCAP; any damage after that is
     appended to `problems` (one line each) and skipped.
@@ -176,21 +187,29 @@ def _records(scan: McapScan, decoding: _Decoding, on_message):
         if key is not None:
             record = decoding.decode(key, channel, log_time, data)
             if on_message is not None:
-                on_message()
+                on_message(1)
             if record is not None:
                 yield record
     decoding.finish()
 
 
 def read_batches(
-    path, topics: dict | None = None, problems: list | None = None, on_message=None, max_batch: int = 4096
+    path,
+    topics: dict | None = None,
+    problems: list | None = None,
+    on_message=None,
+    max_batch: int = 4096,
+    spans: bool = False,
 ) -> Iterator:
     """`read_bag`'s records in the same order and with the same problem lines, but each run of
     IMU messages comes as ImuBatch (at most `max_batch` long, or one MCAP chunk's, decoded in
     bulk by numpy) instead of one ImuRecord per message. Chunks are found through the MCAP
-    summary and message index where the file allows it (`mcap_index`), by the scan elsewhere."""
+    summary and message index where the file allows it (`mcap_index`), by the scan elsewhere.
+    With `spans`, such an indexed chunk comes whole, as one ImuSpan: its IMU messages and the
+    speed, heading and wave messages between them (decoded in bulk too), instead of the runs
+    and records. `on_message(count)`, if given, is told of the messages read on the wanted topics."""
     scan = _open_scan(path, problems)
-    return _batches(path, scan, _Decoding(scan, topics), on_message, max_batch)
+    return _batches(path, scan, _Decoding(scan, topics), on_message, max_batch, spans)
 
 
 def _indexed(path, scan, decoding: _Decoding) -> IndexedReader | None:
@@ -202,12 +221,17 @@ def _indexed(path, scan, decoding: _Decoding) -> IndexedReader | None:
         return None
 
 
-def _batches(path, scan, decoding: _Decoding, on_message, max_batch: int):
+def _batches(path, scan, decoding: _Decoding, on_message, max_batch: int, spans: bool = False):
     start = None
     indexed = _indexed(path, scan, decoding)
     if indexed is not None:
         for chunk in indexed.chunks():
-            yield from _chunk_batches(chunk, decoding, on_message)
+            if on_message is not None:
+                on_message(len(chunk.imu["t_s"]) + len(chunk.other_rows))
+            if spans:
+                yield _chunk_span(chunk, decoding)
+            else:
+                yield from _chunk_batches(chunk, decoding)
         if indexed.resume_at is None:
             decoding.finish()
             return
@@ -224,7 +248,7 @@ def _batches(path, scan, decoding: _Decoding, on_message, max_batch: int):
             if record is not None:
                 others.append((len(imu), record))
         if on_message is not None:
-            on_message()
+            on_message(1)
         if len(imu) >= max_batch:
             yield from _in_file_order(imu, others, decoding)
             imu, others = [], []
@@ -232,24 +256,77 @@ def _batches(path, scan, decoding: _Decoding, on_message, max_batch: int):
     decoding.finish()
 
 
-def _chunk_batches(chunk, decoding: _Decoding, on_message):
-    """An indexed chunk's records in file order: its Imu rows cut into ImuBatch runs around the others."""
-    if on_message is not None:
-        for _ in range(len(chunk.imu["t_s"]) + len(chunk.others)):
-            on_message()
+_SLOW_RECORDS = {
+    "speed": (SpeedRecord, "speed_mps"),
+    "heading": (HeadingRecord, "heading_deg"),
+    "wave_period": (WavePeriodRecord, "period_s"),
+    "wave_direction": (WaveDirectionRecord, "from_deg"),
+}  # topic key -> (its record, the record's field holding the value in the message's unit)
+
+
+def _chunk_attitude(chunk):
     with np.errstate(all="ignore"):  # the engine's conversion, once for the chunk instead of once per run
-        rpy, status = quaternions_to_rpy(chunk.imu["orientation"])
+        return quaternions_to_rpy(chunk.imu["orientation"])
+
+
+def _chunk_span(chunk, decoding: _Decoding) -> ImuSpan:
+    rpy, status = _chunk_attitude(chunk)
+    return ImuSpan(ImuBatch(**chunk.imu, attitude=(rpy, status)), _slow_inputs(chunk, decoding))
+
+
+def _chunk_batches(chunk, decoding: _Decoding):
+    """An indexed chunk's records in file order: its Imu rows cut into ImuBatch runs around the others."""
+    rpy, status = _chunk_attitude(chunk)
     start = 0
-    for rows_before, channel, channel_id, log_time, data in chunk.others:
-        record = decoding.decode(decoding.kind(channel, channel_id), channel, log_time, data)
-        if record is None:
-            continue
+    for rows_before, key, t_s, value in _slow_inputs(chunk, decoding):
         if rows_before > start:
             yield _imu_run(chunk.imu, rpy, status, start, rows_before)
             start = rows_before
-        yield record
+        yield _SLOW_RECORDS[key][0](t_s, value)
     if len(chunk.imu["t_s"]) > start:
         yield _imu_run(chunk.imu, rpy, status, start, len(chunk.imu["t_s"]))
+
+
+def _slow_inputs(chunk, decoding: _Decoding) -> list[tuple[int, str, float, float]]:
+    """An indexed chunk's messages other than Imu, decoded, in file order: (Imu rows before it,
+    topic key, t_s, value in the message's unit). Payloads of one channel and length in the plain
+    layout are read as one numpy table (`cdr.float64_fixed_layout`, `cdr.twist_fixed_layout`, the
+    numbers `fast_decode` gives); any other goes through `decode`, and is left out if undecodable."""
+    count = len(chunk.other_rows)
+    t_s, value, ok = np.full(count, np.nan), np.full(count, np.nan), np.zeros(count, bool)
+    keys: list[str | None] = [None] * count
+    buf = np.frombuffer(chunk.records, np.uint8)
+    channels, lengths = chunk.other_channels, chunk.other_lengths
+    for channel_id in np.unique(channels).tolist():
+        key = decoding.kind(decoding.scan.channels[channel_id], channel_id)
+        mine = np.flatnonzero(channels == channel_id)
+        for i in mine.tolist():
+            keys[i] = key
+        for length in np.unique(lengths[mine]).tolist():
+            if length < 12:  # shorter than any of these messages: each says why on its own
+                continue
+            rows = mine[lengths[mine] == length]
+            table = np.lib.stride_tricks.sliding_window_view(buf, length)[chunk.other_starts[rows]]
+            if key == "speed":
+                t_s[rows], vx, vy, ok[rows] = twist_fixed_layout(table)
+                value[rows] = [speed_from_twist(x, y) for x, y in zip(vx.tolist(), vy.tolist(), strict=True)]
+            else:
+                value[rows], ok[rows] = float64_fixed_layout(table)
+                sec, nsec = np.divmod(chunk.other_log_times[rows], 1_000_000_000)
+                t_s[rows] = stamp_s(sec.astype(np.float64), nsec.astype(np.float64))
+    inputs = []
+    for i, (rows_before, good, key, t, v) in enumerate(
+        zip(chunk.other_rows.tolist(), ok.tolist(), keys, t_s.tolist(), value.tolist(), strict=True)
+    ):
+        if not good:  # not the plain layout: the per-message path, with its problem lines
+            channel_id = int(chunk.other_channels[i])
+            channel, log_time = decoding.scan.channels[channel_id], int(chunk.other_log_times[i])
+            record = decoding.decode(key, channel, log_time, chunk.other_payload(i))
+            if record is None:
+                continue
+            t, v = record.t_s, getattr(record, _SLOW_RECORDS[key][1])
+        inputs.append((rows_before, key, t, v))
+    return inputs
 
 
 def _imu_run(columns: dict, rpy, status, a: int, b: int) -> ImuBatch:

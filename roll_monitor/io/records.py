@@ -99,6 +99,16 @@ class ImuBatch:
 
 
 @dataclass(frozen=True)
+class ImuSpan:
+    """One MCAP chunk's IMU messages as an ImuBatch, with the speed, heading and wave messages
+    read between them: (rows of `batch` before it, topic key, t_s, value in the message's unit),
+    in file order (`read_batches(..., spans=True)`)."""
+
+    batch: ImuBatch
+    inputs: list
+
+
+@dataclass(frozen=True)
 class RawMessage:
     topic: str
     type_name: str  # the schema name, e.g. sensor_msgs/msg/Imu ("" without a schema)

@@ -16,6 +16,7 @@ from roll_monitor.io.records import (
     HeadingRecord,
     ImuBatch,
     ImuRecord,
+    ImuSpan,
     SpeedRecord,
     WaveDirectionRecord,
     WavePeriodRecord,
@@ -80,6 +81,9 @@ class _Merged:
         self.samples = 0
 
     def add(self, record) -> None:
+        if isinstance(record, ImuSpan):  # a chunk's IMU rows and the slow inputs between them
+            self.inputs.extend((self.samples + rows, *slow) for rows, *slow in record.inputs)
+            record = record.batch
         if isinstance(record, ImuBatch):
             self.batches.append(record)
             self.samples += len(record.t_s)
@@ -121,7 +125,16 @@ class _Voyage:
         self.imu = 0
 
     def saw(self, record):
-        if isinstance(record, ImuBatch):
+        if isinstance(record, ImuSpan):  # its stamps are finite (decoded from integers): any order gives the max
+            stamps = [t for _, _, t, _ in record.inputs]
+            if len(record.batch.t_s):
+                stamps.append(float(record.batch.t_s.max()))
+            if not stamps:
+                return
+            starts_with_input = record.inputs and (record.inputs[0][0] == 0 or not len(record.batch.t_s))
+            first = record.inputs[0][2] if starts_with_input else float(record.batch.t_s[0])
+            last, self.imu = max(stamps), self.imu + len(record.batch.t_s)
+        elif isinstance(record, ImuBatch):
             first, last, self.imu = float(record.t_s[0]), float(record.t_s.max()), self.imu + len(record.t_s)
         else:
             first = last = record.t_s
@@ -160,7 +173,7 @@ def replay(
         counter = _Progress(path, topics, progress_records)
         if on_record is None:
             merged = _Merged(engine)
-            for record in bag.read_batches(path, topics, problems, on_message=counter.on_message):
+            for record in bag.read_batches(path, topics, problems, on_message=counter.on_message, spans=True):
                 voyage.saw(record)
                 merged.add(record)
             merged.flush()
@@ -201,12 +214,12 @@ class _Progress:
 
     @property
     def on_message(self):
-        """The per-message hook for the reader: None (no call per message) without a callback."""
+        """The reader's hook, told of the messages read: None (no call per message) without a callback."""
         return self.step if self.callback is not None else None
 
-    def step(self):
-        self.done += 1
-        if self.callback is not None and self.done % self.every == 0:
+    def step(self, count: int = 1):
+        before, self.done = self.done, self.done + count
+        if self.callback is not None and self.done // self.every > before // self.every:
             self.callback(self.done, self.total)
 
     def finish(self):
