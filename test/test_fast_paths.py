@@ -5,9 +5,11 @@ it was before, numpy calls on the whole arrays, or the per-message path): the ha
 with its medians taken in Python (`decay.fit_half_period`, `decay.robust_sigma`), the roll^2-pitch
 coupling computed only when the onset decision needs it (`onset.CouplingWindow.coupling_at`), the
 speed, heading and wave messages of an indexed chunk decoded as numpy tables
-(`mcap_reader.read_batches(..., spans=True)`).
+(`mcap_reader.read_batches(..., spans=True)`), the input rate's window over a run of stamps
+(`InputGate.sample_many`).
 """
 
+import itertools
 import math
 import random
 import struct
@@ -17,6 +19,7 @@ import pytest
 
 from roll_monitor.core.estimation import decay
 from roll_monitor.core.estimation.cycles import HalfCycle
+from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector
 from roll_monitor.io import bag_writer, mcap_reader, records
 from test_onset import V, W0, half_cycles, mathieu
@@ -208,3 +211,23 @@ def test_slow_inputs_of_an_indexed_chunk_are_the_records_read_one_by_one(mixed_i
     assert speeds[0] == pytest.approx(3.0) and speeds[2] == pytest.approx(math.hypot(3.2, 0.8))  # |(vx, vy)|
     assert len(speeds) == 60 - len(range(5, 60, 11))  # the ones cut short are left out  # |(vx, vy)|
     assert {key for _, key, _, _ in bulk} == {"speed", "heading", "wave_period", "wave_direction"}
+
+
+# --- the input rate over runs of samples -------------------------------------------------
+def _gate():
+    return InputGate(lambda *args: None, lambda: None)
+
+
+@pytest.mark.parametrize("rate_hz", [50.0, 0.7, 10_000.0])  # the window: about 50 stamps, 1 or 2, full (4096)
+def test_sample_many_is_sample_one_by_one(rate_hz):
+    rng = np.random.default_rng(int(rate_hz))
+    stamps = (T0 + np.cumsum(rng.uniform(0.5, 1.5, 30_000) / rate_hz)).tolist()
+    one_by_one, bulk = _gate(), _gate()
+    cuts = sorted(set(rng.integers(1, len(stamps), 40).tolist()))
+    for start, stop in itertools.pairwise([0, *cuts, len(stamps)]):
+        for t in stamps[start:stop]:
+            one_by_one.sample(t)
+        bulk.sample_many(stamps, start, stop)
+        assert list(bulk._window) == list(one_by_one._window) and bulk.health == one_by_one.health
+    if rate_hz > 1:  # below 1 Hz the one-second window holds one or two stamps: no rate to compare
+        assert one_by_one.health["imu_rate_hz"] == pytest.approx(rate_hz, rel=0.05)

@@ -120,7 +120,7 @@ def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, 
     ts, rolls, pitches = stamps[start:stop], roll[start:stop], pitch[start:stop]
     gate.take_run(ts)
     roll_cycles, restarts, levels = update_many(engine._roll_detector, ts, rolls)
-    pitch_cycles, _, _ = update_many(engine._pitch_detector, ts, pitches)
+    pitch_cycles, _, _ = update_many(engine._pitch_detector, ts, pitches, with_levels=False)
     roll_at, pitch_at = dict(roll_cycles), dict(pitch_cycles)
     restart_at = set(restarts)
     marks = sorted(roll_at.keys() | pitch_at.keys() | restart_at | input_at.keys() | ({0} if gate.changed else set()))

@@ -10,6 +10,7 @@ V = sqrt(vx^2 + vy^2), m/s (REP-103 body frame: x forward, y to port).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from dataclasses import asdict
@@ -243,7 +244,16 @@ class InputGate:
                 self.sample(t)
             return
         health, window, last = self.health, self._window, stamps[stop - 1]
-        window.extend(stamps[start:stop])
+        # `sample`'s window: the stamps within RATE_WINDOW_S of the last (last - t is monotonic in t,
+        # so they are a tail of the run, found by bisection, and the earlier window goes whole)
+        first = bisect.bisect_left(stamps, last - RATE_WINDOW_S, start, stop)
+        while first > start and not last - stamps[first - 1] > RATE_WINDOW_S:
+            first -= 1
+        while last - stamps[first] > RATE_WINDOW_S:
+            first += 1
+        if first > start:
+            window.clear()
+        window.extend(stamps[max(first, stop - RATE_WINDOW_SAMPLES) : stop])
         while last - window[0] > RATE_WINDOW_S:
             window.popleft()
         health["imu_rate_hz"] = (len(window) - 1) / (last - window[0])  # 2+ samples within the window

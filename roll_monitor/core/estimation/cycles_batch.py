@@ -24,12 +24,13 @@ from roll_monitor.core.estimation.cycles import (
 )
 
 
-def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
+def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_levels: bool = True):
     """Feed samples (t, x) in order, as `detector.update` one by one would.
 
     Returns (half_cycles, restarts, levels): the (index, HalfCycle) of every half cycle that
     completed, the indices of the samples at which the cycle sequence restarted (a gap), and
-    the detector's level after each sample (None before it has one).
+    the detector's level after each sample (None before it has one; an empty list without
+    `with_levels`).
     """
     max_gap = detector.max_gap_s
     sequence = detector.sequence
@@ -58,6 +59,12 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
     has_prev, (pt, px) = (True, prev) if prev is not None else (False, (0.0, 0.0))
     has_prev2, (p2t, p2x) = (True, prev2) if prev2 is not None else (False, (0.0, 0.0))
     fast_limit = not max_gap > 0  # gap_limit() written out, as in update()
+    noise_ema, min_hysteresis, hysteresis_per_noise, level_ema = (
+        NOISE_EMA,
+        MIN_HYSTERESIS,
+        HYSTERESIS_PER_NOISE,
+        LEVEL_EMA,
+    )
     i = -1
     for t, x in zip(ts, xs, strict=True):
         i += 1
@@ -65,18 +72,18 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
         if has_prev:
             dt = t - pt
             if fast_limit and ema is not None and half_period is not None:
-                limit = 10.0 * ema
-                tenth = 0.1 * half_period
-                if tenth > limit:
-                    limit = tenth
-            elif max_gap > 0:
-                limit = max_gap
+                # dt > max(10 dt_ema, a tenth of the half period), the usual case of gap_limit()
+                gap = dt <= 0 or (dt > 10.0 * ema and dt > 0.1 * half_period)
             else:
-                limit = 10.0 * (ema or 0.0)
-                if half_period:
-                    limit = max(limit, 0.1 * half_period)
-                limit = limit if limit > 0 else math.inf
-            if dt > limit or dt <= 0:  # restart(): keep level and noise
+                if max_gap > 0:
+                    limit = max_gap
+                else:
+                    limit = 10.0 * (ema or 0.0)
+                    if half_period:
+                        limit = max(limit, 0.1 * half_period)
+                    limit = limit if limit > 0 else math.inf
+                gap = dt > limit or dt <= 0
+            if gap:  # restart(): keep level and noise
                 sequence += 1
                 restarts.append(i)
                 state, t_open, cross_first, cross_last, has_ext = 0, None, None, None, False
@@ -96,13 +103,13 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
                         noise = r
                     else:
                         clipped = 10 * noise + 1e-12
-                        noise = noise + NOISE_EMA * ((clipped if clipped < r else r) - noise)
+                        noise = noise + noise_ema * ((clipped if clipped < r else r) - noise)
         if noise is None:
-            h = MIN_HYSTERESIS
+            h = min_hysteresis
         else:
-            h = HYSTERESIS_PER_NOISE * noise
-            if MIN_HYSTERESIS > h:
-                h = MIN_HYSTERESIS
+            h = hysteresis_per_noise * noise
+            if min_hysteresis > h:
+                h = min_hysteresis
         # --- zig-zag: turning points move the level -------------------------------------
         turned = None
         if z_dir != 0 and has_zig:
@@ -130,7 +137,7 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
                 if level is None:
                     level = estimate
                 elif len(turns) == 4:
-                    level += LEVEL_EMA * (estimate - level)
+                    level += level_ema * (estimate - level)
         # --- Schmitt trigger about the level, the extreme between crossings ----------------
         if level is not None:
             dev = x - level
@@ -165,7 +172,8 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float]):
             if state != 0 and beyond > 0 and (not has_ext or beyond > e_abs):
                 tp, xp = (pt, px) if has_prev else (t, x)
                 has_ext, e_abs, e_t, e_x, e_tp, e_xp, e_wait, e_tn, e_xn = True, beyond, t, x, tp, xp, True, t, x
-        levels.append(level)
+        if with_levels:
+            levels.append(level)
         has_prev2, p2t, p2x = has_prev, pt, px
         has_prev, pt, px = True, t, x
 
