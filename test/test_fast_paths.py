@@ -21,7 +21,7 @@ from roll_monitor.core.estimation import decay
 from roll_monitor.core.estimation.cycles import HalfCycle
 from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector
-from roll_monitor.io import bag_writer, mcap_reader, records
+from roll_monitor.io import bag_writer, cdr, mcap_reader, records
 from test_onset import V, W0, half_cycles, mathieu
 
 T0 = 1_700_000_000.0
@@ -231,3 +231,24 @@ def test_sample_many_is_sample_one_by_one(rate_hz):
         assert list(bulk._window) == list(one_by_one._window) and bulk.health == one_by_one.health
     if rate_hz > 1:  # below 1 Hz the one-second window holds one or two stamps: no rate to compare
         assert one_by_one.health["imu_rate_hz"] == pytest.approx(rate_hz, rel=0.05)
+
+
+def _imu_payload(t_s, frame_id: bytes, words):
+    sec, nsec = bag_writer.split_stamp(t_s)
+    head = b"\x00\x01\x00\x00" + struct.pack("<iII", sec, nsec, len(frame_id) + 1) + frame_id + b"\x00"
+    return head + b"\x00" * ((-(len(head) - 4)) % 8) + struct.pack("<37d", *words)
+
+
+@pytest.mark.parametrize("frames", [[b"imu"], [b"imu", b"imu_link_0"]])  # one layout (the shortcut), or two
+def test_imu_table_decodes_as_each_message_alone(frames):
+    rng = np.random.default_rng(len(frames))
+    payloads = [_imu_payload(T0 + i * 0.02, frames[i % len(frames)], rng.normal(0, 1, 37).tolist()) for i in range(200)]
+    length = max(len(p) for p in payloads)
+    padded = [p + b"\x00" * (length - len(p)) for p in payloads]  # one table: rows of one length
+    t_s, values, ok = cdr.imu_fixed_layout(np.frombuffer(b"".join(padded), np.uint8).reshape(len(padded), length))
+    assert ok.all()
+    for i, payload in enumerate(payloads):
+        sec, nsec, string_length = struct.unpack_from("<iII", payload, 4)
+        start = 4 + (12 + string_length + 7) // 8 * 8
+        assert t_s[i] == records.stamp_s(sec, nsec)
+        assert values[i].tolist() == list(struct.unpack_from("<37d", payload, start))

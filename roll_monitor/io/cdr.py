@@ -119,7 +119,14 @@ def imu_fixed_layout(table: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     string_length = table[:, 12:16].copy().view("<u4")[:, 0].astype(np.int64)
     start = 4 + (12 + string_length + 7) // 8 * 8
     layout = (table[:, 0] == 0) & (table[:, 1] == 1) & (string_length > 0) & (start + 37 * 8 <= length)
-    for first in np.unique(start[layout]):
+    firsts = np.unique(start[layout])
+    if len(firsts) == 1 and layout.all() and (table[np.arange(n), 15 + string_length] == 0).all():
+        first = int(firsts[0])  # the usual case, one frame_id for all: the rows as they are, no copy of the table
+        sec = table[:, 4:8].copy().view("<i4")[:, 0]
+        nsec = table[:, 8:12].copy().view("<u4")[:, 0]
+        values = table[:, first : first + 37 * 8].copy().view("<f8")
+        return stamp_s(sec.astype(np.float64), nsec.astype(np.float64)), values, np.ones(n, bool)
+    for first in firsts:
         same = np.flatnonzero(layout & (start == first))
         same = same[table[same, 15 + string_length[same]] == 0]  # the frame_id's NUL is there
         fields = table[same]

@@ -28,17 +28,24 @@ def _mib(n: int) -> str:
     return f"{n / (1 << 20):,.0f} MiB" if n >= 1 << 20 else f"{n:,} bytes"
 
 
-def _read_bounded(read, limit: int) -> bytearray:
+def _read_bounded(read, limit: int, readinto=None) -> bytearray:
     """At most limit + 1 bytes from read(n) (the +1 tells 'more than declared'), into one buffer
-    allocated once: the peak is the declared size, never a multiple of it."""
+    allocated once: the peak is the declared size, never a multiple of it. With `readinto(view)`
+    (a stream that can write into the buffer) the bytes go there directly instead of through read()."""
     records = bytearray(limit + 1)  # zero pages: memory is used only as it is written
     size = 0
-    while size <= limit:
-        part = read(min(_STEP, limit + 1 - size))
-        if not part:
-            break
-        records[size : size + len(part)] = part
-        size += len(part)
+    with memoryview(records) as view:
+        while size <= limit:
+            step = min(_STEP, limit + 1 - size)
+            if readinto is not None:
+                got = readinto(view[size : size + step])
+            else:
+                part = read(step)
+                got = len(part)
+                view[size : size + got] = part
+            if not got:
+                break
+            size += got
     del records[size:]
     return records
 
@@ -61,7 +68,7 @@ def chunk_records(compression: str, data, uncompressed_size: int, uncompressed_c
         raise ChunkError(f"declares {_mib(uncompressed_size)} uncompressed, above the {_mib(MAX_CHUNK_BYTES)} cap")
     if compression == "zstd":
         with zstandard.ZstdDecompressor().stream_reader(data) as reader:
-            records = _read_bounded(reader.read, uncompressed_size)
+            records = _read_bounded(reader.read, uncompressed_size, reader.readinto)
     elif compression == "lz4":
         records = _read_bounded(_lz4_reader(data), uncompressed_size)
     elif compression == "":

@@ -214,11 +214,15 @@ class IndexedReader:
         t_s = np.empty(len(imu_at))
         values = np.empty((len(imu_at), 37))
         payload_lengths = lengths[imu_at] - MESSAGE_HEADER.size
-        for payload_length in np.unique(payload_lengths):
+        payload_length_values = np.unique(payload_lengths)
+        for payload_length in payload_length_values:
             rows = np.flatnonzero(payload_lengths == payload_length)
             starts = offsets[imu_at[rows]] + _PAYLOAD_AT
             table = np.lib.stride_tricks.sliding_window_view(buf, int(payload_length))[starts]  # rows copied once
-            t_s[rows], values[rows], ok = imu_fixed_layout(table)
+            if len(payload_length_values) == 1:  # all of one length: the arrays as decoded
+                t_s, values, ok = imu_fixed_layout(table)
+            else:
+                t_s[rows], values[rows], ok = imu_fixed_layout(table)
             if not ok.all():
                 raise NotIndexed("an Imu payload outside the plain layout")
         other_at = np.flatnonzero(is_other)
