@@ -350,17 +350,18 @@ class RollMonitor:
         if self._t0_reference is None:
             self._t0_reference = natural_period_s
 
-    def _check_encounter(self):
-        """Latch encounter_check: Te from the wave input against Te from pitch."""
-        te, _ = self._encounter_source.from_waves()
+    def _check_encounter(self, from_waves=None):
+        """Latch encounter_check: Te from the wave input (`from_waves`, if already known) against Te from pitch."""
+        te, _ = from_waves or self._encounter_source.from_waves()
         te_pitch = self._pitch_te.period_s
         if te is None or te_pitch is None:
             return
         self._latch(self._inputs.last_t or 0.0, checks.encounter_check(te, te_pitch, self.config.resonance))
 
-    def _assess(self):
-        t0, _, source = self._natural_period()
-        te, te_source, mu = self._encounter_source.encounter()
+    def _assess(self, natural_period=None, from_waves=None):
+        """The resonance risk; `natural_period` and `from_waves` if the caller has them already."""
+        t0, _, source = natural_period or self._natural_period()
+        te, te_source, mu = self._encounter_source.encounter(from_waves)
         period, _ = self._encounter_source.waves()
         damping_of_source = self._damping(source)
         damping = damping_of_source.D if damping_of_source is not None else None
@@ -405,11 +406,12 @@ class RollMonitor:
     def _evaluate(self, t):
         """Checks that run on every roll and pitch half cycle and after input changes."""
         self._inputs.changed = False
-        self._check_encounter()
-        self.events.extend(self._risk_tracker.update(float(t), self._assess()))
-        t0, _, source = self._natural_period()
+        from_waves, natural_period = self._encounter_source.from_waves(), self._natural_period()
+        self._check_encounter(from_waves)
+        self.events.extend(self._risk_tracker.update(float(t), self._assess(natural_period, from_waves)))
+        t0, _, source = natural_period
         for check in (
-            checks.low_gm(self._stability().gm_m, self.config.ship.gm_minimum_m, t0),
+            checks.low_gm(self._stability(natural_period).gm_m, self.config.ship.gm_minimum_m, t0),
             checks.gm_loss(t0, self._t0_reference, source),
             checks.gm_change_level(self._gm_change, float(t), self.config.seaway.window_s),
             checks.roll_limit(self._period.last_amplitude_rad, self.config.limits),
@@ -417,9 +419,9 @@ class RollMonitor:
             if check is not None:
                 self._latch(t, check)
 
-    def _stability(self):
+    def _stability(self, natural_period=None):
         """GM from the measured T0; none from the prior T0, which would only echo ship.gm_reference_m."""
-        t0, t0_std, source = self._natural_period()
+        t0, t0_std, source = natural_period or self._natural_period()
         return self._coefficient.stability(None if source == "prior" else t0, t0_std)
 
     def _natural_period(self):

@@ -56,9 +56,10 @@ class EncounterSource:
             return encounter.encounter(period, speed, mu).period_s, mu
         return None, mu
 
-    def encounter(self):
-        """(Te, source, μ): from speed, heading and waves when all are known, else from pitch."""
-        te, mu = self.from_waves()
+    def encounter(self, from_waves=None):
+        """(Te, source, μ): from speed, heading and waves when all are known, else from pitch
+        (`from_waves`: what `from_waves()` gives now, if the caller has it already)."""
+        te, mu = from_waves or self.from_waves()
         if te is not None:
             return te, "waves", mu
         if self.pitch.period_s is not None:
