@@ -291,7 +291,13 @@ class InputGate:
 
     def valid(self, t_s, value, name: str, low: float, high: float, unit: str) -> bool:
         """A finite stamp and a value in [low, high] (SI); the message shows `unit` (deg for angles)."""
-        ok = all(isinstance(v, (int, float)) and math.isfinite(v) for v in (t_s, value)) and low <= value <= high
+        ok = (
+            isinstance(t_s, (int, float))
+            and math.isfinite(t_s)
+            and isinstance(value, (int, float))
+            and math.isfinite(value)
+            and low <= value <= high
+        )
         if not ok:
             to_unit = math.degrees if unit == "deg" else float
             last = f"{to_unit(value):.6g} {unit}" if isinstance(value, (int, float)) else repr(value)

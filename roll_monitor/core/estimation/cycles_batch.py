@@ -113,9 +113,10 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
         # --- zig-zag: turning points move the level -------------------------------------
         turned = None
         if z_dir != 0 and has_zig:
-            if (x - z_x) * z_dir >= 0:
+            along = (x - z_x) * z_dir  # (z_x - x) * z_dir is exactly -along
+            if along >= 0:
                 z_t, z_x = t, x
-            elif (z_x - x) * z_dir > h:  # abs(x - z_x) > h: x is on the other side of z_x
+            elif along < -h:  # abs(x - z_x) > h: x is on the other side of z_x
                 turned = z_x
                 z_dir, z_t, z_x = -z_dir, t, x
         elif not has_zig:
@@ -141,16 +142,17 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
         # --- Schmitt trigger about the level, the extreme between crossings ----------------
         if level is not None:
             dev = x - level
+            beyond = dev * state  # abs(dev) where it is > 0; computed once, as often as update() writes it
             if state != 0 and has_prev:
                 prev_dev = px - level
-                if (prev_dev * state > 0) and (dev * state <= 0):
+                if (prev_dev * state > 0) and (beyond <= 0):
                     tc = pt + (t - pt) * prev_dev / (prev_dev - dev) if prev_dev != dev else t
                     if cross_first is None:
                         cross_first = tc
                     cross_last = tc
-                elif dev * state > h:
+                elif beyond > h:
                     cross_first = cross_last = None
-            if dev * state < -h or (state == 0 and abs(dev) > h):
+            if beyond < -h or (state == 0 and abs(dev) > h):
                 if state != 0 and cross_first is not None and cross_last is not None:
                     t_cross = 0.5 * (cross_first + cross_last)
                     if t_open is not None and has_ext:  # _close
@@ -165,10 +167,10 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
                 state = 1 if dev > 0 else -1
                 cross_first = cross_last = None
                 has_ext = False
+                beyond = dev * state
             if has_ext and e_wait:
                 e_wait = False
                 e_tn, e_xn = t, x
-            beyond = dev * state  # abs(dev) where it is > 0
             if state != 0 and beyond > 0 and (not has_ext or beyond > e_abs):
                 tp, xp = (pt, px) if has_prev else (t, x)
                 has_ext, e_abs, e_t, e_x, e_tp, e_xp, e_wait, e_tn, e_xn = True, beyond, t, x, tp, xp, True, t, x
