@@ -26,6 +26,7 @@ from roll_monitor.core.estimation.cycles_batch import update_many
 from roll_monitor.core.estimation.seaway_source import heave_accelerations
 from roll_monitor.core.inputs import feed_input
 from roll_monitor.core.monitor import RollMonitor
+from roll_monitor.core.results import WARN
 from roll_monitor.io import mcap_reader, replay
 from roll_monitor.io.records import ImuBatch
 
@@ -293,4 +294,32 @@ def test_hostile_stream_bulk_equals_per_sample(seaway):
     events = bulk.pop_events()
     risk = [e for e in events if e.kind.value == "synchronous_risk"]
     assert len(risk) > 10  # the speed changes raise and clear it: events at input changes are compared
+    assert_same_engine(bulk, reference, events)
+
+
+@pytest.mark.parametrize("accelerometer_from_s", [0.0, 7.3])
+def test_start_up_gravity_check_in_bulk_equals_per_sample(accelerometer_from_s):
+    """An IMU tilted 25 deg about x (the tolerance 15 deg) on its mounting (imu.mount_* left at 0): the start-up gravity
+    check concludes with mounting_check WARN inside a bulk run, its alert after the sample that
+    concluded it; with the accelerometer absent (REP-145) for the first seconds, it starts later."""
+    *columns, inputs = hostile_stream()
+    t, q, has_q, gyro, accel, has_gyro, has_accel = (column[:15_000] for column in columns)  # its first 300 s
+    inputs = [slow for slow in inputs if slow[0] < len(t)]
+    tilt = math.radians(25.0)
+    accel = accel @ np.array([[1, 0, 0], [0, math.cos(tilt), math.sin(tilt)], [0, -math.sin(tilt), math.cos(tilt)]])
+    missing = t < T0 + accelerometer_from_s
+    has_accel, accel = has_accel & ~missing, np.where(missing[:, None], np.nan, accel)
+    parameters = {**SHIP, "imu.gravity_check_s": 20.0}
+    reference, bulk = RollMonitor(parameters), RollMonitor(parameters)
+    per_sample_batch(reference, t, q, has_q, gyro, accel, has_gyro, has_accel, inputs)
+    cuts = [0, 700, 1000, 1001, 2500, 6000, len(t)]
+    for start, stop in itertools.pairwise(cuts):
+        inside = [(i - start, *rest) for i, *rest in inputs if start <= i < stop]
+        batch = (a[start:stop] for a in (t, q, has_q, gyro, accel, has_gyro, has_accel))
+        bulk.add_imu_batch(*batch, inputs=inside)
+    events = bulk.pop_events()
+    mounting = [e for e in events if e.kind.value == "mounting_check"]
+    assert len(mounting) == 1 and mounting[0].level == WARN
+    assert mounting[0].time_s > T0 + accelerometer_from_s + 20.0
+    assert math.degrees(reference._gravity.misalignment_rad) == pytest.approx(25.0, abs=1.0)
     assert_same_engine(bulk, reference, events)

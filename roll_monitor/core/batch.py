@@ -58,9 +58,6 @@ def add_imu_batch(
         steps = np.diff(t_s)
         continuing = np.concatenate([[True], (steps > 0) & (steps <= engine._inputs.max_step_s)])
     breaks = np.flatnonzero(~(clean & continuing)).tolist() + [n]
-    with_accel = None
-    if has_linear_acceleration is not None:
-        with_accel = np.flatnonzero(np.asarray(has_linear_acceleration, bool)).tolist()
     stamps, roll, pitch, yaw = t_s.tolist(), rpy[:, 0].tolist(), rpy[:, 1].tolist(), rpy[:, 2].tolist()
     columns = (t_s, rpy[:, 0].copy(), rpy[:, 1].copy(), heave)
     gravity, gate = engine._gravity, engine._inputs
@@ -75,17 +72,24 @@ def add_imu_batch(
         t = stamps[i]
         if clean[i] and gate.continues(t):
             stop = breaks[bisect.bisect_right(breaks, i)]
-            if not gravity.done:  # the start-up gravity check takes its samples one by one
-                stop = i if with_accel is None else min(stop, _next_at_or_after(with_accel, i, n))
-            if stop > i:
-                first_input = next_input
-                while next_input < len(inputs) and inputs[next_input][0] < stop:
-                    next_input += 1
-                during = [(at - i, *slow) for at, *slow in inputs[first_input:next_input]]
-                _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop, during)
-                accepted += stop - i
-                i = stop
-                continue
+            concluded_at = None
+            if not gravity.done:  # the start-up gravity check: the run's samples one by one, the run
+                for j in range(i, stop):  # ending with the one that concludes it (its alert after it)
+                    if (has_linear_acceleration is None or has_linear_acceleration[j]) and engine._gravity_sample(
+                        stamps[j], accel[j]
+                    ):
+                        stop, concluded_at = j + 1, j
+                        break
+            first_input = next_input
+            while next_input < len(inputs) and inputs[next_input][0] < stop:
+                next_input += 1
+            during = [(at - i, *slow) for at, *slow in inputs[first_input:next_input]]
+            _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop, during)
+            if concluded_at is not None:
+                engine._gravity_concluded(stamps[concluded_at])
+            accepted += stop - i
+            i = stop
+            continue
         given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
         if clean[i] and gate.takes_fast(t):
             took = engine._add(t, roll[i], pitch[i], yaw[i], float(heave[i]))
@@ -103,11 +107,6 @@ def add_imu_batch(
     for _, *slow in inputs[next_input:]:
         feed_input(engine, *slow)
     return accepted
-
-
-def _next_at_or_after(indices: list[int], i: int, default: int) -> int:
-    k = bisect.bisect_left(indices, i)
-    return indices[k] if k < len(indices) else default
 
 
 def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, inputs: list) -> None:

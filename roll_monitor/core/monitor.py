@@ -143,12 +143,17 @@ class RollMonitor:
     def _check_gravity(self, t_s, linear_acceleration) -> None:
         """Feed the start-up gravity check; once it concludes, latch mounting_check (WARN: the mean
         specific force is further than imu.gravity_tolerance_deg from the body's up axis)."""
+        if self._gravity_sample(t_s, linear_acceleration):
+            self._gravity_concluded(t_s)
+
+    def _gravity_sample(self, t_s, linear_acceleration) -> bool:
+        """One sample into the gravity check; True when it concluded the check."""
         try:
-            concluded = self._gravity.add(t_s, linear_acceleration)
+            return self._gravity.add(t_s, linear_acceleration)
         except (TypeError, ValueError):  # not numbers: the sample was rejected anyway
-            return
-        if not concluded:
-            return
+            return False
+
+    def _gravity_concluded(self, t_s) -> None:
         if self._gravity.misalignment_rad is None:
             self._notice(
                 t_s,
