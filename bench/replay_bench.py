@@ -11,6 +11,9 @@ process that only iterates the file with `mcap`, on the recording and on one six
 for time per recording hour (linear?) and peak RSS (independent of the length?). With the
 environment variable REPLAY_BENCH_BEFORE=DIR (a source tree of an earlier commit, e.g. made
 with `git archive COMMIT | tar -x -C DIR`), that tree's analyze runs too, as the "before".
+Each tree's modules are byte-compiled first (`compileall`), as an installed package's are
+(and as mcap's in site-packages are): with PYTHONDONTWRITEBYTECODE set and no caches, every
+analyze process would otherwise compile roll_monitor again (about 0.06 s CPU here).
 """
 
 from __future__ import annotations
@@ -129,9 +132,18 @@ def process(code: str, args: list, folder: str, source: str | None = None) -> di
     return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime, "peak_rss_mb": peak_kb / 1024.0}
 
 
+def byte_compile(tree: str) -> None:
+    """Write the bytecode caches of `tree`/roll_monitor (the parent's PYTHONDONTWRITEBYTECODE aside)."""
+    import compileall
+
+    compileall.compile_dir(os.path.join(tree, "roll_monitor"), quiet=1)
+
+
 def processes(directory: str, seconds: float, repeat: int) -> dict:
     """The whole-process runs on the recording (best of `repeat`, taking turns) and on one 6x as long (once)."""
     before = os.environ.get("REPLAY_BENCH_BEFORE")
+    for tree in filter(None, (os.path.dirname(os.path.dirname(os.path.abspath(__file__))), before)):
+        byte_compile(tree)
     results = {}
     for length, turns in ((seconds, repeat), (6 * seconds, 1)):
         path, params_path = generate(directory, length)
@@ -193,7 +205,10 @@ def print_processes(seconds: float, results: dict) -> dict:
     if "analyze_before" in short:
         b, lb = short["analyze_before"], long["analyze_before"]
         nb = short["analyze_no_seaway_before"]
-        print(f"  seaway.enabled false, now / before: {off['cpu_s'] / nb['cpu_s']:.2f} x CPU")
+        print(
+            f"  seaway.enabled false, now / before: {off['cpu_s'] / nb['cpu_s']:.2f} x CPU; before / plain mcap "
+            f"process {nb['cpu_s'] / t['cpu_s']:.2f} x, {seconds / nb['cpu_s']:.0f} x real time"
+        )
         print(
             f"  analyze now / before: {a['cpu_s'] / b['cpu_s']:.2f} x CPU, {a['wall_s'] / b['wall_s']:.2f} x wall, "
             f"{a['peak_rss_mb'] / b['peak_rss_mb']:.2f} x peak RSS; 6x longer: "
