@@ -4,8 +4,9 @@ Each shortcut is compared with `==` against the computation it stands for (writt
 it was before, numpy calls on the whole arrays, or the per-message path): the half-period fit
 with its medians taken in Python (`decay.fit_half_period`, `decay.robust_sigma`), the roll^2-pitch
 coupling computed only when the onset decision needs it (`onset.CouplingWindow.coupling_at`), the
-speed, heading and wave messages of an indexed chunk decoded as numpy tables
-(`mcap_reader.read_batches(..., spans=True)`), the input rate's window over a run of stamps
+speed, heading and wave messages of an indexed chunk decoded as numpy tables and the chunk fed
+whole (`mcap_reader.read_batches(..., spans=True)`, against `read_bag` and the per-record
+replay), the Imu table of one layout, the input rate's window over a run of stamps
 (`InputGate.sample_many`).
 """
 
@@ -13,18 +14,22 @@ import itertools
 import math
 import random
 import struct
+from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from roll_monitor.core import config as params
 from roll_monitor.core.estimation import decay
 from roll_monitor.core.estimation.cycles import HalfCycle
 from roll_monitor.core.inputs import InputGate
 from roll_monitor.core.risk.onset import CouplingWindow, OnsetDetector
-from roll_monitor.io import bag_writer, cdr, mcap_reader, records
+from roll_monitor.io import bag_writer, cdr, mcap_reader, records, replay
 from test_onset import V, W0, half_cycles, mathieu
 
 T0 = 1_700_000_000.0
+REPO = Path(__file__).resolve().parent.parent
 
 
 def numpy_robust_sigma(values):
@@ -252,3 +257,51 @@ def test_imu_table_decodes_as_each_message_alone(frames):
         start = 4 + (12 + string_length + 7) // 8 * 8
         assert t_s[i] == records.stamp_s(sec, nsec)
         assert values[i].tolist() == list(struct.unpack_from("<37d", payload, start))
+
+
+@pytest.fixture(scope="module")
+def inputs_first_bag(tmp_path_factory):
+    """Speed, heading and waves alone for the first 40 s (chunks with no Imu in them), then 20 Hz
+    roll with the inputs at 1 Hz; the speed rises so that the risk follows the inputs."""
+    path = tmp_path_factory.mktemp("inputs_first") / "inputs_first.mcap"
+    with bag_writer.BagWriter(path, chunk_size=2 * 1024) as writer:
+        for i in range(240 * 20):
+            t = T0 + i / 20
+            if i % 20 == 0:
+                writer.write_speed(t, 2.0 + i / 800)
+                writer.write_heading(t, 90.0)
+                writer.write_wave(t, 12.0, 180.0)
+            if i >= 40 * 20:
+                roll = 0.1 * math.exp(-0.02 * i / 20) * math.cos(2 * math.pi * i / 20 / 8.0)
+                writer.write_imu(t, (math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)))
+    return path
+
+
+def test_replay_of_chunks_without_imu_is_the_per_record_replay(inputs_first_bag):
+    parameters = params.load_yaml(REPO / "bags" / "beam_sea_synchronous.params.yaml")
+    spans = list(mcap_reader.read_batches(inputs_first_bag, None, [], spans=True))
+    assert any(len(span.batch.t_s) == 0 and span.inputs for span in spans)  # some chunks hold inputs only
+    batched = replay.replay([inputs_first_bag], parameters)
+    per_record = replay.replay([inputs_first_bag], parameters, on_record=lambda engine, record: None)
+    assert (batched.start_s, batched.end_s, batched.imu_messages) == (
+        per_record.start_s,
+        per_record.end_s,
+        per_record.imu_messages,
+    )
+    assert batched.start_s == pytest.approx(T0 + 40.0)  # the accepted timeline: the first IMU sample
+    assert [asdict(e) for e in batched.events] == [asdict(e) for e in per_record.events]
+    assert asdict(batched.snapshot) == asdict(per_record.snapshot)
+    assert batched.snapshot.natural_period_s == pytest.approx(8.0, rel=0.01)  # the free decay's period
+
+
+def test_voyage_span_of_an_input_only_recording_is_its_records_span(tmp_path):
+    path = tmp_path / "inputs_only.mcap"
+    with bag_writer.BagWriter(path, chunk_size=1024) as writer:
+        for i in range(120):
+            writer.write_speed(T0 + i, 3.0)
+            writer.write_heading(T0 + i + 0.5, 90.0)
+    parameters = params.defaults()
+    batched = replay.replay([path], parameters)
+    per_record = replay.replay([path], parameters, on_record=lambda engine, record: None)
+    assert (batched.start_s, batched.end_s) == (per_record.start_s, per_record.end_s) == (T0, T0 + 119.5)
+    assert [asdict(e) for e in batched.events] == [asdict(e) for e in per_record.events]
