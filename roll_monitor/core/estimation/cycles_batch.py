@@ -1,6 +1,7 @@
 """`CycleDetector.update` over many samples in one call (offline replay): the same steps, in the
 same order and with the same floating-point expressions, on local variables instead of the
-detector's attributes, so that a batch costs one Python call instead of five per sample.
+detector's attributes, so that a batch costs one Python call instead of five per sample (the
+noise's chord deviations, which need only the samples, computed for the whole batch by numpy).
 
 `cycles.CycleDetector.update` stays the reference the node uses; `test/test_batch_equivalence.py`
 feeds both the same samples (every bundled bag, gaps, clock steps, duplicates, noise) and
@@ -11,6 +12,8 @@ to both.
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from roll_monitor.core.estimation.cycles import (
     HYSTERESIS_PER_NOISE,
@@ -65,6 +68,15 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
         HYSTERESIS_PER_NOISE,
         LEVEL_EMA,
     )
+    # |deviation of sample i - 1 from the chord of samples i - 2 and i| for every i >= 2 at once, the
+    # expression update() evaluates (elementwise IEEE operations: the same floats); used where
+    # those three are the detector's last samples, the run's first two take theirs from its state
+    chord = [0.0, 0.0]
+    if len(ts) > 2:
+        t_arr, x_arr = np.asarray(ts, float), np.asarray(xs, float)
+        t0, x0, t1, x1, t2, x2 = t_arr[:-2], x_arr[:-2], t_arr[1:-1], x_arr[1:-1], t_arr[2:], x_arr[2:]
+        with np.errstate(all="ignore"):  # where t2 == t0 (a restart) the value is never read
+            chord += np.abs(x1 - (x0 + (x2 - x0) * (t1 - t0) / (t2 - t0))).tolist()
     i = -1
     for t, x in zip(ts, xs, strict=True):
         i += 1
@@ -97,8 +109,11 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
                     clipped = 3 * ema
                     ema = ema + 0.05 * ((clipped if clipped < dt else dt) - ema)
                 if has_prev2:
-                    r = px - (p2x + (x - p2x) * (pt - p2t) / (t - p2t))
-                    r = r if r > 0 else 0.0 - r  # abs(r), -0.0 included, without a call
+                    if i > 1:
+                        r = chord[i]
+                    else:
+                        r = px - (p2x + (x - p2x) * (pt - p2t) / (t - p2t))
+                        r = r if r > 0 else 0.0 - r  # abs(r), -0.0 included, without a call
                     if noise is None:
                         noise = r
                     else:
