@@ -58,9 +58,6 @@ def add_imu_batch(
         steps = np.diff(t_s)
         continuing = np.concatenate([[True], (steps > 0) & (steps <= engine._inputs.max_step_s)])
     breaks = np.flatnonzero(~(clean & continuing)).tolist() + [n]
-    with_accel = None
-    if has_linear_acceleration is not None:
-        with_accel = np.flatnonzero(np.asarray(has_linear_acceleration, bool)).tolist()
     stamps, roll, pitch, yaw = t_s.tolist(), rpy[:, 0].tolist(), rpy[:, 1].tolist(), rpy[:, 2].tolist()
     columns = (t_s, rpy[:, 0].copy(), rpy[:, 1].copy(), heave)
     gravity, gate = engine._gravity, engine._inputs
@@ -75,17 +72,24 @@ def add_imu_batch(
         t = stamps[i]
         if clean[i] and gate.continues(t):
             stop = breaks[bisect.bisect_right(breaks, i)]
-            if not gravity.done:  # the start-up gravity check takes its samples one by one
-                stop = i if with_accel is None else min(stop, _next_at_or_after(with_accel, i, n))
-            if stop > i:
-                first_input = next_input
-                while next_input < len(inputs) and inputs[next_input][0] < stop:
-                    next_input += 1
-                during = [(at - i, *slow) for at, *slow in inputs[first_input:next_input]]
-                _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop, during)
-                accepted += stop - i
-                i = stop
-                continue
+            concluded_at = None
+            if not gravity.done:  # the start-up gravity check: the run's samples one by one, the run
+                for j in range(i, stop):  # ending with the one that concludes it (its alert after it)
+                    if (has_linear_acceleration is None or has_linear_acceleration[j]) and engine._gravity_sample(
+                        stamps[j], accel[j]
+                    ):
+                        stop, concluded_at = j + 1, j
+                        break
+            first_input = next_input
+            while next_input < len(inputs) and inputs[next_input][0] < stop:
+                next_input += 1
+            during = [(at - i, *slow) for at, *slow in inputs[first_input:next_input]]
+            _feed_run(engine, stamps, roll, pitch, yaw, columns, i, stop, during)
+            if concluded_at is not None:
+                engine._gravity_concluded(stamps[concluded_at])
+            accepted += stop - i
+            i = stop
+            continue
         given_accel = has_linear_acceleration is None or has_linear_acceleration[i]
         if clean[i] and gate.takes_fast(t):
             took = engine._add(t, roll[i], pitch[i], yaw[i], float(heave[i]))
@@ -105,11 +109,6 @@ def add_imu_batch(
     return accepted
 
 
-def _next_at_or_after(indices: list[int], i: int, default: int) -> int:
-    k = bisect.bisect_left(indices, i)
-    return indices[k] if k < len(indices) else default
-
-
 def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, inputs: list) -> None:
     """`RollMonitor._add` for each sample of [start, stop): clean, each stamp continuing the timeline;
     `inputs`: (index in the run, name, t_s, value) of the slow inputs fed before a sample (index >= 1)."""
@@ -120,7 +119,7 @@ def _feed_run(engine, stamps, roll, pitch, yaw, columns, start: int, stop: int, 
     ts, rolls, pitches = stamps[start:stop], roll[start:stop], pitch[start:stop]
     gate.take_run(ts)
     roll_cycles, restarts, levels = update_many(engine._roll_detector, ts, rolls)
-    pitch_cycles, _, _ = update_many(engine._pitch_detector, ts, pitches)
+    pitch_cycles, _, _ = update_many(engine._pitch_detector, ts, pitches, with_levels=False)
     roll_at, pitch_at = dict(roll_cycles), dict(pitch_cycles)
     restart_at = set(restarts)
     marks = sorted(roll_at.keys() | pitch_at.keys() | restart_at | input_at.keys() | ({0} if gate.changed else set()))

@@ -143,12 +143,17 @@ class RollMonitor:
     def _check_gravity(self, t_s, linear_acceleration) -> None:
         """Feed the start-up gravity check; once it concludes, latch mounting_check (WARN: the mean
         specific force is further than imu.gravity_tolerance_deg from the body's up axis)."""
+        if self._gravity_sample(t_s, linear_acceleration):
+            self._gravity_concluded(t_s)
+
+    def _gravity_sample(self, t_s, linear_acceleration) -> bool:
+        """One sample into the gravity check; True when it concluded the check."""
         try:
-            concluded = self._gravity.add(t_s, linear_acceleration)
+            return self._gravity.add(t_s, linear_acceleration)
         except (TypeError, ValueError):  # not numbers: the sample was rejected anyway
-            return
-        if not concluded:
-            return
+            return False
+
+    def _gravity_concluded(self, t_s) -> None:
         if self._gravity.misalignment_rad is None:
             self._notice(
                 t_s,
@@ -295,7 +300,7 @@ class RollMonitor:
             self._decay_time_s = hc.t_end
             self._set_estimate(result.natural_period_s, result.natural_period_std_s, hc.t_end)
         te, te_source, _ = self._encounter_source.encounter()
-        coupling = self._coupling.value(te) if self._pitch_te.cycles else None  # needs a pitch signal
+        coupling = self._coupling.coupling_at(te) if self._pitch_te.cycles else None  # needs a pitch signal
         alert = self._onset.update(
             hc.t_end,
             hc.amplitude,
@@ -350,17 +355,18 @@ class RollMonitor:
         if self._t0_reference is None:
             self._t0_reference = natural_period_s
 
-    def _check_encounter(self):
-        """Latch encounter_check: Te from the wave input against Te from pitch."""
-        te, _ = self._encounter_source.from_waves()
+    def _check_encounter(self, from_waves=None):
+        """Latch encounter_check: Te from the wave input (`from_waves`, if already known) against Te from pitch."""
+        te, _ = from_waves or self._encounter_source.from_waves()
         te_pitch = self._pitch_te.period_s
         if te is None or te_pitch is None:
             return
         self._latch(self._inputs.last_t or 0.0, checks.encounter_check(te, te_pitch, self.config.resonance))
 
-    def _assess(self):
-        t0, _, source = self._natural_period()
-        te, te_source, mu = self._encounter_source.encounter()
+    def _assess(self, natural_period=None, from_waves=None):
+        """The resonance risk; `natural_period` and `from_waves` if the caller has them already."""
+        t0, _, source = natural_period or self._natural_period()
+        te, te_source, mu = self._encounter_source.encounter(from_waves)
         period, _ = self._encounter_source.waves()
         damping_of_source = self._damping(source)
         damping = damping_of_source.D if damping_of_source is not None else None
@@ -405,11 +411,12 @@ class RollMonitor:
     def _evaluate(self, t):
         """Checks that run on every roll and pitch half cycle and after input changes."""
         self._inputs.changed = False
-        self._check_encounter()
-        self.events.extend(self._risk_tracker.update(float(t), self._assess()))
-        t0, _, source = self._natural_period()
+        from_waves, natural_period = self._encounter_source.from_waves(), self._natural_period()
+        self._check_encounter(from_waves)
+        self.events.extend(self._risk_tracker.update(float(t), self._assess(natural_period, from_waves)))
+        t0, _, source = natural_period
         for check in (
-            checks.low_gm(self._stability().gm_m, self.config.ship.gm_minimum_m, t0),
+            checks.low_gm(self._stability(natural_period).gm_m, self.config.ship.gm_minimum_m, t0),
             checks.gm_loss(t0, self._t0_reference, source),
             checks.gm_change_level(self._gm_change, float(t), self.config.seaway.window_s),
             checks.roll_limit(self._period.last_amplitude_rad, self.config.limits),
@@ -417,9 +424,9 @@ class RollMonitor:
             if check is not None:
                 self._latch(t, check)
 
-    def _stability(self):
+    def _stability(self, natural_period=None):
         """GM from the measured T0; none from the prior T0, which would only echo ship.gm_reference_m."""
-        t0, t0_std, source = self._natural_period()
+        t0, t0_std, source = natural_period or self._natural_period()
         return self._coefficient.stability(None if source == "prior" else t0, t0_std)
 
     def _natural_period(self):
