@@ -121,28 +121,24 @@ def report_path(report: str, voyage: list[Path], several: bool) -> Path:
 
 class _Progress:
     """A tqdm bar over the messages of one voyage, fed by replay's `progress_records(done, total)`
-    chunk by chunk and `progress(path)` after each file."""
+    chunk by chunk and `progress(path)` after each file; none (and no tqdm import) with --quiet or
+    when stderr is not a terminal."""
 
     def __init__(self, name: str, quiet: bool):
-        from tqdm import tqdm
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
 
-        self.bar = tqdm(
-            desc=name,
-            unit=" msg",
-            unit_scale=True,
-            leave=False,
-            dynamic_ncols=True,
-            disable=quiet or not sys.stderr.isatty(),
-            file=sys.stderr,
-        )
+            self.bar = tqdm(desc=name, unit=" msg", unit_scale=True, leave=False, dynamic_ncols=True, file=sys.stderr)
         self._done = self._total = 0  # files finished so far
         self._last = (0, None)
 
     def records(self, done: int, total: int | None):
         self._last = (done, total)
-        self.bar.total = None if total is None else self._total + total
-        self.bar.n = self._done + done
-        self.bar.refresh()
+        if self.bar is not None:
+            self.bar.total = None if total is None else self._total + total
+            self.bar.n = self._done + done
+            self.bar.refresh()
 
     def file_done(self, path):
         done, total = self._last
@@ -151,7 +147,8 @@ class _Progress:
         self._last = (0, None)
 
     def close(self):
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _replay(voyage, parameters, topics, progress: _Progress, want_report: bool):
