@@ -16,6 +16,7 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -37,10 +38,17 @@ SHAPES = ("pm", "jonswap", "swell+wind")
 
 
 GRID_SEED = 2026
+ROUGH_SENSORS = {
+    "rate_hz": 10.0,
+    "roll_noise_rad": math.radians(0.2),
+    "gyro_noise_rad_s": math.radians(0.1),
+    "accel_noise_m_s2": 0.1,
+}
 
 
-def draw_case(i: int, grid_seed: int = GRID_SEED):
-    """The i-th seaway of the grid (deterministic for a grid seed)."""
+def draw_case(i: int, grid_seed: int = GRID_SEED, rough: bool = False):
+    """The i-th seaway of the grid (deterministic for a grid seed); `rough`: the same seaway through
+    a rougher IMU (ROUGH_SENSORS, and an accelerometer bias up to ±0.3 m/s²)."""
     rng = np.random.default_rng([grid_seed, i])
     t0, beam, length = SHIPS[i % len(SHIPS)]
     ratio = RATIOS[(i // len(SHIPS)) % len(RATIOS)] * float(rng.uniform(0.97, 1.03))
@@ -65,6 +73,9 @@ def draw_case(i: int, grid_seed: int = GRID_SEED):
     leg = scale_to_roll(leg, ship, roll_std)
     heave = bool(i % 2 == 0)
     sensors = Sensors(heave=heave, accel_bias_m_s2=float(rng.uniform(-0.1, 0.1)))
+    if rough:
+        bias = float(np.random.default_rng([grid_seed, i, 7]).uniform(-0.3, 0.3))
+        sensors = replace(sensors, accel_bias_m_s2=bias, **ROUGH_SENSORS)
     label = (
         f"T0 {t0:4.1f} Tp/T0 {ratio:4.2f} {shape:10s} mu {mu:3.0f} V {leg.speed_kn:2.0f} s {spreading:.0f} "
         f"{leg.duration_s / 60:2.0f} min {'heave' if heave else 'no heave'}"
@@ -72,8 +83,8 @@ def draw_case(i: int, grid_seed: int = GRID_SEED):
     return leg, ship, sensors, label, ratio, heave
 
 
-def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED):
-    leg, ship, sensors, label, ratio, heave = draw_case(i, grid_seed)
+def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED, rough: bool = False):
+    leg, ship, sensors, label, ratio, heave = draw_case(i, grid_seed, rough)
     rec = simulate_voyage([leg], ship, sensors, seed=1000 + i)
     truth = rec.legs[0]
     est = SeawayEstimator(
@@ -329,18 +340,26 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--cases", type=int, default=None, help="number of seaways (default 60, each Tp/T0 ten times; 16 with --quick)"
     )
+    parser.add_argument(
+        "--rough-sensors",
+        action="store_true",
+        help="the same seaways through a rougher IMU: 10 Hz, roll and pitch noise 0.2°, gyro 0.1°/s, "
+        "accelerometer noise 0.1 m/s² and bias up to ±0.3 m/s²",
+    )
     args = parser.parse_args(argv)
-    bench(args.quick, args.verbose, args.grid_seed, args.cases)
+    bench(args.quick, args.verbose, args.grid_seed, args.cases, args.rough_sensors)
     return 0
 
 
-def bench(quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED, n_cases: int | None = None) -> dict:
+def bench(
+    quick: bool = False, verbose: bool = True, grid_seed: int = GRID_SEED, n_cases: int | None = None, rough=False
+) -> dict:
     config = SeawayConfig()
     n_cases = n_cases or (16 if quick else 60)
     start = time.perf_counter()
     results = []
     for i in range(n_cases):
-        r = run_case(i, config, grid_seed)
+        r = run_case(i, config, grid_seed, rough)
         results.append(r)
         if verbose:
             shown = " | ".join(_shown(r, m) for m in ("shipped", "shipped_enc", "shipped_speed"))

@@ -93,6 +93,30 @@ def test_swell_and_wind_sea_from_two_directions_is_never_a_confident_wrong_t0():
         assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
 
 
+def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_the_search():
+    """Head-quartering seas at 15 kn, Tp 4.3 s for a ship of 8 s: the waves meet her at 2.8 s,
+    below the 4 s the estimator searches, and a noisy 10 Hz IMU leaves the band above 4 s to the
+    waves' tail. The heave response found a "resonance" at 4.2 s (σ 0.7 %), confirmed by the
+    pitch response: a resonance that close to the edge of the search is refused."""
+    ship = Ship(beam_m=12.0, length_m=60.0, draught_m=7.0, zeta=0.053, b2_per_rad=0.29)
+    leg = scale_to_roll(Leg(1200.0, 8.0, (WaveSystem(1.0, 4.31, 1.0, 120.0, 6.0),), 15.0), ship, 3.3 * DEG)
+    sensors = Sensors(
+        rate_hz=10.0,
+        roll_noise_rad=0.2 * DEG,
+        gyro_noise_rad_s=0.1 * DEG,
+        accel_noise_m_s2=0.1,
+        accel_bias_m_s2=-0.21,
+        heave=True,
+    )
+    rec = simulate_voyage([leg], ship, sensors, seed=1030)
+    est = SeawayEstimator(SeawayConfig(window_s=1200.0, min_duration_s=1140.0))
+    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.set_encounter(15.0 * KNOT, [math.radians(120.0)])
+    result = est.estimate()
+    assert result.natural_period_s is None
+    assert "4.2 s lies at the edge of the periods searched (4.0–35.0 s)" in result.no_estimate_reason
+
+
 @pytest.mark.parametrize("minutes", [18, 20, 25, 30, 40, 60])
 def test_welch_segments_are_never_shorter_than_min_segment_s_nor_more_than_segments(minutes):
     """The bin width 2π/T_seg places the resonance: segments stay at least min_segment_s long (10

@@ -49,6 +49,7 @@ def no_estimate(reason, start, end, roll_std=None, method="none", coherence=None
 
 FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND ωf only
 FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
+RANGE_MARGIN = 0.1  # a resonance must lie this fraction of ω0 inside the band searched
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
 MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
@@ -100,7 +101,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
             # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
             # wavelengths) can make a roll/pitch resonance that is not roll's
             fitted.append(_Candidate(f"frf_{name}", fit, weak=name == "pitch"))
-            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal)
+            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
             if name == "pitch" and problem is None:
                 problem = _at_peak(fit, peaks.get("pitch"), "pitch")
             if problem is None:
@@ -117,7 +118,9 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
         problem = _uncertain(fit, f"roll/{name} spectra", cfg)
         if problem is None:
             fitted.append(_Candidate(f"ratio_{name}", fit))
-            problem = _ratio_problem(fit, slope, name) or _near_fold(fit, fold_refusal)
+            problem = (
+                _ratio_problem(fit, slope, name) or _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
+            )
             if problem is None:
                 trusted.append(fitted[-1])
         reasons.append(problem) if problem else None
@@ -131,7 +134,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
             # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
             # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
             fitted.append(_Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE))
-            problem = _near_fold(fit, fold_refusal)
+            problem = _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
             for name, peak in peaks.items():
                 problem = problem or _at_peak(fit, peak, name)
             if problem is None:
@@ -206,6 +209,18 @@ def _uncertain(fit, label, cfg) -> str | None:
         return (
             f"{label}: T0 ≈ {2 * math.pi / fit.omega0:.1f} s but σ {100 * fit.std_ln_omega0:.1f} % is above "
             f"{100 * cfg.max_relative_std:.0f} %"
+        )
+    return None
+
+
+def _at_range_edge(fit, omega_range) -> str | None:
+    """A resonance within RANGE_MARGIN of the band searched: what lies beyond it, which would show
+    the far side of the resonance, was not looked at, and a fit there is an extrapolation."""
+    if fit.omega0 * (1 + RANGE_MARGIN) > omega_range[1] or fit.omega0 * (1 - RANGE_MARGIN) < omega_range[0]:
+        shortest, longest = 2 * math.pi / omega_range[1], 2 * math.pi / omega_range[0]
+        return (
+            f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s lies at the edge of the periods searched "
+            f"({shortest:.1f}–{longest:.1f} s): what lies beyond it was not looked at"
         )
     return None
 
