@@ -117,6 +117,28 @@ def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_t
     assert "4.2 s lies at the edge of the periods searched (4.0–35.0 s)" in result.no_estimate_reason
 
 
+def test_a_noisy_accelerometer_at_tp_over_t0_055_never_gives_a_confident_t0():
+    """Swell at 0.55 T0 and a wind sea at half its period, a ship of 14.5 s at rest, a 10 Hz IMU with
+    0.1 m/s² of accelerometer noise: the waves carry nothing at the resonance. Noise in the heave
+    channel shapes H1 = H Gss/(Gss + Gnn) into a peak where heave stands above its noise, and a
+    one-sided fit found 10.25 ± 0.12 s there. Either no T0, or the truth within 2σ."""
+    ship = Ship(beam_m=24.0, length_m=160.0, draught_m=7.0, zeta=0.037, b2_per_rad=0.08)
+    waves = (WaveSystem(3.66, 7.91, 5.0, 120.0, 2.0), WaveSystem(2.93, 3.95, 1.0, 150.0, 2.0))
+    sensors = Sensors(
+        rate_hz=10.0, roll_noise_rad=0.2 * DEG, gyro_noise_rad_s=0.1 * DEG, accel_noise_m_s2=0.1, accel_bias_m_s2=0.04
+    )
+    rec = simulate_voyage([Leg(2400.0, 14.5, waves, 0.0)], ship, sensors, seed=1032)
+    est = SeawayEstimator(SeawayConfig(window_s=2400.0, min_duration_s=2340.0))
+    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.set_encounter(0.0)
+    result = est.estimate()
+    t0 = rec.legs[0]["natural_period_s"]
+    if result.natural_period_s is None:
+        assert result.no_estimate_reason
+    else:
+        assert abs(result.natural_period_s - t0) < 2 * result.natural_period_std_s
+
+
 @pytest.mark.parametrize("minutes", [18, 20, 25, 30, 40, 60])
 def test_welch_segments_are_never_shorter_than_min_segment_s_nor_more_than_segments(minutes):
     """The bin width 2π/T_seg places the resonance: segments stay at least min_segment_s long (10

@@ -150,6 +150,12 @@ def _solve(fun, theta0, lower, upper, args, jac="2-point"):
     return least_squares(fun, theta0, jac=jac, bounds=(lower, upper), args=args, x_scale="jac")
 
 
+def _noise_floor(spectrum, omega) -> float:
+    """A channel's noise floor: the median of its spectrum over the top quarter of the frequency
+    axis (0.75–1 × Nyquist), above any sea the ship meets."""
+    return float(np.median(spectrum[omega >= 0.75 * omega[-1]]))
+
+
 def _with_support(fit: Fit, omega, usable) -> Fit:
     """The fit with bins_below / bins_above: the usable bins within ω0 (1 ± SUPPORT) on each side."""
     below = np.count_nonzero(usable & (omega >= fit.omega0 * (1 - SUPPORT)) & (omega < fit.omega0))
@@ -209,7 +215,16 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1,
     in_range = (omega >= omega_range[0]) & (omega <= omega_range[1]) & np.isfinite(coh)
     if not np.any(in_range):
         return None
-    good = in_range & (coh >= MIN_FIT_COHERENCE) & (gxx >= 1e-3 * np.max(gxx[in_range]))
+    # noise in the proxy biases H1 = H Gss / (Gss + Gnn) (Bendat & Piersol 2010, ch. 6; Antoni,
+    # Wagstaff & Henrio 2004, IEEE Trans. Instrum. Meas. 53): where the proxy stands barely above its
+    # noise that factor peaks with the proxy's own spectrum and fakes a resonance at the waves'
+    # peak; NOISE_MARGIN above the floor keeps it within 10 %
+    good = (
+        in_range
+        & (coh >= MIN_FIT_COHERENCE)
+        & (gxx >= 1e-3 * np.max(gxx[in_range]))
+        & (gxx >= NOISE_MARGIN * _noise_floor(gxx, omega))
+    )
     if np.count_nonzero(good) < 6:
         return None
     score = np.where(good, np.abs(h1) * coh, 0.0)
@@ -356,11 +371,10 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
     in_range = (omega >= omega_range[0]) & (omega <= omega_range[1]) & (omega > 0)
     if not np.any(in_range) or not np.any(gxx[in_range] > 0):
         return None
-    top = omega >= 0.75 * omega[-1]
     usable = (
         in_range
-        & (gxx >= NOISE_MARGIN * np.median(gxx[top]))
-        & (gyy >= NOISE_MARGIN * np.median(gyy[top]))
+        & (gxx >= NOISE_MARGIN * _noise_floor(gxx, omega))
+        & (gyy >= NOISE_MARGIN * _noise_floor(gyy, omega))
         & (gxx >= PROXY_DYNAMIC_RANGE * np.max(gxx[in_range]))
     )
     if np.count_nonzero(usable) < 8:

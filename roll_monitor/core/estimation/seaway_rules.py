@@ -4,7 +4,8 @@ must pass, the confirmation and disagreement rules, and the combination of the m
 The methods (``seaway_fit``) are ranked: heave response, roll/heave ratio, roll/pitch ratio,
 pitch response, roll spectrum. The first that passes every check is reported when a second one
 that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
-no encounter fold can be near it, a proxy method alone (STANDS_ALONE), and never when another
+no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
+each side and, for a frequency response, γ² ≥ ALONE_MIN_COHERENCE), and never when another
 method that passes every check disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
 told). Two methods are weak, known to find resonances that are not roll's in some seas: the pitch
@@ -52,9 +53,11 @@ FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the
 RANGE_MARGIN = 0.1  # a resonance must lie this fraction of ω0 inside the band searched
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
+MIN_FRF_SUPPORT_BINS = 2  # a frequency response needs this many coherent bins on each side of ω0 (within ±30 %)
 MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
 MAX_SEA_SLOPE = 8.0  # the roll spectrum is weak where its sea factor rises faster than ω^8 through T0
 MAX_RATIO_SLOPE = 5.0  # a spectral ratio's smooth factor may vary at most as ω^±5 (pitch: waves ≥ the ship)
+ALONE_MIN_COHERENCE = 0.6  # and only where roll follows the proxy that closely (mean γ² over the band)
 STANDS_ALONE = ("frf_heave", "ratio_heave", "ratio_pitch")  # below any fold, these need no second method
 METHOD_ORDER = ("frf_heave", "ratio_heave", "ratio_pitch", "frf_pitch", "roll_spectrum")  # most trusted first
 
@@ -167,7 +170,13 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
             best.fit.coherence,
         )
     # no fold can be near the resonance: a proxy method stands alone
-    alone = best.method in STANDS_ALONE and fold is not None and best.fit.omega0 <= FOLD_LIMIT * fold
+    alone = (
+        best.method in STANDS_ALONE
+        and fold is not None
+        and best.fit.omega0 <= FOLD_LIMIT * fold
+        and best.fit.coherence >= ALONE_MIN_COHERENCE
+        and min(best.fit.bins_below, best.fit.bins_above) >= MIN_SUPPORT_BINS
+    )
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
         return no_estimate(
@@ -264,8 +273,8 @@ def _ratio_problem(fit, slope, label) -> str | None:
 def _frf_problem(fit, label) -> str | None:
     """Why a frequency-response fit cannot be trusted, or None."""
     t0 = 2 * math.pi / fit.omega0
-    if fit.bins_below < 1 or fit.bins_above < 1:
-        side = "longer" if fit.bins_below < 1 else "shorter"  # below ω0: longer periods
+    if min(fit.bins_below, fit.bins_above) < MIN_FRF_SUPPORT_BINS:
+        side = "longer" if fit.bins_below < MIN_FRF_SUPPORT_BINS else "shorter"  # below ω0: longer periods
         return (
             f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
             f"the waves carry too little energy at periods {side} than it"
