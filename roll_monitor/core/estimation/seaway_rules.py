@@ -256,8 +256,8 @@ def _ratio_problem(fit, slope, label) -> str | None:
     """Why a spectral-ratio fit cannot be trusted, or None: the proxy must stand above its noise on
     both sides of the resonance, and its response to the waves must stay smooth across it."""
     t0 = 2 * math.pi / fit.omega0
-    if min(fit.bins_below, fit.bins_above) < MIN_SUPPORT_BINS:
-        side = "longer" if fit.bins_below < MIN_SUPPORT_BINS else "shorter"  # below ω0: longer periods
+    side = _thin_side(fit, MIN_SUPPORT_BINS)
+    if side:
         return (
             f"roll/{label} spectra: the fitted resonance ({t0:.1f} s) has too little {label} above its noise at "
             f"periods {side} than it"
@@ -272,11 +272,20 @@ def _ratio_problem(fit, slope, label) -> str | None:
 
 def _frf_problem(fit, label) -> str | None:
     """Why a frequency-response fit cannot be trusted, or None."""
-    t0 = 2 * math.pi / fit.omega0
-    if min(fit.bins_below, fit.bins_above) < MIN_FRF_SUPPORT_BINS:
-        side = "longer" if fit.bins_below < MIN_FRF_SUPPORT_BINS else "shorter"  # below ω0: longer periods
+    side = _thin_side(fit, MIN_FRF_SUPPORT_BINS)
+    if side:
         return (
-            f"the fitted resonance ({t0:.1f} s) lies at the edge of the band where roll follows the {label}: "
-            f"the waves carry too little energy at periods {side} than it"
+            f"the fitted resonance ({2 * math.pi / fit.omega0:.1f} s) lies at the edge of the band where roll "
+            f"follows the {label}: the waves carry too little energy at periods {side} than it"
         )
+    return None
+
+
+def _thin_side(fit, needed) -> str | None:
+    """The side of the resonance with fewer than `needed` usable bins, in periods: below ω0 are the
+    periods "longer" than T0, above it the "shorter"; None when both sides have enough."""
+    if fit.bins_below < needed:
+        return "longer"
+    if fit.bins_above < needed:
+        return "shorter"
     return None
