@@ -5,10 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.writer import Writer
+from raw_mcap import write_raw
 
 from roll_monitor.core import config as params
-from roll_monitor.io import bag_writer, mcap_reader
+from roll_monitor.io import mcap_reader
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -31,27 +31,11 @@ def harbour_result():
 def split_voyage(tmp_path_factory):
     """harbour_decay.mcap cut into voyage_0 ... voyage_11.mcap, as `ros2 bag record
     --max-bag-duration` names them (no metadata.yaml: the order comes from the stamps)."""
-    from mcap.well_known import MessageEncoding, SchemaEncoding
-
     folder = tmp_path_factory.mktemp("split") / "voyage"
     folder.mkdir()
     messages = list(mcap_reader.read_raw(HARBOUR))
-    parts = np.array_split(np.arange(len(messages)), 12)
-    for number, indices in enumerate(parts):
-        with open(folder / f"voyage_{number}.mcap", "wb") as file:
-            writer = Writer(file)
-            writer.start(profile="ros2", library="test")
-            schemas, channels = {}, {}
-            for i in indices:
-                m = messages[i]
-                if m.type_name not in schemas:
-                    schemas[m.type_name] = writer.register_schema(
-                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode()
-                    )
-                if m.topic not in channels:
-                    channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
-                writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
-            writer.finish()
+    for number, indices in enumerate(np.array_split(np.arange(len(messages)), 12)):
+        write_raw(folder / f"voyage_{number}.mcap", [messages[i] for i in indices])
     return folder
 
 

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from raw_mcap import write_raw
 
 from roll_monitor.io import bag_writer, mcap_reader, records
 from roll_monitor.cli import play
@@ -136,25 +137,10 @@ def test_ctrl_c_stops_a_looping_player_cleanly(small_bag, ros, stop):
 
 def _split(bag, folder, names):
     """The bag's messages cut into len(names) consecutive files, the first part in names[0]."""
-    from mcap.well_known import MessageEncoding, SchemaEncoding
-    from mcap.writer import Writer
-
     messages = list(mcap_reader.read_raw(bag))
     size = -(-len(messages) // len(names))
     for number, name in enumerate(names):
-        with open(folder / name, "wb") as file:
-            writer = Writer(file)
-            writer.start(profile="ros2", library="test")
-            schemas, channels = {}, {}
-            for m in messages[number * size : (number + 1) * size]:
-                if m.type_name not in schemas:
-                    schemas[m.type_name] = writer.register_schema(
-                        m.type_name, SchemaEncoding.ROS2, bag_writer.message_definition(m.type_name).encode()
-                    )
-                if m.topic not in channels:
-                    channels[m.topic] = writer.register_channel(m.topic, MessageEncoding.CDR, schemas[m.type_name])
-                writer.add_message(channels[m.topic], m.log_time_ns, m.data, m.log_time_ns)
-            writer.finish()
+        write_raw(folder / name, messages[number * size : (number + 1) * size])
 
 
 def test_play_accepts_a_recording_folder_in_recording_order(small_bag, ros, tmp_path):
