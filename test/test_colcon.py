@@ -48,14 +48,14 @@ COLCON_EXE = Path(sys.executable).with_name("colcon")  # the colcon of this Pyth
 DOMAIN = 215 + os.getpid() % 17  # private, and apart from test_node's 10..101
 # What `colcon test` runs, a subset that keeps CI short: the bundled bags through analyze against the golden JSON
 # (engine, MCAP reader, compression), the node in-process over real DDS, and the check below
-# that the tests import the installed package. test_node's console-script tests are left out:
-# they start the venv's roll_monitor_node, not the installed one (tested here instead).
+# that the tests import the installed package. test_node_console.py is left out: it starts the
+# venv's roll_monitor_node, not the installed one (tested here instead).
 COLCON_TEST_ARGS = [
     "test/test_colcon.py::test_under_colcon_test_the_package_is_the_installed_one",
     "test/test_golden_outputs.py",
     "test/test_node.py",
-    "-k",
-    "not console_script and not namespace",
+    "test/test_node_mounting.py",
+    "test/test_diagnostics_parts.py",
 ]
 NO_COLCON = (
     f"colcon is not installed in this Python ({COLCON_EXE} is missing), so the colcon route "
