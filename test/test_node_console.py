@@ -37,10 +37,11 @@ def test_launch_file_byte_compiles(tmp_path):
 
 
 def run_node(*args, domain):
+    """roll_monitor_node with `--ros-args ARGS` (none: no --ros-args at all) on its own DDS domain."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     executable = Path(sys.executable).with_name("roll_monitor_node")
     return subprocess.Popen(
-        [str(executable), "--ros-args", *args],
+        [str(executable), *(["--ros-args", *args] if args else [])],
         env=env,
         cwd=ROOT,
         stdout=subprocess.PIPE,
@@ -123,15 +124,7 @@ def test_console_script_without_a_params_file_says_it_runs_on_defaults():
     """No params file: the start-up log says so and that ship.beam_m is 0; /diagnostics' stability
     says both."""
     domain = DOMAIN + 3
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    process = subprocess.Popen(
-        [str(Path(sys.executable).with_name("roll_monitor_node"))],
-        env=env,
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    process = run_node(domain=domain)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
     try:
