@@ -5,12 +5,17 @@ the package was split into its layers; a refactor must not change a result. A de
 of a result or a field name updates the golden file in the same commit and says why; `RENAMED`
 maps a key of the golden files as first written to its new spelling, `REMOVED` lists keys
 dropped since, so a golden file from before the layers still compares.
+
+Numbers compare within 1e-6 relative, text and structure exactly: the dependencies are not pinned,
+and another numpy or BLAS moves an iterated fit in its ninth digit (seen here: a pitch encounter
+period 10.182559981 s against 10.182559932 s), far below any figure the monitor reports.
 """
 
 import json
 from pathlib import Path
 
 import pytest
+from compare import assert_same
 
 from roll_monitor.cli import main
 
@@ -37,4 +42,4 @@ def test_analyze_json_equals_the_golden_file(name, tmp_path, monkeypatch, capsys
     with pytest.raises(SystemExit) as stop:
         main(["analyze", f"bags/{name}.mcap", "--params", f"bags/{name}.params.yaml", "--json", str(out), "--quiet"])
     assert stop.value.code == 0, capsys.readouterr().err
-    assert json.loads(out.read_text()) == renamed(json.loads((GOLDEN / f"{name}.json").read_text()))
+    assert_same(json.loads(out.read_text()), renamed(json.loads((GOLDEN / f"{name}.json").read_text())), name, 1e-6)
