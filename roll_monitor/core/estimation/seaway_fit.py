@@ -33,7 +33,8 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import least_squares
+
+from roll_monitor.core.estimation import levenberg_marquardt
 
 ZETA_BOUNDS = (0.003, 0.5)
 MIN_FIT_COHERENCE = 0.1  # bins with less γ² carry almost no weight anyway
@@ -84,70 +85,56 @@ def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) ->
     return Segments(omega, ffts(roll), {name: ffts(x) for name, x in proxies.items()})
 
 
-def _frf_residuals(theta, omega, h1, weight, centre, degree):
-    """Weighted residuals of the frequency-response model with the gains projected out, as
-    [real; imaginary] (variable projection, Golub & Pereyra 1973)."""
-    a, y, q, _ = _projection(theta, omega, h1, weight, centre, degree)
-    r = q @ (q.conj().T @ y) - y
-    return np.concatenate([r.real, r.imag])
-
-
-def _frf_jacobian(theta, omega, h1, weight, centre, degree):
-    """∂r/∂θ of `_frf_residuals` (Golub & Pereyra 1973, eq. 4.6): with A = W B(θ), A = QR, c = A⁺y,
-    r = Ac − y and P⊥ = I − QQᴴ, ∂r/∂θj = P⊥ (∂A/∂θj) c − Q R⁻ᴴ (∂A/∂θj)ᴴ r. Every column of B is
-    the resonance R(ω) = 1/(ω0² − ω² + 2iζω0ω) times a polynomial, so ∂A/∂θj = (∂ ln R/∂θj) A with
+def _frf_model(theta, omega, h1, weight, centre, degree):
+    """For each row of θ = (ln ω0, ln ζ) (B × 2) with its h1 and weight (B × m): the weighted
+    residuals of the frequency-response model with the gains projected out, as [real; imaginary]
+    (variable projection, Golub & Pereyra 1973), and their Jacobian ∂r/∂θ (Golub & Pereyra 1973,
+    eq. 4.6): with A = W B(θ), A = QR, c = A⁺y, r = Ac − y and P⊥ = I − QQᴴ,
+    ∂r/∂θj = P⊥ (∂A/∂θj) c − Q R⁻ᴴ (∂A/∂θj)ᴴ r. Every column of B is the resonance
+    R(ω) = 1/(ω0² − ω² + 2iζω0ω) times a polynomial, so ∂A/∂θj = (∂ ln R/∂θj) A with
     ∂ ln R/∂ ln ω0 = −R (2ω0² + 2iζω0ω) and ∂ ln R/∂ ln ζ = −R 2iζω0ω."""
-    a, y, q, upper = _projection(theta, omega, h1, weight, centre, degree)
-    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
-    resonance = 1.0 / (omega0**2 - omega**2 + 2j * zeta * omega0 * omega)
+    omega0, zeta = np.exp(theta[:, :1]), np.exp(theta[:, 1:2])
     damping = 2j * zeta * omega0 * omega
-    fitted = q @ (q.conj().T @ y)
-    r = fitted - y
-    columns = []
-    for dlog in (-resonance * (2 * omega0**2 + damping), -resonance * damping):
-        da_c = dlog * fitted  # (∂A/∂θj) c, since A c is the fitted response
-        first = da_c - q @ (q.conj().T @ da_c)
-        second = q @ np.linalg.solve(upper.conj().T, a.conj().T @ (np.conj(dlog) * r))
-        columns.append(first - second)
-    jac = np.stack(columns, axis=1)
-    return np.concatenate([jac.real, jac.imag])
-
-
-def _projection(theta, omega, h1, weight, centre, degree):
-    """(A = W B(θ), y = W h1, Q, R) with A = QR, the reduced QR factorisation."""
-    a = _basis(omega, math.exp(theta[0]), math.exp(theta[1]), centre, degree) * weight[:, None]
+    resonance = 1.0 / (omega0**2 - omega**2 + damping)
+    powers = ((omega - centre) / centre)[:, None] ** np.arange(degree + 1)
+    a = (resonance * weight)[:, :, None] * powers  # A = W B(θ), B × m × (degree + 1)
     q, upper = np.linalg.qr(a)
-    return a, h1 * weight, q, upper
+    q_h = np.conj(np.swapaxes(q, 1, 2))
+    y = (h1 * weight)[:, :, None]
+    fitted = q @ (q_h @ y)
+    r = fitted - y
+    dlog = np.stack([-resonance * (2 * omega0**2 + damping), -resonance * damping], axis=2)
+    da_c = dlog * fitted  # (∂A/∂θj) c, since A c is the fitted response
+    first = da_c - q @ (q_h @ da_c)
+    second = q @ np.linalg.solve(np.conj(np.swapaxes(upper, 1, 2)), np.conj(np.swapaxes(a, 1, 2)) @ (np.conj(dlog) * r))
+    jac = first - second
+    return np.concatenate([r[:, :, 0].real, r[:, :, 0].imag], axis=1), np.concatenate([jac.real, jac.imag], axis=1)
 
 
-def _basis(omega, omega0, zeta, centre, degree):
-    resonance = 1.0 / (omega0**2 - omega**2 + 2j * zeta * omega0 * omega)
-    x = (omega - centre) / centre
-    return np.stack([resonance * x**k for k in range(degree + 1)], axis=1)
-
-
-def _log_residuals(theta, omega, log_target, centre):
-    omega0, zeta, log_a = math.exp(theta[0]), math.exp(theta[1]), theta[2]
-    resonance = np.abs(omega0**2 - omega**2 + 2j * zeta * omega0 * omega) ** 2
-    x = np.log(omega / centre)
-    smooth = sum(p * x ** (j + 1) for j, p in enumerate(theta[3:]))
-    return log_a + smooth - np.log(resonance) - log_target
-
-
-def _log_jacobian(theta, omega, log_target, centre):
-    """∂r/∂θ of `_log_residuals`: with R = (ω0² − ω²)² + (2ζω0ω)², ∂ ln R/∂ ln ω0 =
-    (4ω0²(ω0² − ω²) + 8ζ²ω0²ω²)/R and ∂ ln R/∂ ln ζ = 8ζ²ω0²ω²/R; 1 for ln A, x^j for p_j."""
-    omega0, zeta = math.exp(theta[0]), math.exp(theta[1])
+def _log_model(theta, omega, log_target, centre):
+    """For each row of θ = (ln ω0, ln ζ, ln A, p_1…) (B × p) with its log_target (B × m): the
+    residuals of the log-domain resonance-times-power-law model and ∂r/∂θ. With
+    R = (ω0² − ω²)² + (2ζω0ω)², ∂ ln R/∂ ln ω0 = (4ω0²(ω0² − ω²) + 8ζ²ω0²ω²)/R and
+    ∂ ln R/∂ ln ζ = 8ζ²ω0²ω²/R; 1 for ln A, x^j for p_j."""
+    omega0, zeta, log_a = np.exp(theta[:, :1]), np.exp(theta[:, 1:2]), theta[:, 2:3]
     w2, o2 = omega**2, omega0**2
     damping_term = 8 * zeta**2 * o2 * w2
     resonance = (o2 - w2) ** 2 + damping_term / 2
-    x = np.log(omega / centre)
-    columns = [-(4 * o2 * (o2 - w2) + damping_term) / resonance, -damping_term / resonance, np.ones_like(omega)]
-    return np.stack(columns + [x ** (j + 1) for j in range(len(theta) - 3)], axis=1)
+    powers = np.log(omega / centre)[:, None] ** np.arange(1, theta.shape[1] - 2)  # m × (p − 3)
+    residuals = log_a + theta[:, 3:] @ powers.T - np.log(resonance) - log_target
+    columns = [-(4 * o2 * (o2 - w2) + damping_term) / resonance, -damping_term / resonance, np.ones_like(resonance)]
+    smooth_columns = np.broadcast_to(powers, resonance.shape + powers.shape[1:])
+    return residuals, np.concatenate([np.stack(columns, axis=2), smooth_columns], axis=2)
 
 
-def _solve(fun, theta0, lower, upper, args, jac="2-point"):
-    return least_squares(fun, theta0, jac=jac, bounds=(lower, upper), args=args, x_scale="jac")
+def _solve(model, theta0, lower, upper, *args) -> levenberg_marquardt.Solution:
+    """Each row of theta0 solved with its row of every batched argument (2-D arrays are per row)."""
+    return levenberg_marquardt.solve(lambda theta: model(theta, *args), theta0, lower, upper)
+
+
+def _best_start(solution: levenberg_marquardt.Solution) -> levenberg_marquardt.Solution:
+    """The start (row) with the least cost; the first of equals."""
+    return solution.row(int(np.argmin(solution.cost)))
 
 
 def _noise_floor(spectrum, omega) -> float:
@@ -179,7 +166,7 @@ def _fit_with_sigma(best, cov, s2, jackknife_rows, richer, resolution, band_omeg
     jackknife (Efron & Stein 1981: (K − 1)/K Σ (θ_(i) − θ̄)²) and the misfit-scaled covariance, with
     the resolution floor and the shift to the richer model's ω0 in quadrature."""
     k = len(jackknife_rows)
-    estimates = np.array(jackknife_rows)
+    estimates = np.asarray(jackknife_rows)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     std_ln_w = math.sqrt(
@@ -253,16 +240,16 @@ class _FrfBand:
         self.weight = 1.0 / (np.abs(h1) * np.sqrt((1 - np.clip(coh, 0, 0.999)) / (2 * k * np.clip(coh, 1e-3, 1))))
         self.lower = [math.log(omega[0] * 0.8), math.log(ZETA_BOUNDS[0])]
         self.upper = [math.log(omega[-1] * 1.2), math.log(ZETA_BOUNDS[1])]
-        theta0 = [min(max(math.log(omega_init), self.lower[0] + 1e-6), self.upper[0] - 1e-6), 0.0]
-        self.best = min(
-            (self._solve([theta0[0], math.log(zeta0)], h1, self.weight, degree) for zeta0 in (0.02, 0.05, 0.15)),
-            key=lambda r: r.cost,
-        )
+        ln_omega = min(max(math.log(omega_init), self.lower[0] + 1e-6), self.upper[0] - 1e-6)
+        starts = [[ln_omega, math.log(zeta0)] for zeta0 in (0.02, 0.05, 0.15)]
+        self.best = _best_start(self._solve(starts, self.h1, self.weight, degree))
         self.omega0 = math.exp(self.best.x[0])
 
     def _solve(self, theta0, h1, weight, degree):
-        args = (self.omega, h1, weight, self.centre, degree)
-        return _solve(_frf_residuals, theta0, self.lower, self.upper, args, _frf_jacobian)
+        """theta0 (B × 2) with h1 and weight of one row each (m) or per row (B × m)."""
+        rows = (len(theta0), self.omega.size)
+        h1, weight = np.broadcast_to(h1, rows), np.broadcast_to(weight, rows)
+        return _solve(_frf_model, theta0, self.lower, self.upper, self.omega, h1, weight, self.centre, degree)
 
     def with_uncertainty(self, resolution) -> Fit | None:
         """The Fit with σ: the larger of the delete-one-segment jackknife and the misfit-scaled
@@ -271,18 +258,15 @@ class _FrfBand:
         cov, s2 = _std_from_cov(best, 2 + 2 * (degree + 1))
         if cov is None:
             return None
-        rows = []
-        for drop in range(k):  # jackknife: drop one Welch segment at a time
-            keep = np.arange(k) != drop
-            gxx = np.mean(np.abs(self.xb[keep]) ** 2, axis=0)
-            gyy = np.mean(np.abs(self.yb[keep]) ** 2, axis=0)
-            gxy = np.mean(np.conj(self.xb[keep]) * self.yb[keep], axis=0)
-            h = gxy / gxx
-            c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
-            w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
-            rows.append(self._solve(best.x, h, w, degree).x)
+        # jackknife: row i of each spectrum leaves Welch segment i out
+        px, py, pxy = np.abs(self.xb) ** 2, np.abs(self.yb) ** 2, np.conj(self.xb) * self.yb
+        gxx, gyy, gxy = ((p.sum(axis=0) - p) / (k - 1) for p in (px, py, pxy))
+        h = gxy / gxx
+        c = np.clip(np.abs(gxy) ** 2 / (gxx * gyy), 1e-3, 0.999)
+        w = 1.0 / (np.abs(h) * np.sqrt((1 - c) / (2 * (k - 1) * c)))
+        rows = self._solve(np.tile(best.x, (k, 1)), h, w, degree).x
         # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
-        richer = self._solve(best.x, self.h1, self.weight, degree + 1)
+        richer = self._solve([best.x], self.h1, self.weight, degree + 1).row(0)
         return _fit_with_sigma(best, cov, s2, rows, richer, resolution, self.omega, float(np.mean(self.coh)))
 
 
@@ -303,21 +287,19 @@ class _LogBand:
         self.target = log_target(np.ones(k, bool))
         w_start = min(max(math.log(peak), self.lower[0] + 1e-6), self.upper[0] - 1e-6)
         log_a0 = float(np.max(self.target)) + math.log((2 * 0.05 * peak**2) ** 2)
-        self.best = min(
-            (
-                self._fit(self.target, [w_start, math.log(z), log_a0 + 2 * math.log(z / 0.05)] + [0.0] * degree)
-                for z in (0.02, 0.05, 0.15)
-            ),
-            key=lambda r: r.cost,
-        )
+        starts = [[w_start, math.log(z), log_a0 + 2 * math.log(z / 0.05)] + [0.0] * degree for z in (0.02, 0.05, 0.15)]
+        self.best = _best_start(self._fit(self.target, starts))
         self.omega0 = math.exp(self.best.x[0])
 
     def _fit(self, target, theta0, deg=None):
+        """theta0 (B × p, p ≤ 3 + deg: padded with zeros) with target of one row (m) or per row (B × m)."""
         deg = self.degree if deg is None else deg
         extra = [-P_BOUND] * (deg - self.degree), [P_BOUND] * (deg - self.degree)
         lo, hi = self.lower[: 3 + deg] + extra[0], self.upper[: 3 + deg] + extra[1]
-        theta0 = list(theta0[: 3 + deg]) + [0.0] * (3 + deg - len(theta0))
-        return _solve(_log_residuals, theta0, lo, hi, (self.ob, target, self.centre), _log_jacobian)
+        theta0 = np.asarray(theta0, float)[:, : 3 + deg]
+        theta0 = np.pad(theta0, ((0, 0), (0, 3 + deg - theta0.shape[1])))
+        target = np.broadcast_to(target, (theta0.shape[0], self.ob.size))
+        return _solve(_log_model, theta0, lo, hi, self.ob, target, self.centre)
 
     def with_uncertainty(self) -> tuple[Fit, list] | None:
         """(Fit with σ, [p_1…]); None if the covariance is singular."""
@@ -325,8 +307,9 @@ class _LogBand:
         cov, s2 = _std_from_cov(best, 3 + self.degree)
         if cov is None:
             return None
-        rows = [self._fit(self.log_target(np.arange(k) != drop), best.x).x for drop in range(k)]
-        richer = self._fit(self.target, best.x, self.degree + 1)
+        targets = np.stack([self.log_target(np.arange(k) != drop) for drop in range(k)])
+        rows = self._fit(targets, np.tile(best.x, (k, 1))).x
+        richer = self._fit(self.target, [best.x], self.degree + 1).row(0)
         fitted = _fit_with_sigma(best, cov, s2, rows, richer, self.resolution, ob, 1.0)
         return fitted, [float(v) for v in best.x[3:]]
 
