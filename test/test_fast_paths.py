@@ -7,7 +7,8 @@ coupling computed only when the onset decision needs it (`onset.CouplingWindow.c
 speed, heading and wave messages of an indexed chunk decoded as numpy tables and the chunk fed
 whole (`mcap_reader.read_batches(..., spans=True)`, against `read_bag` and the per-record
 replay), the Imu table of one layout, the input rate's window over a run of stamps
-(`InputGate.sample_many`).
+(`InputGate.sample_many`), the seaway window's bins filled in pieces of any length and the sample
+at which its next estimate falls due (`SeawayEstimator.add`, `first_due`).
 """
 
 import itertools
@@ -305,3 +306,48 @@ def test_voyage_span_of_an_input_only_recording_is_its_records_span(tmp_path):
     per_record = replay.replay([path], parameters, on_record=lambda engine, record: None)
     assert (batched.start_s, batched.end_s) == (per_record.start_s, per_record.end_s) == (T0, T0 + 119.5)
     assert [asdict(e) for e in batched.events] == [asdict(e) for e in per_record.events]
+
+
+def seaway_stream(seconds=900.0, rate_hz=50.0, seed=5):
+    """Roll, rate, pitch and heave at rate_hz with jitter, a few NaN channels and stamps out of order."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds, 1.0 / rate_hz) + rng.uniform(0, 0.004, int(seconds * rate_hz))
+    t[rng.integers(0, t.size, 20)] -= 0.6  # out of order: dropped, and counted
+    roll = 0.05 * np.sin(2 * np.pi * t / 11.0) + 0.01 * rng.standard_normal(t.size)
+    heave = 0.3 * np.sin(2 * np.pi * t / 8.0)
+    heave[rng.integers(0, t.size, 200)] = np.nan
+    return t, roll, np.gradient(roll, t), 0.01 * np.cos(t), heave
+
+
+def test_seaway_bins_do_not_depend_on_how_the_samples_are_cut():
+    """`SeawayEstimator.add` in random pieces (the node's hand-overs of 256, a replay's whole
+    stretches between estimates) fills its window with the same bin means as one call."""
+    from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+
+    stream = seaway_stream()
+    whole, cut = SeawayEstimator(SeawayConfig(window_s=600.0)), SeawayEstimator(SeawayConfig(window_s=600.0))
+    whole.add(*stream)
+    rng = np.random.default_rng(2)
+    start = 0
+    while start < stream[0].size:
+        stop = start + int(rng.integers(1, 700))
+        cut.add(*(column[start:stop] for column in stream))
+        start = stop
+    (t_whole, v_whole), (t_cut, v_cut) = whole._window(), cut._window()
+    assert np.array_equal(t_whole, t_cut) and np.array_equal(v_whole, v_cut, equal_nan=True)
+    assert whole.dropped_out_of_order == cut.dropped_out_of_order > 0
+
+
+def test_first_due_is_the_first_sample_after_which_an_estimate_is_due():
+    from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+
+    t, *channels = seaway_stream(seconds=400.0, rate_hz=10.0)
+    estimator = SeawayEstimator(SeawayConfig(window_s=600.0, update_period_s=60.0))
+    estimator.add(t[:700], *(c[:700] for c in channels))
+    estimator._last_estimate_bin = estimator._open_bin  # as estimate() leaves it
+    predicted = estimator.first_due(t[700:])
+    for i in range(700, t.size):
+        estimator.add(t[i], *(c[i] for c in channels))
+        if estimator.due():
+            break
+    assert predicted == i - 700

@@ -72,9 +72,8 @@ class SeawayEstimator:
         self._capacity = int(math.ceil(config.window_s * config.analysis_rate_hz))
         self._bins = np.full(self._capacity, -1, dtype=np.int64)  # bin index of each slot, -1 empty
         self._values = np.full((self._capacity, len(CHANNELS)), np.nan)
-        self._open_bin: int | None = None  # bin being accumulated
-        self._open_sum = np.zeros(len(CHANNELS))
-        self._open_count = np.zeros(len(CHANNELS))
+        self._open_bin: int | None = None  # latest bin, still open
+        self._open_rows = np.empty((0, len(CHANNELS)))  # its samples so far
         self._last_estimate_bin: int | None = None
         self._encounter: tuple[float, tuple[float, ...]] | None = None  # (speed m/s, wave directions μ rad)
         self.dropped_out_of_order = 0
@@ -97,7 +96,11 @@ class SeawayEstimator:
     # ---------------------------------------------------------------- input
 
     def add(self, t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2) -> None:
-        """Append samples (arrays or scalars; NaN where a channel is absent), stamps increasing."""
+        """Append samples (arrays or scalars; NaN where a channel is absent), stamps increasing.
+
+        The samples of the latest bin are kept as they came until a later bin closes it, so that
+        each bin's mean is one sum over all its samples: the same numbers however the samples
+        were cut into calls."""
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
         data = np.column_stack(
             [
@@ -117,40 +120,26 @@ class SeawayEstimator:
         bins, data = bins[ok], data[ok]
         if bins.size == 0:
             return
-        starts = np.flatnonzero(np.r_[True, np.diff(bins) != 0])
-        finite = np.isfinite(data)
-        sums = np.add.reduceat(np.where(finite, data, 0.0), starts, axis=0)
-        counts = np.add.reduceat(finite.astype(float), starts, axis=0)
-        groups = bins[starts]
-        first = 0
-        if self._open_bin is not None and groups[0] == self._open_bin:  # the open bin goes on
-            self._open_sum += sums[0]
-            self._open_count += counts[0]
-            first = 1
-        if first == groups.size:
-            return
         if self._open_bin is not None:
-            self._flush()
+            bins = np.concatenate([np.full(len(self._open_rows), self._open_bin), bins])
+            data = np.concatenate([self._open_rows, data])
+        starts = np.flatnonzero(np.r_[True, np.diff(bins) != 0])
+        groups = bins[starts]
+        self._open_bin = int(groups[-1])
+        self._open_rows = data[starts[-1] :]
+        if groups.size == 1:
+            return
         # every group but the last is a closed bin; only those within one window of the last matter
-        closed = slice(first, groups.size - 1)
-        keep = groups[closed] >= groups[-1] - self._capacity
-        closed_bins = groups[closed][keep]
+        closed = data[: starts[-1]]
+        finite = np.isfinite(closed)
+        sums = np.add.reduceat(np.where(finite, closed, 0.0), starts[:-1], axis=0)
+        counts = np.add.reduceat(finite.astype(float), starts[:-1], axis=0)
+        keep = groups[:-1] >= groups[-1] - self._capacity
+        closed_bins = groups[:-1][keep]
         slots = closed_bins % self._capacity
         self._bins[slots] = closed_bins
         with np.errstate(invalid="ignore", divide="ignore"):
-            self._values[slots] = np.where(counts[closed][keep] > 0, sums[closed][keep] / counts[closed][keep], np.nan)
-        self._open_bin = int(groups[-1])
-        self._open_sum[:] = sums[-1]
-        self._open_count[:] = counts[-1]
-
-    def _flush(self):
-        open_bin = self._open_bin
-        assert open_bin is not None  # called only with a bin open
-        slot = open_bin % self._capacity
-        self._bins[slot] = open_bin
-        with np.errstate(invalid="ignore", divide="ignore"):
-            self._values[slot] = np.where(self._open_count > 0, self._open_sum / self._open_count, np.nan)
-        self._open_bin = None
+            self._values[slots] = np.where(counts[keep] > 0, sums[keep] / counts[keep], np.nan)
 
     def due(self) -> bool:
         """True when update_period_s of new data has come since the last estimate."""
@@ -159,6 +148,22 @@ class SeawayEstimator:
         if self._last_estimate_bin is None:
             return True
         return (self._open_bin - self._last_estimate_bin) >= self.config.update_period_s * self.config.analysis_rate_hz
+
+    def first_due(self, t_s) -> int | None:
+        """The index i of the first stamp in t_s after whose add() (with the samples before it) an
+        estimate would be due, None if none: due() depends only on the latest bin, which add()
+        advances to the largest bin seen."""
+        t = np.asarray(t_s, dtype=float)
+        with np.errstate(invalid="ignore"):
+            bins = np.where(np.isfinite(t), np.floor(t * self.config.analysis_rate_hz), -np.inf)
+        latest = np.maximum.accumulate(bins)
+        if self._open_bin is not None:
+            latest = np.maximum(latest, self._open_bin)
+        if self._last_estimate_bin is None:
+            due = np.isfinite(latest)
+        else:
+            due = latest - self._last_estimate_bin >= self.config.update_period_s * self.config.analysis_rate_hz
+        return int(np.argmax(due)) if due.size and due.any() else None
 
     def update(self, t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2) -> SeawayEstimate | None:
         """add(), then estimate() if due(); None when not due."""

@@ -57,7 +57,7 @@ def heave_accelerations(roll_rad: np.ndarray, pitch_rad: np.ndarray, specific_fo
 
 
 def estimator_config(settings: SeawaySettings) -> SeawayConfig:
-    from roll_monitor.core.estimation.seaway import SeawayConfig  # with the estimator: scipy.optimize under it
+    from roll_monitor.core.estimation.seaway import SeawayConfig  # loaded with the estimator, when it is used
 
     return replace(
         SeawayConfig(),
@@ -87,7 +87,7 @@ class SeawaySource:
 
     @property
     def _estimator(self) -> SeawayEstimator:
-        if self._made is None:  # imported here: with seaway.enabled false scipy.optimize never loads
+        if self._made is None:  # imported here: with seaway.enabled false the estimator never loads
             from roll_monitor.core.estimation.seaway import SeawayEstimator
 
             self._made = SeawayEstimator(estimator_config(self.settings))
@@ -125,7 +125,9 @@ class SeawaySource:
         """`add` of the samples [start:] of the arrays, up to the first that completes a hand-over
         after which a window estimate is due: that sample's index, or None when none is. Call
         `estimate` then, with the engine as it is at that sample (the speed at that moment), and
-        again from the next sample on. The roll rate and the hand-overs are `add`'s, in arrays."""
+        again from the next sample on. The roll rate is `add`'s, in arrays; the estimator gets the
+        same samples and makes its estimates at the same samples as with `add`, the hand-overs
+        between two estimates in one piece."""
         if not self.settings.enabled or start >= len(t):
             return None
         t, roll, pitch, heave = t[start:], roll[start:], pitch[start:], heave[start:]
@@ -136,15 +138,25 @@ class SeawaySource:
         with np.errstate(all="ignore"):
             rate = np.where(t > t_before, (roll - roll_before) / (t - t_before), math.nan)
         rows = np.column_stack([t, roll, rate, pitch, heave])
-        taken = 0
-        while taken < len(rows):
-            need = min(BATCH - self._pending_count, len(rows) - taken)
-            self._pending.append(rows[taken : taken + need])
-            self._pending_count += need
-            taken += need
-            if self._pending_count >= BATCH and self._hand_over():
-                self._last = (float(t[taken - 1]), float(roll[taken - 1]))
-                return start + taken - 1
+        # sample c completes a hand-over where pending + c + 1 is a multiple of BATCH
+        first_end = BATCH - self._pending_count - 1
+        due = self._estimator.first_due(t)
+        if due is not None:
+            end = first_end + BATCH * max(0, -(-(due - first_end) // BATCH))  # the first hand-over at or after it
+            if end < len(rows):
+                self._pending.append(rows[: end + 1])
+                self._pending_count += end + 1
+                self._hand_over()
+                self._last = (float(t[end]), float(roll[end]))
+                return start + end
+        complete = first_end + 1 + BATCH * ((len(rows) - first_end - 1) // BATCH) if len(rows) > first_end else 0
+        if complete:
+            self._pending.append(rows[:complete])
+            self._pending_count += complete
+            self._hand_over()
+        if complete < len(rows):
+            self._pending.append(rows[complete:])
+            self._pending_count += len(rows) - complete
         self._last = (float(t[-1]), float(roll[-1]))
         return None
 
