@@ -172,8 +172,8 @@ def print_processes(seconds: float, results: dict) -> dict:
     short, long = results[seconds], results[6 * seconds]
     print(
         f"  whole processes (imports included): {seconds / 60:g} min and {6 * seconds / 60:g} min recordings "
-        "(scipy.optimize loads with the seaway estimator, at its first samples; scipy.signal only with the "
-        "random decrement, estimation.random_decrement)"
+        "(the seaway estimator loads at its first samples; scipy.signal only with the random decrement, "
+        "estimation.random_decrement)"
     )
     for name in short:
         s, g = short[name], long[name]
