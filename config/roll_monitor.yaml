@@ -72,6 +72,9 @@
       window_s: 1800.0
       # A new seaway estimate after this much new roll, s.
       update_period_s: 300.0
+      # Bins the window averages the IMU into, Hz: at most the IMU's rate (a 1 Hz attitude
+      # sensor: 1.0).
+      analysis_rate_hz: 4.0
     limits:
       # Roll amplitude that raises a roll-limit WARNING, deg.
       roll_warn_deg: 15.0

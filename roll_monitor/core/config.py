@@ -365,6 +365,14 @@ class SeawaySettings(Section):
         7200.0,
     )
     update_period_s: float = param(300.0, "A new seaway estimate after this much new roll, s.", 10.0, 3600.0)
+    analysis_rate_hz: float = param(
+        4.0,
+        "Rate of the bins the seaway window averages the IMU into, Hz: at most the IMU's rate (a "
+        "slower IMU leaves bins empty), at least 1 (the noise floors are read above 0.75 of the bins' "
+        "Nyquist frequency, which must lie above the sea).",
+        1.0,
+        10.0,
+    )
 
 
 COMPONENTS = (

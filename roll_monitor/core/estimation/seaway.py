@@ -42,6 +42,7 @@ from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.seaway_rules import SeawayEstimate, decide, no_estimate
 
 CHANNELS = ("roll", "roll_rate", "pitch", "heave")
+MIN_SEGMENTS = 3  # fewer whole Welch segments than this: no estimate
 FOLD_SPREAD = math.radians(30.0)  # short-crested waves travel up to this much closer to the heading
 
 
@@ -56,6 +57,7 @@ class SeawayConfig:
     period_range_s: tuple = (4.0, 35.0)  # T0 searched within this range
     segments: int = 9  # Welch segments (50 % overlap) over the window, at most
     min_segment_s: float = 300.0  # and fewer when they would be shorter: 10 periods of a ship of T0 = 30 s
+    long_gap_s: float = 1.0  # Welch segments holding a gap longer than this are left out (a quarter of 4 s)
     min_coherence: float = 0.3  # a resonance needs bins with at least this γ² on both sides of it
     max_relative_std: float = 0.04  # withhold T0 when σ(T0)/T0 is larger
     max_damping_relative_std: float = 0.5  # report D only when σ(D)/D is at most this
@@ -206,12 +208,10 @@ class SeawayEstimator:
             )
         roll = values[:, 0]
         if np.mean(~np.isfinite(roll)) > cfg.max_gap_fraction:
-            return no_estimate(f"{100 * np.mean(~np.isfinite(roll)):.0f} % of the window has no roll angle", start, end)
-        channels = {
-            name: _fill(values[:, i])
-            for i, name in enumerate(CHANNELS)
-            if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction
-        }
+            return no_estimate(_missing_roll(roll, cfg.analysis_rate_hz), start, end)
+        used = [i for i in range(len(CHANNELS)) if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction]
+        channels = {CHANNELS[i]: _fill(values[:, i]) for i in used}
+        long_gaps = _long_gaps(~np.isfinite(values[:, used]).any(axis=1), cfg.long_gap_s * cfg.analysis_rate_hz)
         roll = channels["roll"]
         roll_std = float(np.std(roll))
         if roll_std < cfg.min_roll_std_rad:
@@ -225,7 +225,17 @@ class SeawayEstimator:
         proxies = {
             name: channels[name] for name in ("heave", "pitch") if name in channels and np.std(channels[name]) > 0
         }
-        seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, segment_length(roll.size, cfg), roll, proxies)
+        nperseg = segment_length(roll.size, cfg)
+        seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies, long_gaps)
+        if seg.roll.shape[0] < MIN_SEGMENTS:
+            whole = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, {}).roll.shape[0]
+            return no_estimate(
+                f"gaps longer than {cfg.long_gap_s:g} s in {whole - seg.roll.shape[0]} of the window's {whole} "
+                f"Welch segments: {seg.roll.shape[0]} whole segments are too few",
+                start,
+                end,
+                roll_std,
+            )
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
         fold, directions_known = None, False
         if self._encounter is not None:
@@ -241,6 +251,32 @@ def segment_length(n_samples: int, cfg: SeawayConfig) -> int:
     a resonance is placed: 300 s puts 10 periods of a 30 s ship in a segment, a bin of 10 % of ω0."""
     longest = int(2 * n_samples / (cfg.min_segment_s * cfg.analysis_rate_hz)) - 1
     return 2 * int(n_samples // (max(3, min(cfg.segments, longest)) + 1))
+
+
+def _missing_roll(roll: np.ndarray, rate_hz: float) -> str:
+    """Why the window has too little roll: gaps, or an IMU slower than the bins (every other bin
+    empty, say), which `seaway.analysis_rate_hz` at or below the IMU's rate cures."""
+    missing = ~np.isfinite(roll)
+    reason = f"{100 * np.mean(missing):.0f} % of the window has no roll angle"
+    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, missing.astype(np.int8), 0])))[::2]
+    if runs.size and np.median(runs) <= 2 and np.mean(missing) < 0.9:
+        return (
+            f"{reason}: the IMU is slower than the {rate_hz:g} Hz analysis bins (set seaway.analysis_rate_hz "
+            "at or below its rate)"
+        )
+    return reason
+
+
+def _long_gaps(missing: np.ndarray, longest_bins: float) -> np.ndarray:
+    """The bins of the runs of missing bins longer than longest_bins: interpolated across, such a
+    run loses the waves shorter than about twice its length and adds a slow ramp in their place
+    (a heave response read a gap of 80 s as energy at long periods: 12.9 s for a ship of 14.5 s)."""
+    edges = np.flatnonzero(np.diff(np.r_[0, missing.astype(np.int8), 0]))
+    out = np.zeros(missing.size, bool)
+    for first, end in zip(edges[::2], edges[1::2], strict=True):
+        if end - first > longest_bins:
+            out[first:end] = True
+    return out
 
 
 def _fill(x: np.ndarray) -> np.ndarray:

@@ -68,15 +68,19 @@ class Fit:
     std_ln_omega0_random: float = 0.0  # the statistical part alone: the delete-one-segment jackknife
 
 
-def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict) -> Segments:
-    """Hann-windowed, linearly detrended segments with 50 % overlap, FFT of each."""
+def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict, exclude=None) -> Segments:
+    """Hann-windowed, linearly detrended segments with 50 % overlap, FFT of each; without the
+    segments that hold a sample where `exclude` (a boolean array like roll) is True."""
     step = nperseg // 2
     starts = np.arange(0, roll.size - nperseg + 1, step)
+    if exclude is not None:
+        spoiled = np.r_[0, np.cumsum(exclude)]
+        starts = starts[spoiled[starts + nperseg] == spoiled[starts]]
     window = np.hanning(nperseg)
     ramp = np.linspace(-1.0, 1.0, nperseg)
 
     def ffts(x):
-        seg = np.stack([x[s : s + nperseg] for s in starts])
+        seg = x[starts[:, None] + np.arange(nperseg)]  # (segments, nperseg), none at all included
         slope = seg @ ramp / (ramp @ ramp)
         seg = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * ramp
         return np.fft.rfft(seg * window, axis=1)

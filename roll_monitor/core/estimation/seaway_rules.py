@@ -5,12 +5,14 @@ The methods (``seaway_fit``) are ranked: heave response, roll/heave ratio, roll/
 pitch response, roll spectrum. The first that passes every check is reported when a second one
 that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
 no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
-each side and, for a frequency response, γ² ≥ ALONE_MIN_COHERENCE), and never when another
-method that passes every check disagrees with it: then the sea does not show one resonance
+each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance at periods no
+shorter than its proxy's spectral peak), and never when another method that passes every check
+disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
 told). Two methods are weak, known to find resonances that are not roll's in some seas: the pitch
 response (pitch's own response, no pitch in beam seas) and the roll spectrum on the waves'
-steeply rising flank. They may confirm, never overrule. The report is the inverse-variance mean
+steeply rising flank. They may confirm, never overrule. A spectral ratio and the roll spectrum
+do not confirm each other: both are fits of the roll spectrum. The report is the inverse-variance mean
 of the agreeing methods with the smallest σ scaled up by the Birge ratio (Birge 1932, Phys. Rev. 40).
 """
 
@@ -154,7 +156,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
     if not trusted:
         return no_estimate("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
-    confirming = [c for c in trusted if c is not best and _agree(best, c)]
+    confirming = [c for c in trusted if c is not best and _agree(best, c) and _independent(best, c)]
     # two methods that pass every check and disagree: a sea of more than one system (swell and wind
     # sea from other directions) bends one method's smooth factor; which one cannot be told
     conflicting = [c for c in trusted if c is not best and not c.weak and not _agree(best, c)]
@@ -176,6 +178,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
         and best.fit.omega0 <= FOLD_LIMIT * fold
         and best.fit.coherence >= ALONE_MIN_COHERENCE
         and min(best.fit.bins_below, best.fit.bins_above) >= MIN_SUPPORT_BINS
+        and _excited_by_long_waves(best, peaks)
     )
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
@@ -241,6 +244,26 @@ def _near_fold(fit, fold) -> str | None:
             f"({2 * math.pi / fold:.1f} s, waves from astern at speed): the fold, not the ship's resonance"
         )
     return None
+
+
+def _independent(a: _Candidate, b: _Candidate) -> bool:
+    """Whether b's agreement with a confirms it: a spectral ratio Gyy/Gxx and the roll spectrum Gyy
+    are one fit of the same roll spectrum wherever the proxy's spectrum is smooth across T0, and
+    share its bias there (seen: a roll/pitch ratio and the roll spectrum both 5.3 % short, σ 1.9 %,
+    under a swell with a wind sea from abeam)."""
+    pair = {a.method, b.method}
+    return not ("roll_spectrum" in pair and any(m.startswith("ratio_") for m in pair))
+
+
+def _excited_by_long_waves(candidate: _Candidate, peaks: dict) -> bool:
+    """A proxy method's resonance lies at periods no shorter than its proxy's spectral peak (within
+    PEAK_TOLERANCE): there roll and the proxy answer the long waves the response model is written
+    for (heave RAO → 1, pitch following the slope). Beyond the peak, towards short periods, the ship
+    filters the proxy (waves shorter than the ship), the sea's own spectrum falls, and a fitted
+    resonance may be the shape of that filter (seen at Tp/T0 0.5 at rest: 4.9 s for a ship of
+    14.5 s, from the heave response with γ² 0.64)."""
+    peak = peaks.get(candidate.method.split("_", 1)[1])
+    return peak is not None and candidate.fit.omega0 <= (1 + PEAK_TOLERANCE) * peak
 
 
 def _at_peak(fit, peak_omega, label) -> str | None:

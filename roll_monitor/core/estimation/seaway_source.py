@@ -63,6 +63,7 @@ def estimator_config(settings: SeawaySettings) -> SeawayConfig:
         SeawayConfig(),
         window_s=settings.window_s,
         update_period_s=settings.update_period_s,
+        analysis_rate_hz=settings.analysis_rate_hz,
         min_duration_s=MIN_DURATION_FRACTION * settings.window_s,
     )
 

@@ -1,0 +1,119 @@
+"""The seaway estimator's rules for which method gives T0, on fits placed by hand (the fits
+themselves are tested against the simulator in test_seaway.py), and on the seaways that showed
+why each rule is there."""
+
+import math
+
+import numpy as np
+import pytest
+
+from roll_monitor.core.estimation import seaway_fit, seaway_rules
+from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator
+from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, simulate_voyage
+
+RANGE = (2 * math.pi / 35.0, 2 * math.pi / 4.0)
+
+
+def fit(period_s, std=0.01, coherence=0.9, bins=4):
+    omega0 = 2 * math.pi / period_s
+    return seaway_fit.Fit(omega0, 0.05, std, 0.005, (0.6 * omega0, 1.7 * omega0), bins, bins, coherence, 1.0, std)
+
+
+def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known=False):
+    """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit),
+    the proxies' spectral peaks (rad/s) and the fold."""
+    frf, ratio, peaks = frf or {}, ratio or {}, peaks or {}
+    monkeypatch.setattr(seaway_fit, "frf_fit", lambda seg, name, *a, **k: frf.get(name))
+    monkeypatch.setattr(seaway_fit, "ratio_fit", lambda seg, name, *a: (ratio[name], 0.0) if name in ratio else None)
+    monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, 0.0))
+    monkeypatch.setattr(seaway_fit, "peak_omega", lambda seg, name, *a: peaks.get(name))
+    proxies = {"heave": None, "pitch": None}
+    return seaway_rules.decide(None, proxies, RANGE, SeawayConfig(), 0.0, 1800.0, 0.03, fold, known)
+
+
+def test_a_heave_response_below_the_heave_peak_stands_alone_where_no_fold_can_be(monkeypatch):
+    """T0 13 s, waves peaking at 10 s (Tp/T0 0.77): the roll peak sits on the waves', only the heave
+    response sees the ship; at rest no fold can be near, so it stands alone."""
+    est = decide(monkeypatch, frf={"heave": fit(13.0)}, peaks={"heave": 2 * math.pi / 10.0})
+    assert est.natural_period_s == pytest.approx(13.0) and est.method == "frf_heave"
+
+
+def test_a_heave_response_at_periods_shorter_than_the_heave_peak_never_stands_alone(monkeypatch):
+    """Waves peaking at 7.25 s for a ship of 14.5 s (Tp/T0 0.5) at rest: the heave response put a
+    resonance at 4.9 s, where the ship filters the heave out (γ² 0.64, three bins each side)."""
+    est = decide(monkeypatch, frf={"heave": fit(4.9, coherence=0.64)}, peaks={"heave": 2 * math.pi / 7.25})
+    assert est.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+
+
+def test_a_ratio_and_the_roll_spectrum_do_not_confirm_each_other(monkeypatch):
+    """A roll/pitch ratio and the roll spectrum rest on the same roll spectrum: their agreement (26 s
+    ship, both about 5 % short) confirms nothing. A frequency response does confirm the ratio."""
+    shared = decide(monkeypatch, ratio={"pitch": fit(24.6, 0.02)}, spectrum=fit(24.4, 0.02), fold=None)
+    assert shared.natural_period_s is None
+    assert "ratio_pitch gives T0 ≈ 24.6 s but no independent method confirms it" in shared.no_estimate_reason
+    confirmed = decide(monkeypatch, frf={"heave": fit(24.8, 0.02)}, ratio={"pitch": fit(24.6, 0.02)}, fold=None)
+    assert confirmed.natural_period_s == pytest.approx(24.7, abs=0.1)
+
+
+def test_segments_holding_a_long_gap_are_left_out():
+    """With 300-sample segments at 50 % overlap over 1500 samples (9 segments), a gap at samples
+    700–760 spoils the three segments that overlap it."""
+    x = np.random.default_rng(1).standard_normal(1500)
+    exclude = np.zeros(1500, bool)
+    exclude[700:760] = True
+    assert seaway_fit.segment_ffts(4.0, 300, x, {}).roll.shape[0] == 9
+    assert seaway_fit.segment_ffts(4.0, 300, x, {}, exclude).roll.shape[0] == 6
+
+
+def recording(waves, speed_kn=0.0, minutes=20, zeta=0.039, b2=0.25, bias=0.076, seed=1, rate_hz=5.0):
+    """A seaway on the bench's 14.5 s ship (B 24 m, L 160 m), the waves' Hs as given."""
+    ship = Ship(beam_m=24.0, length_m=160.0, zeta=zeta, b2_per_rad=b2)
+    leg = Leg(minutes * 60.0, 14.5, waves, speed_kn)
+    return simulate_voyage([leg], ship, Sensors(rate_hz=rate_hz, accel_bias_m_s2=bias), seed=seed)
+
+
+def estimate(rec, keep=None, speed_m_s=None, **config):
+    """The estimate over the whole recording (samples where keep), with the speed when given."""
+    keep = np.ones(rec.t_s.size, bool) if keep is None else keep
+    window = rec.t_s[-1] - rec.t_s[0] + 1
+    est = SeawayEstimator(SeawayConfig(window_s=window, min_duration_s=window - 60, **config))
+    columns = (rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(*(column[keep] for column in columns))
+    if speed_m_s is not None:
+        est.set_encounter(speed_m_s)
+    return est.estimate()
+
+
+def test_waves_at_half_the_roll_period_at_rest_give_no_t0():
+    """JONSWAP at Tp/T0 0.5 (7.25 s for the 14.5 s ship) at rest, heave in the IMU: the sea holds
+    nothing at the ship's period. At rest no fold can be near, and the heave response stood alone
+    with 4.94 ± 0.02 s, found where the ship filters the heave out."""
+    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=1032)
+    est = estimate(rec, speed_m_s=0.0)
+    assert est.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+
+
+def test_a_long_gap_in_the_imu_leaves_its_segments_out():
+    """An 80 s dropout and 3 % of the samples lost in 20 min at Tp/T0 0.56 (swell and wind sea) at
+    rest: interpolated across, the gap gave the heave response 12.93 ± 0.20 s for the 14.5 s ship.
+    Without the Welch segments that hold it, no method is sure enough."""
+    waves = (WaveSystem(2.062, 8.143, 5.0, 60.0, 8.0), WaveSystem(1.649, 4.072, 1.0, 120.0, 2.0))
+    rec = recording(waves, zeta=0.03097, b2=0.2178, bias=0.0364, seed=1002)
+    rng = np.random.default_rng([3040, 9, 80])
+    keep = rng.random(rec.t_s.size) > 0.03
+    gap_start = rng.uniform(60.0, 1200.0 - 60.0 - 80.41)
+    keep &= ~((rec.t_s >= gap_start) & (rec.t_s < gap_start + 80.41))
+    est = estimate(rec, keep, speed_m_s=0.0)
+    assert est.natural_period_s is None or abs(est.natural_period_s / 14.5 - 1) < 0.05, est
+
+
+def test_an_imu_slower_than_the_bins_is_said_and_its_rate_cures_it():
+    """A 2 Hz attitude sensor leaves every other 4 Hz bin empty: the reason says so and names the
+    parameter; with the bins at 2 Hz a beam-quarter sea at Tp/T0 0.9 gives T0 within 2 %."""
+    rec = recording((WaveSystem(3.0, 13.0, 3.3, 120.0),), minutes=30, seed=3, rate_hz=2.0)
+    slow = estimate(rec)
+    assert slow.natural_period_s is None and "seaway.analysis_rate_hz" in slow.no_estimate_reason
+    matched = estimate(rec, analysis_rate_hz=2.0)
+    assert matched.natural_period_s == pytest.approx(14.5, rel=0.02), matched.no_estimate_reason
