@@ -19,16 +19,17 @@ def fit(period_s, std=0.01, coherence=0.9, bins=4):
     return seaway_fit.Fit(omega0, 0.05, std, 0.005, (0.6 * omega0, 1.7 * omega0), bins, bins, coherence, 1.0, std)
 
 
-def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known=False):
+def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known_fold=None):
     """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit),
-    the proxies' spectral peaks (rad/s) and the fold."""
+    the proxies' spectral peaks (rad/s), the lowest fold the speed allows (math.inf: at rest; None:
+    speed unknown) and the fold the wave directions give (None: directions unknown)."""
     frf, ratio, peaks = frf or {}, ratio or {}, peaks or {}
     monkeypatch.setattr(seaway_fit, "frf_fit", lambda seg, name, *a, **k: frf.get(name))
     monkeypatch.setattr(seaway_fit, "ratio_fit", lambda seg, name, *a: (ratio[name], 0.0) if name in ratio else None)
     monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, 0.0))
     monkeypatch.setattr(seaway_fit, "peak_omega", lambda seg, name, *a: peaks.get(name))
     proxies = {"heave": None, "pitch": None}
-    return seaway_rules.decide(None, proxies, RANGE, SeawayConfig(), 0.0, 1800.0, 0.03, fold, known)
+    return seaway_rules.decide(None, proxies, RANGE, SeawayConfig(), 0.0, 1800.0, 0.03, known_fold, fold)
 
 
 def test_a_heave_response_below_the_heave_peak_stands_alone_where_no_fold_can_be(monkeypatch):
@@ -44,6 +45,21 @@ def test_a_heave_response_at_periods_shorter_than_the_heave_peak_never_stands_al
     est = decide(monkeypatch, frf={"heave": fit(4.9, coherence=0.64)}, peaks={"heave": 2 * math.pi / 7.25})
     assert est.natural_period_s is None
     assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+
+
+def test_wave_directions_never_let_a_method_stand_alone_above_the_speeds_lowest_fold(monkeypatch):
+    """Bow seas at 15 kn: no wave system folds (known fold at infinity), but at this speed a
+    following sea would fold at g/(4V) = 0.318 rad/s, and a resonance at 13 s (0.483 rad/s) lies
+    above 0.7 of it. The directions may come from a forecast: they only make the rules stricter."""
+    speed_fold = 9.80665 / (4 * 15 * 0.514444)
+    est = decide(
+        monkeypatch, frf={"heave": fit(13.0)}, peaks={"heave": 2 * math.pi / 10.0}, fold=speed_fold, known_fold=math.inf
+    )
+    assert est.natural_period_s is None and "no independent method confirms it" in est.no_estimate_reason
+    slow = decide(
+        monkeypatch, frf={"heave": fit(30.0)}, peaks={"heave": 2 * math.pi / 20.0}, fold=speed_fold, known_fold=math.inf
+    )
+    assert slow.natural_period_s == pytest.approx(30.0)  # below 0.7 g/(4V): it stands alone
 
 
 def test_a_ratio_and_the_roll_spectrum_do_not_confirm_each_other(monkeypatch):

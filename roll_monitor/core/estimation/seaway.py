@@ -84,11 +84,11 @@ class SeawayEstimator:
         """Optional: the speed through the water and the directions μ the wave systems travel relative
         to the heading (ITTC: 0 following, π head), from the log and the wave input, when known.
 
-        With them the estimator knows where the encounter frequency folds (following and quartering
-        seas at speed): it refuses a resonance near the fold and, where nothing folds near it,
-        accepts the heave response without a second method. With the speed alone (no directions),
-        it knows only where no fold can be (below g / 4V): there the heave response stands alone,
-        elsewhere the usual rules hold. speed None (the default, and set_encounter()) means unknown."""
+        With the speed the estimator knows where no fold can be (below g / 4V, waves from astern):
+        there the heave response may stand alone without a second method. With the directions too
+        it knows where the encounter frequency folds (following and quartering seas at speed) and
+        refuses a resonance near the fold; the directions never loosen a rule. speed None (the
+        default, and set_encounter()) means unknown."""
         directions = tuple(
             float(mu) for mu in np.atleast_1d(np.asarray(wave_directions_rad, dtype=float)) if np.isfinite(mu)
         )
@@ -237,11 +237,12 @@ class SeawayEstimator:
                 roll_std,
             )
         omega_range = (2 * math.pi / cfg.period_range_s[1], 2 * math.pi / cfg.period_range_s[0])
-        fold, directions_known = None, False
+        known_fold = lowest_fold = None
         if self._encounter is not None:
             speed, directions = self._encounter
-            fold, directions_known = fold_omega(speed, directions or (0.0,)), bool(directions)
-        result = decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold, directions_known)
+            lowest_fold = fold_omega(speed, (0.0,))  # waves from astern: the lowest fold at this speed
+            known_fold = fold_omega(speed, directions) if directions else None
+        result = decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold, lowest_fold)
         return replace(result, sea_signature=_signature(seg, proxies, omega_range))
 
 

@@ -81,16 +81,19 @@ class _Candidate:
         return self.fit.std_ln_omega0
 
 
-def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, directions_known=False) -> SeawayEstimate:
+def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None, lowest_fold=None) -> SeawayEstimate:
     """Run every method; the first in METHOD_ORDER that passes every check is kept if another method
-    that passes every check agrees with it, or, when the lowest possible fold (fold, rad/s; None:
-    unknown) is well above it, a proxy method (STANDS_ALONE) alone; but never when another method
-    that passes every check, and is not weak, disagrees with it. T0 is the inverse-variance mean
-    of the agreeing methods, σ the smallest of theirs scaled by the Birge ratio.
-    With the waves' directions known, the fold is where it is: fits stay below it and a resonance
-    near it is refused."""
+    that passes every check agrees with it, or, when the lowest fold the speed allows (lowest_fold,
+    g/4V in rad/s; None: speed unknown) is well above it, a proxy method (STANDS_ALONE) alone; but
+    never when another method that passes every check, and is not weak, disagrees with it. T0 is
+    the inverse-variance mean of the agreeing methods, σ the smallest of theirs scaled by the Birge
+    ratio. With the waves' directions known, the fold is where it is (known_fold, rad/s; None:
+    directions unknown): fits stay below it and a resonance near it is refused. The directions
+    only ever make the rules stricter: a wave direction from a forecast or a wave radar may be off,
+    and in bow seas at speed, where no system folds, a heave response with a roll of 0.5° stood
+    alone at 5.41 ± 0.05 s for a ship of 8 s."""
     reasons, fitted, trusted = [], [], []
-    fold_refusal = fold if directions_known else None
+    fold_refusal = known_fold
     if fold_refusal is not None and math.isfinite(fold_refusal):
         omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold_refusal))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
@@ -174,8 +177,8 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, fold=None, dire
     # no fold can be near the resonance: a proxy method stands alone
     alone = (
         best.method in STANDS_ALONE
-        and fold is not None
-        and best.fit.omega0 <= FOLD_LIMIT * fold
+        and lowest_fold is not None
+        and best.fit.omega0 <= FOLD_LIMIT * lowest_fold
         and best.fit.coherence >= ALONE_MIN_COHERENCE
         and min(best.fit.bins_below, best.fit.bins_above) >= MIN_SUPPORT_BINS
         and _excited_by_long_waves(best, peaks)
