@@ -230,6 +230,26 @@ def drifting(rec, rng, sigma, tau):
     return rec
 
 
+def wandering_ahrs(name, k, sigma_deg, tau_s, seed_tag, gyro_bias_deg_s=None):
+    """A bench case whose AHRS roll and pitch errors wander (OU, σ and τ drawn from the ranges),
+    with a gyro bias drawn from gyro_bias_deg_s (either sign) when given."""
+    case = bench_case(name, k)
+    r = rng_for(name, k)
+    sigma, tau = D(r.uniform(*sigma_deg)), r.uniform(*tau_s)
+    bias = D(r.uniform(*gyro_bias_deg_s)) * r.choice([-1, 1]) if gyro_bias_deg_s else 0.0
+    seed = case.params["grid_seed"]
+
+    def post(rec):
+        rec = drifting(rec, np.random.default_rng([seed, k, seed_tag]), sigma, tau)
+        rec.roll_rate_rad_s = rec.roll_rate_rad_s + bias
+        return rec
+
+    drift = {"drift_sigma_deg": math.degrees(sigma), "drift_tau_s": tau}
+    if gyro_bias_deg_s:
+        drift["gyro_bias_deg_s"] = math.degrees(bias)
+    return with_post(case, post, **drift)
+
+
 @variant(
     "ahrs_drift",
     "3 bias/drift",
@@ -237,18 +257,7 @@ def drifting(rec, rng, sigma, tau):
 )
 def v_drift(name, k):
     """An AHRS whose roll and pitch wander slowly (below the roll band), with a biased gyro."""
-    case = bench_case(name, k)
-    r = rng_for(name, k)
-    sigma, tau, bias = D(r.uniform(0.5, 2.0)), r.uniform(60, 600), D(r.uniform(0.05, 0.2)) * r.choice([-1, 1])
-    seed = case.params["grid_seed"]
-
-    def post(rec):
-        rec = drifting(rec, np.random.default_rng([seed, k, 77]), sigma, tau)
-        rec.roll_rate_rad_s = rec.roll_rate_rad_s + bias
-        return rec
-
-    drift = {"drift_sigma_deg": math.degrees(sigma), "drift_tau_s": tau, "gyro_bias_deg_s": math.degrees(bias)}
-    return with_post(case, post, **drift)
+    return wandering_ahrs(name, k, (0.5, 2.0), (60, 600), 77, gyro_bias_deg_s=(0.05, 0.2))
 
 
 @variant(
@@ -258,15 +267,7 @@ def v_drift(name, k):
 )
 def v_drift_fast(name, k):
     """An AHRS whose roll and pitch errors wander at periods a big ship rolls at."""
-    case = bench_case(name, k)
-    r = rng_for(name, k)
-    sigma, tau = D(r.uniform(0.3, 1.0)), r.uniform(20, 60)
-    seed = case.params["grid_seed"]
-
-    def post(rec):
-        return drifting(rec, np.random.default_rng([seed, k, 78]), sigma, tau)
-
-    return with_post(case, post, drift_sigma_deg=math.degrees(sigma), drift_tau_s=tau)
+    return wandering_ahrs(name, k, (0.3, 1.0), (20, 60), 78)
 
 
 @variant(
