@@ -228,7 +228,7 @@ class SeawayEstimator:
         nperseg = segment_length(roll.size, cfg)
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies, long_gaps)
         if seg.roll.shape[0] < MIN_SEGMENTS:
-            whole = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, {}).roll.shape[0]
+            whole = seaway_fit.segment_starts(roll.size, nperseg).size
             return no_estimate(
                 f"gaps longer than {cfg.long_gap_s:g} s in {whole - seg.roll.shape[0]} of the window's {whole} "
                 f"Welch segments: {seg.roll.shape[0]} whole segments are too few",
@@ -259,7 +259,8 @@ def _missing_roll(roll: np.ndarray, rate_hz: float) -> str:
     empty, say), which `seaway.analysis_rate_hz` at or below the IMU's rate cures."""
     missing = ~np.isfinite(roll)
     reason = f"{100 * np.mean(missing):.0f} % of the window has no roll angle"
-    runs = np.diff(np.flatnonzero(np.diff(np.r_[0, missing.astype(np.int8), 0])))[::2]
+    firsts, ends = _runs(missing)
+    runs = ends - firsts
     if runs.size and np.median(runs) <= 2 and np.mean(missing) < 0.9:
         return (
             f"{reason}: the IMU is slower than the {rate_hz:g} Hz analysis bins (set seaway.analysis_rate_hz "
@@ -272,12 +273,17 @@ def _long_gaps(missing: np.ndarray, longest_bins: float) -> np.ndarray:
     """The bins of the runs of missing bins longer than longest_bins: interpolated across, such a
     run loses the waves shorter than about twice its length and adds a slow ramp in their place
     (a heave response read a gap of 80 s as energy at long periods: 12.9 s for a ship of 14.5 s)."""
-    edges = np.flatnonzero(np.diff(np.r_[0, missing.astype(np.int8), 0]))
     out = np.zeros(missing.size, bool)
-    for first, end in zip(edges[::2], edges[1::2], strict=True):
+    for first, end in zip(*_runs(missing), strict=True):
         if end - first > longest_bins:
             out[first:end] = True
     return out
+
+
+def _runs(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first index, end index) of each run of True in a boolean array."""
+    edges = np.flatnonzero(np.diff(np.r_[0, flags.astype(np.int8), 0]))
+    return edges[::2], edges[1::2]
 
 
 def _fill(x: np.ndarray) -> np.ndarray:

@@ -68,11 +68,15 @@ class Fit:
     std_ln_omega0_random: float = 0.0  # the statistical part alone: the delete-one-segment jackknife
 
 
+def segment_starts(n_samples: int, nperseg: int) -> np.ndarray:
+    """The first sample of each half-overlapping Welch segment of nperseg samples in n_samples."""
+    return np.arange(0, n_samples - nperseg + 1, nperseg // 2)
+
+
 def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict, exclude=None) -> Segments:
     """Hann-windowed, linearly detrended segments with 50 % overlap, FFT of each; without the
     segments that hold a sample where `exclude` (a boolean array like roll) is True."""
-    step = nperseg // 2
-    starts = np.arange(0, roll.size - nperseg + 1, step)
+    starts = segment_starts(roll.size, nperseg)
     if exclude is not None:
         spoiled = np.r_[0, np.cumsum(exclude)]
         starts = starts[spoiled[starts + nperseg] == spoiled[starts]]

@@ -93,9 +93,8 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     and in bow seas at speed, where no system folds, a heave response with a roll of 0.5° stood
     alone at 5.41 ± 0.05 s for a ship of 8 s."""
     reasons, fitted, trusted = [], [], []
-    fold_refusal = known_fold
-    if fold_refusal is not None and math.isfinite(fold_refusal):
-        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * fold_refusal))
+    if known_fold is not None and math.isfinite(known_fold):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * known_fold))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
     for name in ("heave", "pitch"):
         if name not in proxies:
@@ -109,7 +108,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
             # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
             # wavelengths) can make a roll/pitch resonance that is not roll's
             fitted.append(_Candidate(f"frf_{name}", fit, weak=name == "pitch"))
-            problem = _frf_problem(fit, name) or _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
+            problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
             if name == "pitch" and problem is None:
                 problem = _at_peak(fit, peaks.get("pitch"), "pitch")
             if problem is None:
@@ -127,7 +126,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
         if problem is None:
             fitted.append(_Candidate(f"ratio_{name}", fit))
             problem = (
-                _ratio_problem(fit, slope, name) or _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
+                _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
             )
             if problem is None:
                 trusted.append(fitted[-1])
@@ -142,7 +141,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
             # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
             # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
             fitted.append(_Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE))
-            problem = _near_fold(fit, fold_refusal) or _at_range_edge(fit, omega_range)
+            problem = _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
             for name, peak in peaks.items():
                 problem = problem or _at_peak(fit, peak, name)
             if problem is None:
