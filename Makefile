@@ -18,7 +18,8 @@ all: test
 
 setup: $(STAMP)
 
-$(STAMP): setup.py setup.cfg package.xml
+# cycles_batch.py and .pxd: pip compiles that module in place; an edit must compile it again
+$(STAMP): setup.py setup.cfg pyproject.toml package.xml roll_monitor/core/estimation/cycles_batch.py roll_monitor/core/estimation/cycles_batch.pxd
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[ros,test]'

@@ -34,6 +34,10 @@
        no key for either). setup.py install_requires has mcap and mcap-ros2-support.
        `roll-monitor fleet` needs dask, distributed (`pip install "dask[distributed]"`) and pyarrow. -->
 
+  <!-- Optional: setup.py compiles the half-cycle detector's batch loop with Cython and the C
+       compiler (build-essential, python3-dev); without them the same module runs interpreted. -->
+  <build_depend>cython3</build_depend>
+
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

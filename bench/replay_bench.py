@@ -224,6 +224,45 @@ def print_processes(seconds: float, results: dict) -> dict:
     }
 
 
+def detector_kernels(path: str, repeat: int) -> dict:
+    """The two half-cycle detectors over the recording's roll and pitch (`cycles_batch.update_many`,
+    what a replay runs twice per sample): cycles_batch.py run by the interpreter against the
+    installed module, compiled where setup.py could (best of `repeat` each, taking turns)."""
+    import importlib.util
+
+    from roll_monitor.core.estimation import cycles_batch
+    from roll_monitor.core.estimation.attitude import quaternions_to_rpy
+    from roll_monitor.core.estimation.cycles import CycleDetector
+    from roll_monitor.io import mcap_reader as bag
+
+    source = os.path.join(os.path.dirname(cycles_batch.__file__), "cycles_batch.py")
+    spec = importlib.util.spec_from_file_location("cycles_batch_interpreted", source)
+    interpreted = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(interpreted)
+    arrays = bag.read_imu_arrays(path)
+    rpy, _ = quaternions_to_rpy(arrays["orientation"])
+    t, signals = arrays["t_s"].tolist(), (rpy[:, 0].tolist(), rpy[:, 1].tolist())
+
+    def run(update_many):
+        return [update_many(CycleDetector(), t, x, with_levels=False)[0] for x in signals]
+
+    kernels = {"interpreted": interpreted.update_many, "installed": cycles_batch.update_many}
+    times = common.best_of({name: lambda kernel=kernel: run(kernel) for name, kernel in kernels.items()}, repeat)
+    compiled = not cycles_batch.__file__.endswith(".py")
+    same = run(interpreted.update_many) == run(cycles_batch.update_many)
+    print(
+        f"  half-cycle detectors, roll and pitch ({len(t)} samples each): interpreted {times['interpreted']:.3f} s, "
+        f"installed ({'compiled' if compiled else 'interpreted: no Cython or no C compiler at install'}) "
+        f"{times['installed']:.3f} s -> {times['interpreted'] / times['installed']:.1f} x; half cycles "
+        f"{'identical' if same else 'DIFFER'}"
+    )
+    return {
+        "detector_s": times,
+        "detector_compiled": compiled,
+        "detector_speedup": times["interpreted"] / times["installed"],
+    }
+
+
 def bench(directory: str, seconds: float, repeat: int) -> dict:
     from roll_monitor.io import mcap_reader as bag
     from roll_monitor.core import config as params
@@ -260,6 +299,7 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
         f"goal >= 10000 x real time and faster than (a): {seconds / t:.0f} x, {t / a:.2f} x (a) -> "
         f"{'PASS' if seconds / t >= 10000 and t < a else 'FAIL'}"
     )
+    kernels = detector_kernels(path, repeat)
     whole = print_processes(seconds, processes(directory, seconds, repeat))
     return {
         "seconds": seconds,
@@ -268,5 +308,6 @@ def bench(directory: str, seconds: float, repeat: int) -> dict:
         "analyze_over_a": t / a,
         "analyze_over_b": t / b,
         "real_time_factor": seconds / t,
+        **kernels,
         **whole,
     }

@@ -1,4 +1,5 @@
-"""The bulk path (`core.batch`, `cycles_batch.update_many`) == the per-sample path, bit for bit.
+"""The bulk path (`core.batch`, `cycles_batch.update_many` interpreted and compiled) == the
+per-sample path, bit for bit.
 
 The reference is the per-sample engine the node runs: each IMU sample through the time base
 and `RollMonitor._add` (or, for anything doubtful, `add_imu`'s own path), each half-cycle
@@ -11,8 +12,10 @@ values, and cuts of the batches at random places.
 """
 
 import copy
+import importlib.util
 import itertools
 import math
+import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -22,7 +25,7 @@ import pytest
 from roll_monitor.core import config as params
 from roll_monitor.core.estimation.attitude import quaternions_to_rpy
 from roll_monitor.core.estimation.cycles import CycleDetector
-from roll_monitor.core.estimation.cycles_batch import update_many
+from roll_monitor.core.estimation import cycles_batch
 from roll_monitor.core.estimation.seaway_source import heave_accelerations
 from roll_monitor.core.inputs import feed_input
 from roll_monitor.core.monitor import RollMonitor
@@ -33,6 +36,7 @@ from roll_monitor.io.records import ImuBatch
 REPO = Path(__file__).resolve().parent.parent
 BAGS = sorted(p.stem for p in (REPO / "bags").glob("*.mcap"))
 T0 = 1_700_000_000.0
+COMPILED = not cycles_batch.__file__.endswith(".py")  # built by setup.py where Cython and a C compiler were
 SHIP = {"ship.beam_m": 16.0, "ship.length_m": 100.0, "ship.draught_m": 6.0}
 
 
@@ -53,7 +57,35 @@ def per_sample_detector(detector, t, x, cuts):
     return cycles, restarts, levels, states + [vars(detector)]
 
 
-def chunked_detector(detector, t, x, cuts):
+SOURCE = Path(cycles_batch.__file__).with_name("cycles_batch.py")
+
+
+def interpreted_update_many():
+    """cycles_batch.py run by the interpreter, whether or not the installed module is compiled."""
+    spec = importlib.util.spec_from_file_location("cycles_batch_interpreted", SOURCE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.update_many
+
+
+KERNELS = {"interpreted": interpreted_update_many(), "compiled": cycles_batch.update_many}
+
+
+def test_the_installed_detector_is_compiled_from_this_source():
+    """setup.py compiles cycles_batch.py where it can and goes on without it where it cannot; on CI
+    (or with ROLL_MONITOR_REQUIRE_COMPILED=1) it must not go on without it unnoticed. An edit of the
+    .py or .pxd after the build leaves the compiled module stale, and it would shadow the edit."""
+    if not COMPILED:
+        message = f"cycles_batch runs interpreted ({SOURCE}): with Cython and a C compiler, `make setup` compiles it"
+        if os.environ.get("CI") or os.environ.get("ROLL_MONITOR_REQUIRE_COMPILED"):
+            pytest.fail(message)
+        pytest.skip(message)
+    built = Path(cycles_batch.__file__).stat().st_mtime
+    for source in (SOURCE, SOURCE.with_suffix(".pxd")):
+        assert source.stat().st_mtime <= built, f"{source} is newer than {cycles_batch.__file__}: `make setup`"
+
+
+def chunked_detector(detector, t, x, cuts, update_many):
     """`update_many` over the pieces between the cuts."""
     cycles, restarts, levels, states = [], [], [], []
     for start, stop in itertools.pairwise([0, *cuts, len(t)]):
@@ -90,13 +122,16 @@ def detector_signals():
     yield "hostile", hostile_t[keep], hostile_x[keep], 0.0
 
 
+@pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize(
     "name, t, x, max_gap_s", list(detector_signals()), ids=lambda v: v if isinstance(v, str) else ""
 )
-def test_update_many_is_update_bit_for_bit(name, t, x, max_gap_s):
+def test_update_many_is_update_bit_for_bit(name, t, x, max_gap_s, kernel):
+    if kernel == "compiled" and not COMPILED:
+        pytest.skip("cycles_batch is not compiled here: see test_the_installed_detector_is_compiled")
     cuts = sorted(set(np.random.default_rng(len(name)).integers(1, len(t), len(t) // 150).tolist()))
     want = per_sample_detector(CycleDetector(max_gap_s), t.tolist(), x.tolist(), set(cuts))
-    got = chunked_detector(CycleDetector(max_gap_s), t.tolist(), x.tolist(), cuts)
+    got = chunked_detector(CycleDetector(max_gap_s), t.tolist(), x.tolist(), cuts, KERNELS[kernel])
     assert got == want  # half cycles, restarts, the level after every sample, the state at every cut
     if name in ("irregular", "hostile"):
         assert len(want[0]) > 100  # the signal did cross: the comparison is not of empty lists

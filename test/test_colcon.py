@@ -6,7 +6,8 @@ this checkout; the `test` extra installs colcon-common-extensions) and checks wh
 relies on:
 
 - the install holds share/roll_monitor/{package.xml, launch/, config/}, the ament index marker
-  and lib/roll_monitor/roll_monitor_node (where `ros2 run` and launch_ros look);
+  and lib/roll_monitor/roll_monitor_node (where `ros2 run` and launch_ros look), and the
+  half-cycle detector compiled (with Cython, as pip's build compiles it);
 - in the sourced install, ament_index finds the package as `ros2 launch` does
   (get_package_share_directory, get_package_prefix), and `import roll_monitor` is the installed
   copy, not this source tree nor the venv's editable install;
@@ -143,6 +144,15 @@ def test_the_sourced_install_finds_the_package_as_ros2_launch_does(workspace):
     assert Path(found["prefix"]) == workspace.prefix
     module = Path(found["module"])
     assert module.is_relative_to(workspace.prefix), f"imported {module}, not the installed package"
+
+
+def test_colcon_build_compiles_the_half_cycle_detector(workspace):
+    """With Cython in this Python (the test extra; cython3 on a ROS machine) and a C compiler, the
+    installed package imports the compiled cycles_batch, as a pip install's does."""
+    pytest.importorskip("Cython", reason="Cython is not installed here: colcon build leaves cycles_batch interpreted")
+    code = "import roll_monitor.core.estimation.cycles_batch as m; print(m.__file__)"
+    module = Path(run([sys.executable, "-c", code], cwd=workspace.path, env=workspace.env, timeout=60).stdout.strip())
+    assert module.is_relative_to(workspace.prefix) and module.suffix == ".so", module
 
 
 def test_colcon_test_runs_the_package_tests_on_the_installed_package(workspace):
