@@ -19,14 +19,15 @@ def fit(period_s, std=0.01, coherence=0.9, bins=4):
     return seaway_fit.Fit(omega0, 0.05, std, 0.005, (0.6 * omega0, 1.7 * omega0), bins, bins, coherence, 1.0, std)
 
 
-def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known_fold=None):
-    """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit),
-    the proxies' spectral peaks (rad/s), the lowest fold the speed allows (math.inf: at rest; None:
-    speed unknown) and the fold the wave directions give (None: directions unknown)."""
+def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known_fold=None, sea_slope=0.0):
+    """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit,
+    its sea factor rising as ω^sea_slope), the proxies' spectral peaks (rad/s), the lowest fold the
+    speed allows (math.inf: at rest; None: speed unknown) and the fold the wave directions give
+    (None: directions unknown)."""
     frf, ratio, peaks = frf or {}, ratio or {}, peaks or {}
     monkeypatch.setattr(seaway_fit, "frf_fit", lambda seg, name, *a, **k: frf.get(name))
     monkeypatch.setattr(seaway_fit, "ratio_fit", lambda seg, name, *a: (ratio[name], 0.0) if name in ratio else None)
-    monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, 0.0))
+    monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, sea_slope))
     monkeypatch.setattr(seaway_fit, "peak_omega", lambda seg, name, *a: peaks.get(name))
     proxies = {"heave": None, "pitch": None}
     return seaway_rules.decide(None, proxies, RANGE, SeawayConfig(), 0.0, 1800.0, 0.03, known_fold, fold)
@@ -70,6 +71,30 @@ def test_a_ratio_and_the_roll_spectrum_do_not_confirm_each_other(monkeypatch):
     assert "ratio_pitch gives T0 ≈ 24.6 s but no independent method confirms it" in shared.no_estimate_reason
     confirmed = decide(monkeypatch, frf={"heave": fit(24.8, 0.02)}, ratio={"pitch": fit(24.6, 0.02)}, fold=None)
     assert confirmed.natural_period_s == pytest.approx(24.7, abs=0.1)
+
+
+def test_a_weak_method_confirms_but_neither_moves_t0_nor_sets_its_sigma(monkeypatch):
+    """Bow sea at 15 kn with 0.56° of roll, 14.5 s ship, waves met at 7.9 s: the heave response gave
+    13.59 ± 0.30 s, the roll/heave ratio 14.09 ± 0.43 s, and the roll spectrum, on the sea's steep
+    flank (weak), 13.67 ± 0.21 s. Weighted in with its σ, the spectrum made it 13.71 ± 0.21 s:
+    5.5 % short at σ 1.5 %, confidently wrong. It still confirms: alone with the heave response
+    it lets that stand, at the heave response's own value and σ."""
+    speed_fold = 9.80665 / (4 * 15 * 0.514444)  # no stand-alone for a resonance at 13.6 s
+    methods = {
+        "frf": {"heave": fit(13.59, 0.30 / 13.59)},
+        "spectrum": fit(13.67, 0.21 / 13.67),
+        "peaks": {"heave": 2 * math.pi / 7.87},
+        "fold": speed_fold,
+        "sea_slope": 9.0,  # above MAX_SEA_SLOPE: weak
+    }
+    est = decide(monkeypatch, ratio={"heave": fit(14.09, 0.43 / 14.09)}, **methods)
+    mean = (13.59 / 0.30**2 + 14.09 / 0.43**2) / (1 / 0.30**2 + 1 / 0.43**2)  # the two that are not weak
+    assert est.natural_period_s == pytest.approx(mean) and est.natural_period_std_s == pytest.approx(0.30)
+    assert est.method == "frf_heave"
+    vouched = decide(monkeypatch, **methods)
+    assert vouched.natural_period_s == pytest.approx(13.59) and vouched.natural_period_std_s == pytest.approx(0.30)
+    strong = decide(monkeypatch, **{**methods, "sea_slope": 2.0})  # not weak: it is weighed in
+    assert strong.natural_period_std_s == pytest.approx(0.21)
 
 
 def test_segments_holding_a_long_gap_are_left_out():
