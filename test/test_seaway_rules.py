@@ -97,6 +97,17 @@ def test_a_weak_method_confirms_but_neither_moves_t0_nor_sets_its_sigma(monkeypa
     assert strong.natural_period_std_s == pytest.approx(0.21)
 
 
+def test_a_weak_lead_is_weighed_with_what_confirms_it(monkeypatch):
+    """No heave, 8 s ship: the pitch response (weak) 7.80 ± 0.10 s leads, the roll spectrum
+    7.60 ± 0.09 s confirms it. Neither alone is trusted, so both are weighed: the roll spectrum
+    alone would have put the ship 5.0 % short."""
+    est = decide(
+        monkeypatch, frf={"pitch": fit(7.80, 0.10 / 7.80)}, spectrum=fit(7.60, 0.09 / 7.60), fold=None, sea_slope=-8.6
+    )
+    mean = (7.80 / 0.10**2 + 7.60 / 0.09**2) / (1 / 0.10**2 + 1 / 0.09**2)
+    assert est.natural_period_s == pytest.approx(mean) and est.method == "frf_pitch"
+
+
 def test_segments_holding_a_long_gap_are_left_out():
     """With 300-sample segments at 50 % overlap over 1500 samples (9 segments), a gap at samples
     700–760 spoils the three segments that overlap it."""

@@ -86,8 +86,8 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     that passes every check agrees with it, or, when the lowest fold the speed allows (lowest_fold,
     g/4V in rad/s; None: speed unknown) is well above it, a proxy method (STANDS_ALONE) alone; but
     never when another method that passes every check, and is not weak, disagrees with it. T0 is
-    the inverse-variance mean of the agreeing methods that are not weak (a weak one only
-    confirms), σ the smallest of theirs scaled by the Birge ratio. With the waves' directions
+    the inverse-variance mean of the agreeing methods (a weak one only confirms a lead that is not
+    weak), σ the smallest of theirs scaled by the Birge ratio. With the waves' directions
     known, the fold is where it is (known_fold, rad/s; None: directions unknown): fits stay below
     it and a resonance near it is refused. The directions
     only ever make the rules stricter: a wave direction from a forecast or a wave radar may be off,
@@ -193,10 +193,12 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
             best.method,
             best.fit.coherence,
         )
-    # a weak method vouches for the others but neither moves T0 nor sets σ: what makes it weak is a
-    # bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short, σ 1.5 %,
-    # and with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s)
-    group = [c for c in [best, *confirming] if not c.weak] or [best, *confirming]
+    # a weak method vouches for one that is not weak but neither moves T0 nor sets σ: what makes
+    # it weak is a bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short,
+    # σ 1.5 %, and with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s).
+    # A weak lead (the pitch response, confirmed by the roll spectrum) is weighed with the rest:
+    # neither alone is trusted (alone, the roll spectrum gave 7.60 s for 8 s, with it 7.66 s)
+    group = [best, *confirming] if best.weak else [best, *(c for c in confirming if not c.weak)]
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
     t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
     # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
@@ -208,13 +210,12 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     # spread is scatter the GM-change test must take as random
     spread = max(abs(c.period_s - t0) for c in group)
     random_std = min(max(birge * min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread), std)
-    lead = group[0]  # the most trusted of the methods that give T0: its name, its damping
-    fit = lead.fit
+    fit = best.fit
     damping = damping_std = None
-    if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and lead.method != "roll_spectrum":
+    if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
         damping, damping_std = fit.zeta, fit.std_zeta
     return SeawayEstimate(
-        t0, std, damping, damping_std, lead.method, start, end, roll_std, fit.coherence, None, random_std
+        t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None, random_std
     )
 
 
