@@ -69,7 +69,8 @@ class _Candidate:
     method: str
     fit: seaway_fit.Fit
     # a method known to find resonances that are not roll's in some seas: it may confirm another
-    # method, but its disagreement does not overrule one
+    # method, but its disagreement does not overrule one, and it does not enter the mean of a lead
+    # that is not weak
     weak: bool = False
 
     @property
