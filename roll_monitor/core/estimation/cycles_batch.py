@@ -3,8 +3,8 @@ same order and with the same floating-point expressions, on local variables inst
 detector's attributes, so that a batch costs one Python call instead of five per sample.
 
 The same file is compiled where the package was installed with Cython and a C compiler
-(setup.py; the C types of its locals in `cycles_batch.pxd`), about twelve times faster; without
-them it runs as it is. Hence the (has_, value) pairs instead of None: each is a C flag and a C
+(setup.py; the C types of its locals in `cycles_batch.pxd`; docs/performance.md says how much
+faster); without them it runs as it is. Hence the (has_, value) pairs instead of None: each is a C flag and a C
 double when compiled.
 
 `cycles.CycleDetector.update` stays the reference the node uses; `test/test_batch_equivalence.py`
