@@ -60,15 +60,17 @@ def per_sample_detector(detector, t, x, cuts):
 SOURCE = Path(cycles_batch.__file__).with_name("cycles_batch.py")
 
 
-def interpreted_update_many():
+def interpreted_module():
     """cycles_batch.py run by the interpreter, whether or not the installed module is compiled."""
     spec = importlib.util.spec_from_file_location("cycles_batch_interpreted", SOURCE)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.update_many
+    return module
 
 
-KERNELS = {"interpreted": interpreted_update_many(), "compiled": cycles_batch.update_many}
+INTERPRETED = interpreted_module()
+KERNELS = {"interpreted": INTERPRETED.update_many, "compiled": cycles_batch.update_many}
+ONE_AT_A_TIME = {"interpreted": INTERPRETED.update_one, "compiled": cycles_batch.update_one}
 
 
 def test_the_installed_detector_is_compiled_from_this_source():
@@ -137,6 +139,19 @@ def test_update_many_is_update_bit_for_bit(name, t, x, max_gap_s, kernel):
         assert len(want[0]) > 100  # the signal did cross: the comparison is not of empty lists
     if name == "hostile":
         assert len(want[1]) >= 4  # gaps, the duplicate, the step back: the sequence restarted
+
+
+@pytest.mark.parametrize("kernel", ONE_AT_A_TIME)
+def test_update_one_is_update_bit_for_bit(kernel):
+    """The live engine's path: one sample per call, on the hostile signal."""
+    if kernel == "compiled" and not COMPILED:
+        pytest.skip("cycles_batch is not compiled here: see test_the_installed_detector_is_compiled_from_this_source")
+    _, t, x, max_gap_s = list(detector_signals())[-1]
+    reference, live = CycleDetector(max_gap_s), CycleDetector(max_gap_s)
+    want = [reference.update(ti, xi) for ti, xi in zip(t.tolist(), x.tolist(), strict=True)]
+    got = [ONE_AT_A_TIME[kernel](live, ti, xi) for ti, xi in zip(t.tolist(), x.tolist(), strict=True)]
+    assert got == want and vars(live) == vars(reference)
+    assert sum(hc is not None for hc in want) > 100
 
 
 # --- the engine ---------------------------------------------------------------------------

@@ -29,6 +29,7 @@ from roll_monitor.core.estimation.attitude import (
     quaternion_to_rpy,
 )
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
+from roll_monitor.core.estimation.cycles_batch import update_one
 from roll_monitor.core.estimation.mounting import GravityCheck, Mounting, mounting_from_deg, turned
 from roll_monitor.core.estimation.period import NaturalPeriodEstimator
 from roll_monitor.core.estimation.pitch import PitchEncounter
@@ -240,7 +241,7 @@ class RollMonitor:
         gate = self._inputs
         inputs_changed = gate.changed  # a roll half cycle's check below runs at its earlier crossing
         sequence = self._roll_detector.sequence
-        hc = self._roll_detector.update(t, roll)
+        hc = update_one(self._roll_detector, t, roll)
         if self._roll_detector.sequence != sequence:  # a gap, or a clock re-anchored
             self._restart_cycles(t)
         gate.sample(t)
@@ -254,7 +255,7 @@ class RollMonitor:
             self._coupling.add(t, roll - level, pitch)
         if hc is not None:
             self._on_roll_half_cycle(hc)
-        pitch_hc = self._pitch_detector.update(t, pitch)
+        pitch_hc = update_one(self._pitch_detector, t, pitch)
         if pitch_hc is not None:
             self._pitch_te.add(pitch_hc, self.config.estimation.outlier_sigma)
         if pitch_hc is not None or inputs_changed:

@@ -83,7 +83,11 @@ def level_from_extremes(extremes) -> float | None:
 
 
 class CycleDetector:
-    """Feed `update(t, x)`; it returns a HalfCycle when one completes, else None."""
+    """The detector's state, and `update(t, x)`: a HalfCycle when one completes, else None.
+
+    `update` is the reference, written to be read. The engine runs the same steps through
+    `cycles_batch` (`update_many`, `update_one`), compiled where it was built, which the tests
+    hold to this one bit for bit."""
 
     def __init__(self, max_gap_s: float = 0.0):
         self.max_gap_s = max_gap_s
@@ -130,8 +134,8 @@ class CycleDetector:
 
     # --- per sample ------------------------------------------------------------
     def update(self, t: float, x: float) -> HalfCycle | None:
-        # The hot path of every replay (twice per IMU sample): the usual case of gap_limit, the dt
-        # average and the noise update are written out here rather than called.
+        # The usual case of gap_limit, the dt average and the noise update are written out here
+        # rather than called, as cycles_batch writes them.
         prev = self._prev
         if prev is not None:
             dt = t - prev[0]

@@ -1,16 +1,18 @@
-"""`CycleDetector.update` over many samples in one call (offline replay): the same steps, in the
-same order and with the same floating-point expressions, on local variables instead of the
-detector's attributes, so that a batch costs one Python call instead of five per sample.
+"""`CycleDetector.update` over many samples in one call: the same steps, in the same order and
+with the same floating-point expressions, on local variables instead of the detector's
+attributes, so that a batch costs one Python call instead of five per sample. A replay feeds it
+runs of samples (`core/batch.py`); the live engine one sample at a time (`update_one`, from
+`RollMonitor._add`): the same code for both.
 
 The same file is compiled where the package was installed with Cython and a C compiler
 (setup.py; the C types of its locals in `cycles_batch.pxd`; docs/performance.md says how much
-faster); without them it runs as it is. Hence the (has_, value) pairs instead of None: each is a C flag and a C
-double when compiled.
+faster); without them it runs as it is. Hence the (has_, value) pairs instead of None: each is a
+C flag and a C double when compiled.
 
-`cycles.CycleDetector.update` stays the reference the node uses; `test/test_batch_equivalence.py`
-feeds both the same samples (every bundled bag, gaps, clock steps, duplicates, noise), interpreted
-and compiled, and requires the same half cycles, levels and final state bit for bit. A change to
-one is a change to both.
+`cycles.CycleDetector.update` stays the reference, written to be read;
+`test/test_batch_equivalence.py` feeds both the same samples (every bundled bag, gaps, clock
+steps, duplicates, noise), interpreted and compiled, and requires the same half cycles, levels
+and final state bit for bit. A change to one is a change to both.
 """
 
 from __future__ import annotations
@@ -200,3 +202,10 @@ def update_many(detector: CycleDetector, ts: list[float], xs: list[float], with_
     detector._cross_first, detector._cross_last = (cross_first, cross_last) if has_cross else (None, None)
     detector._ext = [e_abs, e_t, e_x, e_tp, e_xp, e_wait, e_tn, e_xn] if has_ext else None
     return half_cycles, restarts, levels
+
+
+def update_one(detector: CycleDetector, t: float, x: float) -> HalfCycle | None:
+    """`detector.update(t, x)` by this module's loop: the HalfCycle that sample completed, or None.
+    The live engine's samples take the code a replay's take, compiled where it was built."""
+    half_cycles, _, _ = update_many(detector, [t], [x], with_levels=False)
+    return half_cycles[0][1] if half_cycles else None

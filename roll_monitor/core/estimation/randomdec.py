@@ -23,6 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from roll_monitor.core.estimation.cycles import CycleDetector, HalfCycle
+from roll_monitor.core.estimation.cycles_batch import update_many
 from roll_monitor.core.estimation.decay import DecayResult, analyse
 
 POINTS_PER_HALF_PERIOD = 16
@@ -170,16 +171,12 @@ class RandomDecrement:
             return None
         tau, signature, triggers = result
         noise_floor = 3.0 * signature.std() / math.sqrt(triggers) + 1e-12
-        detector = CycleDetector(max_gap_s=math.inf)
+        found, _, _ = update_many(CycleDetector(max_gap_s=math.inf), tau.tolist(), signature.tolist(), False)
         half_cycles: list[HalfCycle] = []
-        for t, x in zip(tau, signature, strict=True):
-            hc = detector.update(float(t), float(x))
-            if hc is not None:
-                if hc.amplitude < max(
-                    noise_floor, SIGNATURE_FLOOR * (half_cycles[0].amplitude if half_cycles else 0.0)
-                ):
-                    break
-                half_cycles.append(hc)
+        for _, hc in found:
+            if hc.amplitude < max(noise_floor, SIGNATURE_FLOOR * (half_cycles[0].amplitude if half_cycles else 0.0)):
+                break
+            half_cycles.append(hc)
         if len(half_cycles) < 5:
             return None
         # the signature's amplitudes are averages, not roll amplitudes: fit a constant D
