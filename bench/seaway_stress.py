@@ -36,7 +36,8 @@ from roll_monitor.sim.seaway import Leg, SeawayRecording, simulate_voyage
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import seaway_bench as bench  # noqa: E402
-from seaway_stress_cases import MAX_CASES, VARIANTS, Case, bench_case  # noqa: E402
+from seaway_stress_cases import MAX_CASES, Case, bench_case  # noqa: E402
+from seaway_stress_variants import VARIANTS  # noqa: E402
 
 D = math.radians
 MODES = ("shipped", "speed", "enc")
