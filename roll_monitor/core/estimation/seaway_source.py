@@ -145,21 +145,23 @@ class SeawaySource:
         if due is not None:
             end = first_end + BATCH * max(0, -(-(due - first_end) // BATCH))  # the first hand-over at or after it
             if end < len(rows):
-                self._pending.append(rows[: end + 1])
-                self._pending_count += end + 1
+                self._queue(rows[: end + 1])
                 self._hand_over()
                 self._last = (float(t[end]), float(roll[end]))
                 return start + end
         complete = first_end + 1 + BATCH * ((len(rows) - first_end - 1) // BATCH) if len(rows) > first_end else 0
         if complete:
-            self._pending.append(rows[:complete])
-            self._pending_count += complete
+            self._queue(rows[:complete])
             self._hand_over()
         if complete < len(rows):
-            self._pending.append(rows[complete:])
-            self._pending_count += len(rows) - complete
+            self._queue(rows[complete:])
         self._last = (float(t[-1]), float(roll[-1]))
         return None
+
+    def _queue(self, rows: np.ndarray) -> None:
+        """Rows of samples (t, roll, rate, pitch, heave) to wait for the next hand-over."""
+        self._pending.append(rows)
+        self._pending_count += len(rows)
 
     def _hand_over(self) -> bool:
         """The pending samples to the estimator; True when a window estimate is due."""
