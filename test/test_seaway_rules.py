@@ -40,12 +40,19 @@ def test_a_heave_response_below_the_heave_peak_stands_alone_where_no_fold_can_be
     assert est.natural_period_s == pytest.approx(13.0) and est.method == "frf_heave"
 
 
-def test_a_heave_response_at_periods_shorter_than_the_heave_peak_never_stands_alone(monkeypatch):
+def test_a_heave_response_at_periods_shorter_than_the_heave_peak_stands_alone_only_where_roll_peaks(monkeypatch):
     """Waves peaking at 7.25 s for a ship of 14.5 s (Tp/T0 0.5) at rest: the heave response put a
-    resonance at 4.9 s, where the ship filters the heave out (γ² 0.64, three bins each side)."""
-    est = decide(monkeypatch, frf={"heave": fit(4.9, coherence=0.64)}, peaks={"heave": 2 * math.pi / 7.25})
+    resonance at 4.9 s, where the ship filters the heave out (γ² 0.64, three bins each side), while
+    roll peaked with the waves. A swell of 1.6 T0 drives an 11 s ship from its falling flank, and
+    roll peaks at the resonance: there the response stands alone."""
+    filtered = {"heave": 2 * math.pi / 7.25, "roll": 2 * math.pi / 7.25}
+    est = decide(monkeypatch, frf={"heave": fit(4.9, coherence=0.64)}, peaks=filtered)
     assert est.natural_period_s is None
     assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+    swell = {"heave": 2 * math.pi / 17.6, "roll": 2 * math.pi / 11.1}
+    assert decide(monkeypatch, frf={"heave": fit(11.0)}, peaks=swell).natural_period_s == pytest.approx(11.0)
+    away = {"heave": 2 * math.pi / 17.6, "roll": 2 * math.pi / 12.5}  # roll peaks 12 % from the resonance
+    assert decide(monkeypatch, frf={"heave": fit(11.0)}, peaks=away).natural_period_s is None
 
 
 def test_wave_directions_never_let_a_method_stand_alone_above_the_speeds_lowest_fold(monkeypatch):
@@ -145,6 +152,20 @@ def test_waves_at_half_the_roll_period_at_rest_give_no_t0():
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
     assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+
+
+def test_a_swell_longer_than_the_roll_period_at_rest_gives_t0_from_one_method():
+    """Swell at 1.6 T0 and a wind sea at 0.8 T0 from 60° off it, at rest, an 11 s ship (B 18 m,
+    L 110 m), 20 min: the heave response has σ 4.3 % and the roll/heave ratio 4.0 %, at the 4 %
+    limit, and the roll spectrum shares the roll/pitch ratio's roll spectrum, so nothing confirms
+    the ratio. Roll peaks at its resonance, not with the swell, so the ratio stands alone (it gave
+    no T0 while a resonance shorter than the swell's period never stood alone)."""
+    waves = (WaveSystem(4.839, 17.704, 5.0, 45.0, 6.0), WaveSystem(3.871, 8.852, 1.0, -15.0, 2.0))
+    ship = Ship(beam_m=18.0, length_m=110.0, zeta=0.0476, b2_per_rad=0.2576)
+    rec = simulate_voyage([Leg(1200.0, 11.0, waves, 0.0)], ship, Sensors(accel_bias_m_s2=-0.092), seed=1026)
+    est = estimate(rec, speed_m_s=0.0)
+    assert est.natural_period_s == pytest.approx(11.0, rel=0.02), est.no_estimate_reason
+    assert abs(est.natural_period_s - 11.0) <= 2 * est.natural_period_std_s
 
 
 def test_a_long_gap_in_the_imu_leaves_its_segments_out():

@@ -397,8 +397,8 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
 
 
 def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
-    """Frequency of the largest Welch-spectrum bin of a proxy within omega_range (rad/s)."""
-    x = seg.proxies[name]
+    """Frequency of the largest Welch-spectrum bin of a proxy (or of "roll") within omega_range (rad/s)."""
+    x = seg.roll if name == "roll" else seg.proxies[name]
     gxx = np.mean(np.abs(x) ** 2, axis=0)
     inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
     if not np.any(inside) or not np.any(gxx[inside] > 0):

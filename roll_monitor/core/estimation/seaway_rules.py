@@ -5,8 +5,9 @@ The methods (``seaway_fit``) are ranked: heave response, roll/heave ratio, roll/
 pitch response, roll spectrum. The first that passes every check is reported when a second one
 that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
 no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
-each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance at periods no
-shorter than its proxy's spectral peak), and never when another method that passes every check
+each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance where the waves
+excite it: at periods no shorter than its proxy's spectral peak, or where roll's own spectrum
+peaks), and never when another method that passes every check
 disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
 told). Two methods are weak, known to find resonances that are not roll's in some seas: the pitch
@@ -54,6 +55,7 @@ FOLD_BAND = 0.8  # with a fold at ωf, the fits use frequencies below FOLD_BAND 
 FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the fold
 RANGE_MARGIN = 0.1  # a resonance must lie this fraction of ω0 inside the band searched
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
+ROLL_PEAK_SPAN = 1.7  # roll's own spectral peak is looked for within ω0 / ROLL_PEAK_SPAN … ω0 × ROLL_PEAK_SPAN
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
 MIN_FRF_SUPPORT_BINS = 2  # a frequency response needs this many coherent bins on each side of ω0 (within ±30 %)
 MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
@@ -182,7 +184,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
         and best.fit.omega0 <= FOLD_LIMIT * lowest_fold
         and best.fit.coherence >= ALONE_MIN_COHERENCE
         and min(best.fit.bins_below, best.fit.bins_above) >= MIN_SUPPORT_BINS
-        and _excited_by_long_waves(best, peaks)
+        and _excited(best, peaks, seg)
     )
     if not confirming and not alone:
         others = ", ".join(f"{c.method} {c.period_s:.1f} s" for c in fitted if c is not best) or "none"
@@ -264,15 +266,22 @@ def _independent(a: _Candidate, b: _Candidate) -> bool:
     return not ("roll_spectrum" in pair and any(m.startswith("ratio_") for m in pair))
 
 
-def _excited_by_long_waves(candidate: _Candidate, peaks: dict) -> bool:
-    """A proxy method's resonance lies at periods no shorter than its proxy's spectral peak (within
-    PEAK_TOLERANCE): there roll and the proxy answer the long waves the response model is written
-    for (heave RAO → 1, pitch following the slope). Beyond the peak, towards short periods, the ship
-    filters the proxy (waves shorter than the ship), the sea's own spectrum falls, and a fitted
-    resonance may be the shape of that filter (seen at Tp/T0 0.5 at rest: 4.9 s for a ship of
-    14.5 s, from the heave response with γ² 0.64)."""
+def _excited(candidate: _Candidate, peaks: dict, seg) -> bool:
+    """Whether a proxy method's resonance is one the waves excite, as its response model is written
+    for: at periods no shorter than its proxy's spectral peak (within PEAK_TOLERANCE), where roll and
+    the proxy answer the long waves (heave RAO → 1, pitch following the slope); or where roll's own
+    spectrum peaks (within PEAK_TOLERANCE of ω0, looked for within ω0/1.7–1.7 ω0, the span of the
+    fits), as it does when a sea of longer period (Tp/T0 > 1) drives the resonance from its falling
+    flank. Beyond the proxy's peak, towards short periods, the ship filters the proxy (waves shorter
+    than the ship) and the sea's spectrum falls, and the shape of that filter may pass for a
+    resonance; but roll does not peak there, it peaks with the waves (seen at Tp/T0 0.5 at rest: a
+    heave response at 4.9 s with γ² 0.64 for a ship of 14.5 s, in waves of 7.25 s)."""
     peak = peaks.get(candidate.method.split("_", 1)[1])
-    return peak is not None and candidate.fit.omega0 <= (1 + PEAK_TOLERANCE) * peak
+    omega0 = candidate.fit.omega0
+    if peak is not None and omega0 <= (1 + PEAK_TOLERANCE) * peak:
+        return True
+    roll_peak = seaway_fit.peak_omega(seg, "roll", (omega0 / ROLL_PEAK_SPAN, omega0 * ROLL_PEAK_SPAN))
+    return roll_peak is not None and abs(omega0 / roll_peak - 1) < PEAK_TOLERANCE
 
 
 def _at_peak(fit, peak_omega, label) -> str | None:
