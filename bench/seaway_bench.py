@@ -117,7 +117,7 @@ def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED, rough: bo
         "ratio": ratio,
         "heave": heave,
         "rows": rows,
-        "damping": (shipped.damping, shipped.damping_std),
+        "damping": (speed_only.damping, speed_only.damping_std),  # D of the row the node runs
         "roll_deg": math.degrees(truth["roll_std_rad"]),
     }
 
@@ -197,6 +197,22 @@ def print_table(results):
                 f"{s['no_estimate']:5d} {s['confidently_wrong']:5d} {s['coverage_2sigma']:7.2f}"
             )
     return table
+
+
+def damping_score(results) -> dict:
+    """D of the estimates the node reports (speed known) against the simulator's D_eq at the roll
+    level simulated (ζ + b2 √(8/π) σv / (2 ω0), Roberts & Spanos 1990): of the T0 estimates, how
+    many also give D, the median |D / D_eq − 1|, how many lie within 25 %, and the 2σ coverage."""
+    given = [r for r in results if r["damping"][0] is not None]
+    errors = sorted(abs(r["damping"][0] / r["d_eq"] - 1) for r in given)
+    covered = sum(abs(r["damping"][0] - r["d_eq"]) <= 2 * r["damping"][1] for r in given)
+    return {
+        "t0_estimates": sum(r["rows"]["shipped_speed"][0] is not None for r in results),
+        "with_damping": len(given),
+        "median_relative_error": float(np.median(errors)) if errors else float("nan"),
+        "within_25pct": sum(e <= 0.25 for e in errors),
+        "coverage_2sigma": covered / len(given) if given else float("nan"),
+    }
 
 
 def change_voyages(n_voyages: int, window_s: float = 1800.0):
@@ -369,6 +385,12 @@ def bench(
             print(f"  {i:2d} {r['label']} roll {r['roll_deg']:.1f}° T0 {r['t0']:5.2f} -> {shown} | {raw}", flush=True)
     print(f"  ({n_cases} seaways in {time.perf_counter() - start:.0f} s)")
     table = print_table(results)
+    damping = damping_score(results)
+    print(
+        f"  D (shipped + speed): given with {damping['with_damping']} of {damping['t0_estimates']} T0 estimates; "
+        f"median |D/D_eq - 1| {100 * damping['median_relative_error']:.0f} %, "
+        f"{damping['within_25pct']} within 25 %, 2σ coverage {damping['coverage_2sigma']:.2f}"
+    )
     flagged = change_voyages(2 if quick else 5)
     hours = 6.0 if quick else 24.0
     false_flags = steady_voyage(hours)
@@ -384,6 +406,7 @@ def bench(
     )
     return {
         "table": table,
+        "damping": damping,
         "gm_drop_flagged": sum(flagged),
         "gm_drop_voyages": len(flagged),
         "steady_hours": hours,

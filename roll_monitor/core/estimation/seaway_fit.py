@@ -24,17 +24,19 @@ Uncertainty of ln ω0: the larger of the delete-one-segment jackknife over the K
 misfit, plus in quadrature a resolution floor (a quarter of the Welch bin width over ω0) and, for
 the frequency response, the shift of ln ω0 when the gain polynomial gets one more degree (the
 gain model's own error). ζ from the fit is the equivalent linear damping at the observed roll level (stochastic
-linearisation, Roberts & Spanos 1990).
+linearisation, Roberts & Spanos 1990), corrected for the widening of the resonance by the Welch
+estimate's spectral window (``spectral_window``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from roll_monitor.core.estimation import levenberg_marquardt
+from roll_monitor.core.estimation import levenberg_marquardt, spectral_window
 
 ZETA_BOUNDS = (0.003, 0.5)
 MIN_FIT_COHERENCE = 0.1  # bins with less γ² carry almost no weight anyway
@@ -57,7 +59,7 @@ class Segments:
 @dataclass(frozen=True)
 class Fit:
     omega0: float
-    zeta: float
+    zeta: float  # as fitted: widened by the Welch window (damping() corrects it)
     std_ln_omega0: float  # the larger of jackknife and scaled-covariance σ of ln ω0
     std_zeta: float
     band: tuple  # (ω_lo, ω_hi) of the bins used, rad/s
@@ -66,6 +68,17 @@ class Fit:
     coherence: float  # mean γ² over the band (1 on roll alone)
     misfit: float  # reduced χ²
     std_ln_omega0_random: float = 0.0  # the statistical part alone: the delete-one-segment jackknife
+    # the ζ this fit finds in its own model with damping ζ seen through the Welch window (None: as fitted)
+    apparent_zeta: Callable[[float], float] | None = field(default=None, compare=False, repr=False)
+
+    def damping(self) -> tuple[float, float]:
+        """(D, σD): ζ corrected for the widening of the resonance by the Welch window, σ scaled by
+        the correction's slope (``spectral_window.corrected_damping``; infinite when the resonance
+        is no wider than the window). Computed when asked: only the reported fit's D is."""
+        if self.apparent_zeta is None:
+            return self.zeta, self.std_zeta
+        zeta, slope = spectral_window.corrected_damping(self.zeta, ZETA_BOUNDS, self.apparent_zeta)
+        return zeta, self.std_zeta * slope
 
 
 def segment_starts(n_samples: int, nperseg: int) -> np.ndarray:
@@ -172,7 +185,8 @@ def _std_from_cov(result, n_params_total):
 def _fit_with_sigma(best, cov, s2, jackknife_rows, richer, resolution, band_omega, coherence) -> Fit:
     """The Fit at the solution θ = (ln ω0, ln ζ, …) with σ(ln ω0): the larger of the delete-one-segment
     jackknife (Efron & Stein 1981: (K − 1)/K Σ (θ_(i) − θ̄)²) and the misfit-scaled covariance, with
-    the resolution floor and the shift to the richer model's ω0 in quadrature."""
+    the resolution floor and the shift to the richer model's ω0 in quadrature; σ(ln ζ) the same way,
+    with the shift of the richer model's ζ in quadrature."""
     k = len(jackknife_rows)
     estimates = np.asarray(jackknife_rows)
     jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
@@ -184,7 +198,7 @@ def _fit_with_sigma(best, cov, s2, jackknife_rows, richer, resolution, band_omeg
         omega0,
         zeta,
         std_ln_w,
-        zeta * math.sqrt(max(cov[1, 1], jack_var[1])),
+        zeta * math.sqrt(max(cov[1, 1], jack_var[1]) + (richer.x[1] - best.x[1]) ** 2),
         (float(band_omega[0]), float(band_omega[-1])),
         int(np.count_nonzero(band_omega < omega0)),
         int(np.count_nonzero(band_omega > omega0)),
@@ -275,7 +289,25 @@ class _FrfBand:
         rows = self._solve(np.tile(best.x, (k, 1)), h, w, degree).x
         # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
         richer = self._solve([best.x], self.h1, self.weight, degree + 1).row(0)
-        return _fit_with_sigma(best, cov, s2, rows, richer, resolution, self.omega, float(np.mean(self.coh)))
+        fit = _fit_with_sigma(best, cov, s2, rows, richer, resolution, self.omega, float(np.mean(self.coh)))
+        return replace(fit, apparent_zeta=lambda zeta: self._apparent_zeta(zeta, resolution))
+
+    def _apparent_zeta(self, zeta, bin_width) -> float:
+        """ζ fitted, as the data were, to the Welch estimate of the fitted response with damping ζ."""
+        omega0 = math.exp(self.best.x[0])
+        powers = ((self.omega - self.centre) / self.centre)[:, None] ** np.arange(self.degree + 1)
+        resonance = 1.0 / (omega0**2 - self.omega**2 + 2j * math.exp(self.best.x[1]) * omega0 * self.omega)
+        design = (resonance * self.weight)[:, None] * powers
+        gains = np.linalg.lstsq(design, self.h1 * self.weight, rcond=None)[0]
+
+        def response(w):
+            return np.polynomial.polynomial.polyval((w - self.centre) / self.centre, gains) / (
+                omega0**2 - w**2 + 2j * zeta * omega0 * w
+            )
+
+        h1 = spectral_window.windowed(response, self.omega, bin_width)
+        theta = [[self.best.x[0], math.log(zeta)]]
+        return math.exp(self._solve(theta, h1, self.weight, self.degree).x[0, 1])
 
 
 class _LogBand:
@@ -319,7 +351,19 @@ class _LogBand:
         rows = self._fit(targets, np.tile(best.x, (k, 1))).x
         richer = self._fit(self.target, [best.x], self.degree + 1).row(0)
         fitted = _fit_with_sigma(best, cov, s2, rows, richer, self.resolution, ob, 1.0)
-        return fitted, [float(v) for v in best.x[3:]]
+        return replace(fitted, apparent_zeta=self._apparent_zeta), [float(v) for v in best.x[3:]]
+
+    def _apparent_zeta(self, zeta) -> float:
+        """ζ fitted, as the data were, to the Welch estimate of the fitted spectrum with damping ζ."""
+        theta = self.best.x.copy()
+        theta[1] = math.log(zeta)
+
+        def spectrum(w):
+            log_model, _ = _log_model(theta[None, :], w.ravel(), np.zeros((1, w.size)), self.centre)
+            return np.exp(log_model[0]).reshape(w.shape)
+
+        target = np.log(spectral_window.windowed(spectrum, self.ob, self.resolution))
+        return math.exp(self._fit(target, [theta]).x[0, 1])
 
 
 def spectrum_fit(seg: Segments, omega_range, span=(0.6, 1.7)) -> tuple[Fit, float] | None:

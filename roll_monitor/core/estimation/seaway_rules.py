@@ -215,8 +215,10 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     random_std = min(max(birge * min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread), std)
     fit = best.fit
     damping = damping_std = None
-    if fit.std_zeta <= cfg.max_damping_relative_std * fit.zeta and best.method != "roll_spectrum":
-        damping, damping_std = fit.zeta, fit.std_zeta
+    if best.method != "roll_spectrum":
+        zeta, zeta_std = fit.damping()
+        if zeta_std <= cfg.max_damping_relative_std * zeta:
+            damping, damping_std = zeta, zeta_std
     return SeawayEstimate(
         t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None, random_std
     )
