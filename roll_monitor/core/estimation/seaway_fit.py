@@ -44,7 +44,7 @@ SUPPORT = 0.3  # coherent bins are counted within ω0 (1 ± SUPPORT)
 RESOLUTION_FRACTION = 0.25  # σ floor of ln ω0: this fraction of the Welch bin width over ω0
 P_BOUND = 12.0  # bound on the smooth factor's log-log coefficients
 NOISE_MARGIN = 10.0  # spectral ratio: bins where both spectra stand this far above their noise floor
-PROXY_DYNAMIC_RANGE = 1e-3  # and the proxy within this fraction of its peak
+PROXY_DYNAMIC_RANGE = 1e-3  # and the proxy within this fraction of its peak (both the ratio and the response)
 
 
 @dataclass(frozen=True)
@@ -231,7 +231,7 @@ def frf_fit(seg: Segments, proxy: str, omega_range, min_coherence=0.3, degree=1,
     good = (
         in_range
         & (coh >= MIN_FIT_COHERENCE)
-        & (gxx >= 1e-3 * np.max(gxx[in_range]))
+        & (gxx >= PROXY_DYNAMIC_RANGE * np.max(gxx[in_range]))
         & (gxx >= NOISE_MARGIN * _noise_floor(gxx, omega))
     )
     if np.count_nonzero(good) < 6:
