@@ -103,6 +103,7 @@ def run(name: str, k: int, details: bool = False, control: bool = False) -> dict
         "waves": [asdict(w) for w in case.leg.waves],
         "rows": {
             m: (e.natural_period_s, e.natural_period_std_s, e.no_estimate_reason, e.method, e.coherence)
+            + (e.damping, e.damping_std)
             for m, e in estimates(est, case.leg).items()
         },
     }
@@ -203,13 +204,15 @@ def show(r: dict):
     )
     print(f"   params {json.dumps(r['params'], default=float)}")
     print(f"   speed {r['speed_kn']} kn, {r['duration_s'] / 60:.0f} min, waves {json.dumps(r['waves'], default=float)}")
-    for mode, (value, std, reason, method, coherence) in r["rows"].items():
+    for mode, (value, std, reason, method, coherence, damping, damping_std) in r["rows"].items():
         if value is None:
             print(f"   {mode:8s} none: {reason}")
         else:
             flag = "  <-- CONFIDENTLY WRONG" if wrong(r["rows"][mode], r["t0"]) else ""
             off = 100 * (value / r["t0"] - 1)
-            print(f"   {mode:8s} {value:6.2f} ± {std:4.2f} s ({off:+5.1f} %) by {method}, γ² {coherence:.2f}{flag}")
+            d = "no D" if damping is None else f"D {damping:.3f} ± {damping_std:.3f}"
+            t0 = f"{value:6.2f} ± {std:4.2f} s ({off:+5.1f} %)"
+            print(f"   {mode:8s} {t0} by {method}, γ² {coherence:.2f}, {d}{flag}")
     if isinstance(r.get("raw"), str):
         print(f"   raw fits failed: {r['raw']}")
     elif "raw" in r:
@@ -239,10 +242,26 @@ def run_variants(names: list[str], first: int, n: int, out: str) -> list[dict]:
     return results
 
 
+def damping_row(name: str, results: list[dict]) -> str:
+    """One variant's D with the speed known (as the node runs): how many of the T0 estimates give D,
+    the median |D/D_eq − 1| and the 2σ coverage of D against the simulator's D_eq."""
+    t0_given = [r for r in results if r["rows"]["speed"][0] is not None]
+    given = [(r["rows"]["speed"][5], r["rows"]["speed"][6], r["d_eq"]) for r in t0_given if r["rows"]["speed"][5]]
+    errors = [abs(d / d_eq - 1) for d, _std, d_eq in given]
+    median = f"{100 * float(np.median(errors)):9.0f} %" if errors else f"{'-':>11s}"
+    coverage = sum(abs(d - d_eq) <= 2 * std for d, std, d_eq in given) / len(given) if given else float("nan")
+    return f"  {name:14s} {len(given):4d} of {len(t0_given):3d} {median} {coverage:6.2f}"
+
+
 def report(results: list[dict]):
-    """The tables per family, the variants' descriptions, and every confidently wrong case in full."""
+    """The tables per family, D per variant, the variants' descriptions, and every confidently wrong case in full."""
     for family in dict.fromkeys(VARIANTS[r["variant"]].family for r in results):
         table([r for r in results if VARIANTS[r["variant"]].family == family], family)
+    print("\n== damping D with the speed known, against the simulator's D_eq")
+    print(f"  {'variant':14s} {'with D':>10s} {'median err':>11s} {'2σcov':>6s}")
+    for name in dict.fromkeys(r["variant"] for r in results):
+        print(damping_row(name, [r for r in results if r["variant"] == name]))
+    print(damping_row("all", results))
     print("\nvariants:")
     for name in dict.fromkeys(r["variant"] for r in results):
         print(f"  {name}: {VARIANTS[name].text}")

@@ -8,8 +8,8 @@ Hann taper, in units u of the bin width 2π/T_seg (Harris 1978, Proc. IEEE 66, 5
     W(u) = ½ sinc(u) + ¼ sinc(u − 1) + ¼ sinc(u + 1),   sinc(u) = sin(πu)/(πu)
 
 A resonance of half-power width 2ζω0 close to the bin width is widened by it, so a fit to the
-Welch spectrum finds ζ too large, the more so for long periods in short segments (a 19 s ship in
-300 s segments: twice the true D). The fit's ζ is therefore corrected by the parametric bootstrap
+Welch spectrum finds ζ too large, the more so for long periods in short segments (a 19 s ship
+with ζ = 0.02 in 300 s segments: 0.030–0.035). The fit's ζ is therefore corrected by the parametric bootstrap
 bias correction (Efron & Tibshirani 1993, *An Introduction to the Bootstrap*, §10.6): ζ* is the
 damping whose windowed model, fitted as the data were, gives the ζ that the data gave. The
 window is symmetric and moves ω0 far less, so the fits' ω0 stays as fitted.
