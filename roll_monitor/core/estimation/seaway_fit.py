@@ -290,15 +290,21 @@ class _FrfBand:
         # gain-model error: how far ω0 moves when the gain gets one more polynomial degree
         richer = self._solve([best.x], self.h1, self.weight, degree + 1).row(0)
         fit = _fit_with_sigma(best, cov, s2, rows, richer, resolution, self.omega, float(np.mean(self.coh)))
-        return replace(fit, apparent_zeta=lambda zeta: self._apparent_zeta(zeta, resolution))
+        gains = self._gains()
+        return replace(fit, apparent_zeta=lambda zeta: self._apparent_zeta(zeta, gains, resolution))
 
-    def _apparent_zeta(self, zeta, bin_width) -> float:
-        """ζ fitted, as the data were, to the Welch estimate of the fitted response with damping ζ."""
-        omega0 = math.exp(self.best.x[0])
+    def _gains(self) -> np.ndarray:
+        """The fitted gain polynomial's coefficients c (the linear parameters variable projection
+        leaves out), by weighted least squares at the solution (ω0, ζ)."""
+        omega0, zeta = np.exp(self.best.x)
         powers = ((self.omega - self.centre) / self.centre)[:, None] ** np.arange(self.degree + 1)
-        resonance = 1.0 / (omega0**2 - self.omega**2 + 2j * math.exp(self.best.x[1]) * omega0 * self.omega)
+        resonance = 1.0 / (omega0**2 - self.omega**2 + 2j * zeta * omega0 * self.omega)
         design = (resonance * self.weight)[:, None] * powers
-        gains = np.linalg.lstsq(design, self.h1 * self.weight, rcond=None)[0]
+        return np.linalg.lstsq(design, self.h1 * self.weight, rcond=None)[0]
+
+    def _apparent_zeta(self, zeta, gains, bin_width) -> float:
+        """ζ fitted, as the data were, to the Welch estimate of the fitted response (gains c) with damping ζ."""
+        omega0 = math.exp(self.best.x[0])
 
         def response(w):
             return np.polynomial.polynomial.polyval((w - self.centre) / self.centre, gains) / (
