@@ -67,11 +67,11 @@ def test_heave_seaway_gives_t0_within_2_percent_and_truth_within_2_sigma():
 
 def test_without_heave_in_long_waves_tp_over_t0_above_one():
     """No heave in the IMU (roll and pitch only): JONSWAP at Tp/T0 1.5 off the bow; the ship rolls in the
-    waves' high-frequency tail, so the roll spectrum and the roll/pitch response agree on T0."""
+    waves' high-frequency tail, and the roll/pitch spectral ratio gives T0."""
     rec = seaway(10.0, 1.5, 150.0, heave=False, seed=5)
     est = run(rec)
     t0 = rec.legs[0]["natural_period_s"]
-    assert est.method in ("ratio_pitch", "frf_pitch", "roll_spectrum"), est.no_estimate_reason
+    assert est.method == "ratio_pitch", est.no_estimate_reason
     assert abs(est.natural_period_s / t0 - 1) < 0.02
     assert abs(est.natural_period_s - t0) < 2 * est.natural_period_std_s
 

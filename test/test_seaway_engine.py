@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from roll_monitor.cli import demo, main
+from roll_monitor.core.estimation import seaway_rules
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 from roll_monitor.sim.seaway_bag import write_voyage
 
@@ -122,5 +123,5 @@ def test_the_live_node_publishes_the_seaway_t0_on_diagnostics(tmp_path):
     stability = result.view.latest["stability"].values
     assert stability["period_source"] == "seaway", stability.get("no_estimate_reason")
     assert float(stability["natural_period_s"]) == pytest.approx(legs[0]["natural_period_s"], rel=0.02)
-    assert stability["seaway_method"] in ("frf_heave", "frf_pitch", "roll_spectrum")
+    assert stability["seaway_method"] in seaway_rules.STANDS_ALONE
     assert float(stability["seaway_natural_period_std_s"]) > 0

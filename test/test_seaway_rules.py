@@ -104,15 +104,17 @@ def test_a_weak_method_confirms_but_neither_moves_t0_nor_sets_its_sigma(monkeypa
     assert strong.natural_period_std_s == pytest.approx(0.21)
 
 
-def test_a_weak_lead_is_weighed_with_what_confirms_it(monkeypatch):
-    """No heave, 8 s ship: the pitch response (weak) 7.80 ± 0.10 s leads, the roll spectrum
-    7.60 ± 0.09 s confirms it. Neither alone is trusted, so both are weighed: the roll spectrum
-    alone would have put the ship 5.0 % short."""
-    est = decide(
-        monkeypatch, frf={"pitch": fit(7.80, 0.10 / 7.80)}, spectrum=fit(7.60, 0.09 / 7.60), fold=None, sea_slope=-8.6
-    )
-    mean = (7.80 / 0.10**2 + 7.60 / 0.09**2) / (1 / 0.10**2 + 1 / 0.09**2)
-    assert est.natural_period_s == pytest.approx(mean) and est.method == "frf_pitch"
+def test_the_pitch_response_and_the_roll_spectrum_do_not_give_t0_together(monkeypatch):
+    """No heave, 8 s ship (grid 777): the pitch response 7.80 ± 0.10 s and the roll spectrum
+    7.60 ± 0.09 s agreed, both short; their mean, 7.66 ± 0.10 s, was 4.3 % short at 3.3σ. Each
+    finds resonances that are not roll's, so together they give no T0; a roll/pitch ratio that
+    agrees with the pitch response does."""
+    pair = {"frf": {"pitch": fit(7.80, 0.10 / 7.80)}, "spectrum": fit(7.60, 0.09 / 7.60), "fold": None}
+    est = decide(monkeypatch, **pair, sea_slope=-8.6)
+    assert est.natural_period_s is None and est.method == "frf_pitch"
+    assert "the pitch response and the roll spectrum are not trusted without one" in est.no_estimate_reason
+    led = decide(monkeypatch, **pair, ratio={"pitch": fit(7.90, 0.10 / 7.90)}, sea_slope=-8.6)
+    assert led.method == "ratio_pitch" and led.natural_period_s == pytest.approx(7.90)
 
 
 def test_segments_holding_a_long_gap_are_left_out():

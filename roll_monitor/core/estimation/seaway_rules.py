@@ -10,9 +10,11 @@ excite it: at periods no shorter than its proxy's spectral peak, or where roll's
 peaks), and never when another method that passes every check
 disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
-told). Two methods are weak, known to find resonances that are not roll's in some seas: the pitch
-response (pitch's own response, no pitch in beam seas) and the roll spectrum on the waves'
-steeply rising flank. They may confirm, never overrule. A spectral ratio and the roll spectrum
+told). Only a proxy method (STANDS_ALONE) leads: the pitch response (pitch's own response, no
+pitch in beam seas) and the roll spectrum (the waves' peak pulls it) may confirm one, never give T0
+themselves, alone or together. Where they are weak, known to find resonances that are not roll's
+(the pitch response always, the roll spectrum on the waves' steeply rising flank), they neither
+overrule nor enter the mean. A spectral ratio and the roll spectrum
 do not confirm each other: both are fits of the roll spectrum. The report is the inverse-variance mean
 of the agreeing methods with the smallest σ scaled up by the Birge ratio (Birge 1932, Phys. Rev. 40).
 """
@@ -71,8 +73,7 @@ class _Candidate:
     method: str
     fit: seaway_fit.Fit
     # a method known to find resonances that are not roll's in some seas: it may confirm another
-    # method, but its disagreement does not overrule one, and it does not enter the mean of a lead
-    # that is not weak
+    # method, but its disagreement does not overrule one, and it does not enter the mean
     weak: bool = False
 
     @property
@@ -85,12 +86,12 @@ class _Candidate:
 
 
 def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None, lowest_fold=None) -> SeawayEstimate:
-    """Run every method; the first in METHOD_ORDER that passes every check is kept if another method
-    that passes every check agrees with it, or, when the lowest fold the speed allows (lowest_fold,
-    g/4V in rad/s; None: speed unknown) is well above it, a proxy method (STANDS_ALONE) alone; but
-    never when another method that passes every check, and is not weak, disagrees with it. T0 is
-    the inverse-variance mean of the agreeing methods (a weak one only confirms a lead that is not
-    weak), σ the smallest of theirs scaled by the Birge ratio. With the waves' directions
+    """Run every method; the first in METHOD_ORDER that passes every check, if it is a proxy method
+    (STANDS_ALONE), is kept if another method that passes every check agrees with it, or, when the
+    lowest fold the speed allows (lowest_fold, g/4V in rad/s; None: speed unknown) is well above it,
+    alone; but never when another method that passes every check, and is not weak, disagrees with
+    it. T0 is the inverse-variance mean of the agreeing methods that are not weak, σ the smallest
+    of theirs scaled by the Birge ratio. With the waves' directions
     known, the fold is where it is (known_fold, rad/s; None: directions unknown): fits stay below
     it and a resonance near it is refused. The directions
     only ever make the rules stricter: a wave direction from a forecast or a wave radar may be off,
@@ -162,6 +163,20 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     if not trusted:
         return no_estimate("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
+    if best.method not in STANDS_ALONE:
+        # two methods that each find resonances not roll's agree by chance: the pitch response
+        # 7.80 s and the roll spectrum 7.60 s, both short, made 7.66 ± 0.10 s for a ship of 8 s
+        # (−4.3 %, 3.3σ), in two grids
+        return no_estimate(
+            f"{best.method} gives T0 ≈ {best.period_s:.1f} s, but neither the heave response nor a spectral "
+            f"ratio passes its checks ({'; '.join(reasons)}), and the pitch response and the roll spectrum "
+            "are not trusted without one: they find resonances that are not roll's in some seas",
+            start,
+            end,
+            roll_std,
+            best.method,
+            best.fit.coherence,
+        )
     confirming = [c for c in trusted if c is not best and _agree(best, c) and _independent(best, c)]
     # two methods that pass every check and disagree: a sea of more than one system (swell and wind
     # sea from other directions) bends one method's smooth factor; which one cannot be told
@@ -179,8 +194,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
         )
     # no fold can be near the resonance: a proxy method stands alone
     alone = (
-        best.method in STANDS_ALONE
-        and lowest_fold is not None
+        lowest_fold is not None
         and best.fit.omega0 <= FOLD_LIMIT * lowest_fold
         and best.fit.coherence >= ALONE_MIN_COHERENCE
         and min(best.fit.bins_below, best.fit.bins_above) >= MIN_SUPPORT_BINS
@@ -196,12 +210,10 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
             best.method,
             best.fit.coherence,
         )
-    # a weak method vouches for one that is not weak but neither moves T0 nor sets σ: what makes
-    # it weak is a bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short,
-    # σ 1.5 %, and with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s).
-    # A weak lead (the pitch response, confirmed by the roll spectrum) is weighed with the rest:
-    # neither alone is trusted (alone, the roll spectrum gave 7.60 s for 8 s, with it 7.66 s)
-    group = [best, *confirming] if best.weak else [best, *(c for c in confirming if not c.weak)]
+    # a weak method vouches for the lead but neither moves T0 nor sets σ: what makes it weak is a
+    # bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short, σ 1.5 %, and
+    # with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s)
+    group = [best, *(c for c in confirming if not c.weak)]
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
     t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
     # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
