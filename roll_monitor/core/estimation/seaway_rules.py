@@ -97,62 +97,6 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     only ever make the rules stricter: a wave direction from a forecast or a wave radar may be off,
     and in bow seas at speed, where no system folds, a heave response with a roll of 0.5° stood
     alone at 5.41 ± 0.05 s for a ship of 8 s."""
-    reasons, fitted, trusted = [], [], []
-    if known_fold is not None and math.isfinite(known_fold):
-        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * known_fold))
-    peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
-    for name in ("heave", "pitch"):
-        if name not in proxies:
-            continue
-        fit = seaway_fit.frf_fit(seg, name, omega_range, cfg.min_coherence, degree=cfg.gain_degree)
-        if fit is None:
-            reasons.append(f"roll and {name} are not coherent over a band that holds a resonance")
-            continue
-        problem = _uncertain(fit, name, cfg)
-        if problem is None:
-            # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
-            # wavelengths) can make a roll/pitch resonance that is not roll's
-            fitted.append(_Candidate(f"frf_{name}", fit, weak=name == "pitch"))
-            problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
-            if name == "pitch" and problem is None:
-                problem = _at_peak(fit, peaks.get("pitch"), "pitch")
-            if problem is None:
-                trusted.append(fitted[-1])
-        reasons.append(problem) if problem else None
-    for name in ("heave", "pitch"):
-        if name not in proxies:
-            continue
-        ratio = seaway_fit.ratio_fit(seg, name, omega_range)
-        if ratio is None:
-            reasons.append(f"the roll and {name} spectra stand above their noise in too few bins")
-            continue
-        fit, slope = ratio
-        problem = _uncertain(fit, f"roll/{name} spectra", cfg)
-        if problem is None:
-            fitted.append(_Candidate(f"ratio_{name}", fit))
-            problem = (
-                _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
-            )
-            if problem is None:
-                trusted.append(fitted[-1])
-        reasons.append(problem) if problem else None
-    result = seaway_fit.spectrum_fit(seg, omega_range)
-    if result is None:
-        reasons.append("the roll spectrum has too few bins around its peak")
-    else:
-        fit, sea_slope = result
-        problem = _uncertain(fit, "roll spectrum", cfg)
-        if problem is None:
-            # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
-            # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
-            fitted.append(_Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE))
-            problem = _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
-            for name, peak in peaks.items():
-                problem = problem or _at_peak(fit, peak, name)
-            if problem is None:
-                trusted.append(fitted[-1])
-        reasons.append(problem) if problem else None
-    trusted.sort(key=lambda c: METHOD_ORDER.index(c.method))
     if not proxies:
         return no_estimate(
             "roll alone (no heave, no pitch signal) cannot tell the ship's resonance from the waves' peak",
@@ -160,6 +104,18 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
             end,
             roll_std,
         )
+    if known_fold is not None and math.isfinite(known_fold):
+        omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * known_fold))
+    peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
+    reasons, fitted, trusted = [], [], []
+    for candidate, problem in _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
+        if candidate is not None:
+            fitted.append(candidate)
+            if problem is None:
+                trusted.append(candidate)
+        if problem:
+            reasons.append(problem)
+    trusted.sort(key=lambda c: METHOD_ORDER.index(c.method))
     if not trusted:
         return no_estimate("; ".join(reasons) or "no method applies", start, end, roll_std)
     best = trusted[0]
@@ -213,7 +169,63 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     # a weak method vouches for the lead but neither moves T0 nor sets σ: what makes it weak is a
     # bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short, σ 1.5 %, and
     # with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s)
-    group = [best, *(c for c in confirming if not c.weak)]
+    return _report([best, *(c for c in confirming if not c.weak)], cfg, start, end, roll_std)
+
+
+def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
+    """Each method in turn as (candidate, problem): candidate None where there is no fit or its σ is
+    above the limit, problem None where the candidate passes every check (the reason otherwise)."""
+    for name in ("heave", "pitch"):
+        if name not in proxies:
+            continue
+        fit = seaway_fit.frf_fit(seg, name, omega_range, cfg.min_coherence, degree=cfg.gain_degree)
+        if fit is None:
+            yield None, f"roll and {name} are not coherent over a band that holds a resonance"
+            continue
+        problem = _uncertain(fit, name, cfg)
+        if problem is not None:
+            yield None, problem
+            continue
+        problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+        if name == "pitch" and problem is None:
+            problem = _at_peak(fit, peaks.get("pitch"), "pitch")
+        # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
+        # wavelengths) can make a roll/pitch resonance that is not roll's
+        yield _Candidate(f"frf_{name}", fit, weak=name == "pitch"), problem
+    for name in ("heave", "pitch"):
+        if name not in proxies:
+            continue
+        ratio = seaway_fit.ratio_fit(seg, name, omega_range)
+        if ratio is None:
+            yield None, f"the roll and {name} spectra stand above their noise in too few bins"
+            continue
+        fit, slope = ratio
+        problem = _uncertain(fit, f"roll/{name} spectra", cfg)
+        if problem is not None:
+            yield None, problem
+            continue
+        problem = _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+        yield _Candidate(f"ratio_{name}", fit), problem
+    result = seaway_fit.spectrum_fit(seg, omega_range)
+    if result is None:
+        yield None, "the roll spectrum has too few bins around its peak"
+        return
+    fit, sea_slope = result
+    problem = _uncertain(fit, "roll spectrum", cfg)
+    if problem is not None:
+        yield None, problem
+        return
+    problem = _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+    for name, peak in peaks.items():
+        problem = problem or _at_peak(fit, peak, name)
+    # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
+    # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
+    yield _Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE), problem
+
+
+def _report(group, cfg, start, end, roll_std) -> SeawayEstimate:
+    """The estimate from the agreeing methods, the lead first: T0 their inverse-variance mean, σ the
+    smallest of theirs scaled by the Birge ratio, D the lead's when its σ allows."""
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
     t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
     # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
@@ -225,14 +237,13 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     # spread is scatter the GM-change test must take as random
     spread = max(abs(c.period_s - t0) for c in group)
     random_std = min(max(birge * min(c.period_s * c.fit.std_ln_omega0_random for c in group), spread), std)
-    fit = best.fit
+    lead = group[0]
     damping = damping_std = None
-    if best.method != "roll_spectrum":
-        zeta, zeta_std = fit.damping()
-        if zeta_std <= cfg.max_damping_relative_std * zeta:
-            damping, damping_std = zeta, zeta_std
+    zeta, zeta_std = lead.fit.damping()
+    if zeta_std <= cfg.max_damping_relative_std * zeta:
+        damping, damping_std = zeta, zeta_std
     return SeawayEstimate(
-        t0, std, damping, damping_std, best.method, start, end, roll_std, fit.coherence, None, random_std
+        t0, std, damping, damping_std, lead.method, start, end, roll_std, lead.fit.coherence, None, random_std
     )
 
 
