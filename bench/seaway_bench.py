@@ -96,7 +96,7 @@ def run_case(i: int, config: SeawayConfig, grid_seed: int = GRID_SEED, rough: bo
             }
         )
     )
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     shipped = est.estimate()
     rows = {"shipped": (shipped.natural_period_s, shipped.natural_period_std_s, shipped.no_estimate_reason)}
     est.set_encounter(leg.speed_kn * KNOT, [math.radians(w.mu_deg) for w in leg.waves])  # as from log + wave input
@@ -294,7 +294,6 @@ def window_estimates(rec, window_s, speeds_kn):
         est.add(
             rec.t_s[part],
             rec.roll_rad[part],
-            rec.roll_rate_rad_s[part],
             rec.pitch_rad[part],
             rec.heave_accel_m_s2[part],
         )
@@ -339,7 +338,6 @@ def cpu_at_100_hz(minutes: float) -> float:
         est.update(
             rec.t_s[part],
             rec.roll_rad[part],
-            rec.roll_rate_rad_s[part],
             rec.pitch_rad[part],
             rec.heave_accel_m_s2[part],
         )

@@ -53,7 +53,7 @@ def estimator(case: Case, rec: SeawayRecording) -> tuple[SeawayEstimator, Seaway
     window = case.leg.duration_s
     cfg = replace(default, **case.config, window_s=window, min_duration_s=min(default.min_duration_s, window - 60))
     est = SeawayEstimator(cfg)
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     return est, cfg
 
 

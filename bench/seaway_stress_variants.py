@@ -61,7 +61,6 @@ def misaligned(name, k, yaw_range_deg, tilt_range_deg):
         roll, pitch = rec.roll_rad.copy(), rec.pitch_rad.copy()
         rec.roll_rad = c * roll + s * pitch + droll
         rec.pitch_rad = c * pitch - s * roll + dpitch
-        rec.roll_rate_rad_s = np.gradient(rec.roll_rad, rec.t_s)
         return rec
 
     degrees = {"yaw_deg": math.degrees(yaw), "droll_deg": math.degrees(droll), "dpitch_deg": math.degrees(dpitch)}
@@ -115,7 +114,7 @@ def v_rate1b(name, k):
     return slow_imu(name, k, 1.0, {"analysis_rate_hz": 1.0})
 
 
-# ----------------------------------------------------------------- 3. gyro bias, AHRS drift
+# ----------------------------------------------------------------- 3. AHRS drift, gyro bias
 
 
 def drifting(rec, rng, sigma, tau):
@@ -129,34 +128,28 @@ def drifting(rec, rng, sigma, tau):
     return rec
 
 
-def wandering_ahrs(name, k, sigma_deg, tau_s, seed_tag, gyro_bias_deg_s=None):
-    """A bench case whose AHRS roll and pitch errors wander (OU, σ and τ drawn from the ranges),
-    with a gyro bias drawn from gyro_bias_deg_s (either sign) when given."""
+def wandering_ahrs(name, k, sigma_deg, tau_s, seed_tag):
+    """A bench case whose AHRS roll and pitch errors wander (OU, σ and τ drawn from the ranges)."""
     case = bench_case(name, k)
     r = rng_for(name, k)
     sigma, tau = D(r.uniform(*sigma_deg)), r.uniform(*tau_s)
-    bias = D(r.uniform(*gyro_bias_deg_s)) * r.choice([-1, 1]) if gyro_bias_deg_s else 0.0
     seed = case.params["grid_seed"]
 
     def post(rec):
-        rec = drifting(rec, np.random.default_rng([seed, k, seed_tag]), sigma, tau)
-        rec.roll_rate_rad_s = rec.roll_rate_rad_s + bias
-        return rec
+        return drifting(rec, np.random.default_rng([seed, k, seed_tag]), sigma, tau)
 
-    drift = {"drift_sigma_deg": math.degrees(sigma), "drift_tau_s": tau}
-    if gyro_bias_deg_s:
-        drift["gyro_bias_deg_s"] = math.degrees(bias)
-    return with_post(case, post, **drift)
+    return with_post(case, post, drift_sigma_deg=math.degrees(sigma), drift_tau_s=tau)
 
 
 @variant(
     "ahrs_drift",
     "3 bias/drift",
-    "AHRS roll & pitch error wandering (OU σ 0.5-2°, τ 1-10 min), gyro bias 0.05-0.2°/s",
+    "AHRS roll & pitch error wandering (OU σ 0.5-2°, τ 1-10 min)",
 )
 def v_drift(name, k):
-    """An AHRS whose roll and pitch wander slowly (below the roll band), with a biased gyro."""
-    return wandering_ahrs(name, k, (0.5, 2.0), (60, 600), 77, gyro_bias_deg_s=(0.05, 0.2))
+    """An AHRS whose roll and pitch wander slowly (below the roll band); a gyro bias enters the roll
+    through the attitude filter, as in gyro_only."""
+    return wandering_ahrs(name, k, (0.5, 2.0), (60, 600), 77)
 
 
 @variant(

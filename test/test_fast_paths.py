@@ -309,14 +309,14 @@ def test_voyage_span_of_an_input_only_recording_is_its_records_span(tmp_path):
 
 
 def seaway_stream(seconds=900.0, rate_hz=50.0, seed=5):
-    """Roll, rate, pitch and heave at rate_hz with jitter, a few NaN channels and stamps out of order."""
+    """Roll, pitch and heave at rate_hz with jitter, a few NaN channels and stamps out of order."""
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, seconds, 1.0 / rate_hz) + rng.uniform(0, 0.004, int(seconds * rate_hz))
     t[rng.integers(0, t.size, 20)] -= 0.6  # out of order: dropped, and counted
     roll = 0.05 * np.sin(2 * np.pi * t / 11.0) + 0.01 * rng.standard_normal(t.size)
     heave = 0.3 * np.sin(2 * np.pi * t / 8.0)
     heave[rng.integers(0, t.size, 200)] = np.nan
-    return t, roll, np.gradient(roll, t), 0.01 * np.cos(t), heave
+    return t, roll, 0.01 * np.cos(t), heave
 
 
 def test_seaway_bins_do_not_depend_on_how_the_samples_are_cut():

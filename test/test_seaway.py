@@ -36,7 +36,7 @@ DEG = math.pi / 180
 
 def run(rec, **config):
     est = SeawayEstimator(SeawayConfig(**config))
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     return est.estimate()
 
 
@@ -110,7 +110,7 @@ def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_t
     )
     rec = simulate_voyage([leg], ship, sensors, seed=1030)
     est = SeawayEstimator(SeawayConfig(window_s=1200.0, min_duration_s=1140.0))
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     est.set_encounter(15.0 * KNOT, [math.radians(120.0)])
     result = est.estimate()
     assert result.natural_period_s is None
@@ -129,7 +129,7 @@ def test_a_noisy_accelerometer_at_tp_over_t0_055_never_gives_a_confident_t0():
     )
     rec = simulate_voyage([Leg(2400.0, 14.5, waves, 0.0)], ship, sensors, seed=1032)
     est = SeawayEstimator(SeawayConfig(window_s=2400.0, min_duration_s=2340.0))
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     est.set_encounter(0.0)
     result = est.estimate()
     t0 = rec.legs[0]["natural_period_s"]
@@ -243,7 +243,7 @@ def test_known_encounter_never_reports_the_fold_of_a_quartering_sea_at_speed():
     """Swell from 45° at 10 kn folds at Te ≈ 12 s: a ship of 8 s cannot be told from the fold."""
     rec = seaway(8.0, 1.2, 45.0, speed_kn=10.0, seed=4)
     est = SeawayEstimator()
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     est.set_encounter(10.0 * KNOT, [math.radians(45.0)])
     result = est.estimate()
     if result.natural_period_s is None:
@@ -263,18 +263,17 @@ def test_ring_buffer_is_bounded_and_batching_does_not_change_the_answer():
     rec = seaway(10.0, 1.2, 120.0, minutes=25, seed=2)
     config = SeawayConfig(window_s=1200.0, min_duration_s=1100.0)
     whole = SeawayEstimator(config)
-    whole.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    whole.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     pieces = SeawayEstimator(config)
     for part in np.array_split(np.arange(rec.t_s.size), 97):
         pieces.add(
             rec.t_s[part],
             rec.roll_rad[part],
-            rec.roll_rate_rad_s[part],
             rec.pitch_rad[part],
             rec.heave_accel_m_s2[part],
         )
     pieces.add(
-        rec.t_s[:10], rec.roll_rad[:10], rec.roll_rate_rad_s[:10], rec.pitch_rad[:10], rec.heave_accel_m_s2[:10]
+        rec.t_s[:10], rec.roll_rad[:10], rec.pitch_rad[:10], rec.heave_accel_m_s2[:10]
     )  # stale samples: dropped and counted
     assert pieces.dropped_out_of_order == 10
     assert whole._values.shape[0] == int(config.window_s * config.analysis_rate_hz)
@@ -288,7 +287,7 @@ def test_update_estimates_once_per_update_period_of_sample_time():
     est = SeawayEstimator(config)
     t = np.arange(0.0, 400.0, 0.1)
     roll = 0.05 * np.sin(2 * np.pi * t / 10.0)
-    results = [est.update(t[i : i + 10], roll[i : i + 10], np.nan, np.nan, np.nan) for i in range(0, t.size, 10)]
+    results = [est.update(t[i : i + 10], roll[i : i + 10], np.nan, np.nan) for i in range(0, t.size, 10)]
     produced = [r for r in results if r is not None]
     assert len(produced) == 7  # at t = 0, 60, …, 360 s of sample time, never from a clock
     assert "min of roll" in produced[0].no_estimate_reason
@@ -387,7 +386,6 @@ def test_change_detector_on_a_two_leg_voyage_flags_a_10_percent_gm_drop():
         est.add(
             rec.t_s[part],
             rec.roll_rad[part],
-            rec.roll_rate_rad_s[part],
             rec.pitch_rad[part],
             rec.heave_accel_m_s2[part],
         )

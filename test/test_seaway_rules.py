@@ -139,7 +139,7 @@ def estimate(rec, keep=None, speed_m_s=None, **config):
     keep = np.ones(rec.t_s.size, bool) if keep is None else keep
     window = rec.t_s[-1] - rec.t_s[0] + 1
     est = SeawayEstimator(SeawayConfig(window_s=window, min_duration_s=window - 60, **config))
-    columns = (rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    columns = (rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     est.add(*(column[keep] for column in columns))
     if speed_m_s is not None:
         est.set_encounter(speed_m_s)

@@ -50,7 +50,7 @@ def test_seaway_damping_of_a_linear_ship_is_its_zeta(seed):
     leg = scale_to_roll(Leg(1200.0, 14.5, (WaveSystem(1.0, 14.5, 1.0, 90.0, 0.0),), 0.0), ship, math.radians(2.0))
     rec = simulate_voyage([leg], ship, Sensors(), seed=seed)
     est = SeawayEstimator(SeawayConfig(window_s=1201.0, min_duration_s=1140.0))
-    est.add(rec.t_s, rec.roll_rad, rec.roll_rate_rad_s, rec.pitch_rad, rec.heave_accel_m_s2)
+    est.add(rec.t_s, rec.roll_rad, rec.pitch_rad, rec.heave_accel_m_s2)
     est.set_encounter(0.0)
     result = est.estimate()
     assert rec.legs[0]["damping_equivalent"] == pytest.approx(0.02)

@@ -41,7 +41,9 @@ import numpy as np
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.seaway_rules import SeawayEstimate, decide, no_estimate
 
-CHANNELS = ("roll", "roll_rate", "pitch", "heave")
+# the gyro's roll rate is in the roll already, through the attitude filter, and a rate is iω times
+# the roll in every Welch bin: the same resonance, so the fits take the roll alone
+CHANNELS = ("roll", "pitch", "heave")
 MIN_SEGMENTS = 3  # fewer whole Welch segments than this: no estimate
 FOLD_SPREAD = math.radians(30.0)  # short-crested waves travel up to this much closer to the heading
 
@@ -97,7 +99,7 @@ class SeawayEstimator:
 
     # ---------------------------------------------------------------- input
 
-    def add(self, t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2) -> None:
+    def add(self, t_s, roll_rad, pitch_rad, heave_accel_m_s2) -> None:
         """Append samples (arrays or scalars; NaN where a channel is absent), stamps increasing.
 
         The samples of the latest bin are kept as they came until a later bin closes it, so that
@@ -105,10 +107,7 @@ class SeawayEstimator:
         were cut into calls."""
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
         data = np.column_stack(
-            [
-                np.broadcast_to(np.asarray(v, dtype=float), t.shape)
-                for v in (roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2)
-            ]
+            [np.broadcast_to(np.asarray(v, dtype=float), t.shape) for v in (roll_rad, pitch_rad, heave_accel_m_s2)]
         )
         finite_t = np.isfinite(t)
         t, data = t[finite_t], data[finite_t]
@@ -167,9 +166,9 @@ class SeawayEstimator:
             due = latest - self._last_estimate_bin >= self.config.update_period_s * self.config.analysis_rate_hz
         return int(np.argmax(due)) if due.size and due.any() else None
 
-    def update(self, t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2) -> SeawayEstimate | None:
+    def update(self, t_s, roll_rad, pitch_rad, heave_accel_m_s2) -> SeawayEstimate | None:
         """add(), then estimate() if due(); None when not due."""
-        self.add(t_s, roll_rad, roll_rate_rad_s, pitch_rad, heave_accel_m_s2)
+        self.add(t_s, roll_rad, pitch_rad, heave_accel_m_s2)
         return self.estimate() if self.due() else None
 
     # ---------------------------------------------------------------- analysis

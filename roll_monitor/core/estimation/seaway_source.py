@@ -7,8 +7,8 @@ component of the specific force in the earth frame less gravity,
     a_heave = (R f)_z - g = -sin θ f_x + sin φ cos θ f_y + cos φ cos θ f_z - g
 
 (f the accelerometer's specific force in the body frame, REP-145: +g upwards at rest; R the
-body-to-earth rotation of roll φ and pitch θ; the yaw does not enter the vertical). The roll
-rate is the finite difference of successive roll angles. Samples are handed to the estimator
+body-to-earth rotation of roll φ and pitch θ; the yaw does not enter the vertical). Samples are
+handed to the estimator
 in batches of BATCH, so its numpy work is not paid per sample. Every `seaway.update_period_s`
 of samples the estimator analyses its window (`SeawayEstimator.estimate`); each estimate goes to
 the GM-change test (`GmChangeDetector`), and the last one that gave T0 stays the seaway T0 until
@@ -78,10 +78,9 @@ class SeawaySource:
         self.latest: SeawayEstimate | None = None
         self.accepted: SeawayEstimate | None = None
         self.changes: list[GmChange] = []
-        # rows (t, roll, rate, pitch, heave) not handed over yet: tuples from `add`, (m, 5) arrays from `add_many`
+        # rows (t, roll, pitch, heave) not handed over yet: tuples from `add`, (m, 4) arrays from `add_many`
         self._pending: list = []
         self._pending_count = 0
-        self._last: tuple[float, float] | None = None  # (t, roll) of the previous sample
         self._made: SeawayEstimator | None = None  # the estimator, made at the first hand-over
         self._detector = GmChangeDetector()
         self.settings = settings
@@ -107,7 +106,6 @@ class SeawaySource:
         overlaps the last): both start afresh; the latest estimates stay."""
         self._pending.clear()
         self._pending_count = 0
-        self._last = None
         self._made = None  # made afresh at the next hand-over
         self._detector = GmChangeDetector()
 
@@ -115,10 +113,7 @@ class SeawaySource:
         """One sample; True when a new window estimate was made (see `latest`, `changes`)."""
         if not self.settings.enabled:
             return False
-        last = self._last
-        rate = (roll - last[1]) / (t - last[0]) if last is not None and t > last[0] else math.nan
-        self._last = (t, roll)
-        self._pending.append((t, roll, rate, pitch, heave))
+        self._pending.append((t, roll, pitch, heave))
         self._pending_count += 1
         return self._pending_count >= BATCH and self._hand_over() and self.estimate()
 
@@ -126,19 +121,12 @@ class SeawaySource:
         """`add` of the samples [start:] of the arrays, up to the first that completes a hand-over
         after which a window estimate is due: that sample's index, or None when none is. Call
         `estimate` then, with the engine as it is at that sample (the speed at that moment), and
-        again from the next sample on. The roll rate is `add`'s, in arrays; the estimator gets the
-        same samples and makes its estimates at the same samples as with `add`, the hand-overs
-        between two estimates in one piece."""
+        again from the next sample on. The estimator gets the same samples and makes its estimates
+        at the same samples as with `add`, the hand-overs between two estimates in one piece."""
         if not self.settings.enabled or start >= len(t):
             return None
         t, roll, pitch, heave = t[start:], roll[start:], pitch[start:], heave[start:]
-        last = self._last if self._last is not None else (math.nan, math.nan)
-        t_before, roll_before = np.empty_like(t), np.empty_like(roll)
-        t_before[0], roll_before[0] = last
-        t_before[1:], roll_before[1:] = t[:-1], roll[:-1]
-        with np.errstate(all="ignore"):
-            rate = np.where(t > t_before, (roll - roll_before) / (t - t_before), math.nan)
-        rows = np.column_stack([t, roll, rate, pitch, heave])
+        rows = np.column_stack([t, roll, pitch, heave])
         # sample c completes a hand-over where pending + c + 1 is a multiple of BATCH
         first_end = BATCH - self._pending_count - 1
         due = self._estimator.first_due(t)
@@ -147,7 +135,6 @@ class SeawaySource:
             if end < len(rows):
                 self._queue(rows[: end + 1])
                 self._hand_over()
-                self._last = (float(t[end]), float(roll[end]))
                 return start + end
         complete = first_end + 1 + BATCH * ((len(rows) - first_end - 1) // BATCH) if len(rows) > first_end else 0
         if complete:
@@ -155,11 +142,10 @@ class SeawaySource:
             self._hand_over()
         if complete < len(rows):
             self._queue(rows[complete:])
-        self._last = (float(t[-1]), float(roll[-1]))
         return None
 
     def _queue(self, rows: np.ndarray) -> None:
-        """Rows of samples (t, roll, rate, pitch, heave) to wait for the next hand-over."""
+        """Rows of samples (t, roll, pitch, heave) to wait for the next hand-over."""
         self._pending.append(rows)
         self._pending_count += len(rows)
 
@@ -169,11 +155,11 @@ class SeawaySource:
         if all(isinstance(row, tuple) for row in pending):
             columns = np.array(pending, float).T
         else:
-            columns = np.vstack([np.asarray(row, float).reshape(-1, 5) for row in pending]).T
+            columns = np.vstack([np.asarray(row, float).reshape(-1, 4) for row in pending]).T
         pending.clear()
         self._pending_count = 0
-        t, roll, rate, pitch, heave = columns
-        self._estimator.add(t, roll, rate, pitch, heave)
+        t, roll, pitch, heave = columns
+        self._estimator.add(t, roll, pitch, heave)
         return self._estimator.due()
 
     def estimate(self) -> bool:
