@@ -184,6 +184,17 @@ def test_a_long_gap_in_the_imu_leaves_its_segments_out():
     assert est.natural_period_s is None or abs(est.natural_period_s / 14.5 - 1) < 0.05, est
 
 
+def test_a_long_gap_in_one_channel_leaves_its_segments_out_too():
+    """The accelerometer drops out for 12 s every 150 s while roll and pitch go on (8 % of the heave
+    missing): every 300 s Welch segment holds a gap of heave longer than 1 s, so none is used,
+    where interpolating the heave across the gaps would hand the fits its slow ramps."""
+    rec = recording((WaveSystem(3.0, 13.0, 3.3, 120.0),), seed=3)
+    rec.heave_accel_m_s2[(rec.t_s % 150.0) < 12.0] = np.nan
+    est = estimate(rec)
+    assert est.natural_period_s is None
+    assert "gaps longer than 1 s (heave) in 7 of the window's 7 Welch segments" in est.no_estimate_reason
+
+
 def test_an_imu_slower_than_the_bins_is_said_and_its_rate_cures_it():
     """A 2 Hz attitude sensor leaves every other 4 Hz bin empty: the reason says so and names the
     parameter; with the bins at 2 Hz a beam-quarter sea at Tp/T0 0.9 gives T0 within 2 %."""

@@ -210,7 +210,10 @@ class SeawayEstimator:
             return no_estimate(_missing_roll(roll, cfg.analysis_rate_hz), start, end)
         used = [i for i in range(len(CHANNELS)) if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction]
         channels = {CHANNELS[i]: _fill(values[:, i]) for i in used}
-        long_gaps = _long_gaps(~np.isfinite(values[:, used]).any(axis=1), cfg.long_gap_s * cfg.analysis_rate_hz)
+        # a bin is missing where any channel the fits use is: interpolated across a long gap, a heave
+        # or pitch channel gains the same slow ramp as roll would
+        longest = cfg.long_gap_s * cfg.analysis_rate_hz
+        long_gaps = _long_gaps((~np.isfinite(values[:, used])).any(axis=1), longest)
         roll = channels["roll"]
         roll_std = float(np.std(roll))
         if roll_std < cfg.min_roll_std_rad:
@@ -228,9 +231,10 @@ class SeawayEstimator:
         seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies, long_gaps)
         if seg.roll.shape[0] < MIN_SEGMENTS:
             whole = seaway_fit.segment_starts(roll.size, nperseg).size
+            gapped = ", ".join(CHANNELS[i] for i in used if _long_gaps(~np.isfinite(values[:, i]), longest).any())
             return no_estimate(
-                f"gaps longer than {cfg.long_gap_s:g} s in {whole - seg.roll.shape[0]} of the window's {whole} "
-                f"Welch segments: {seg.roll.shape[0]} whole segments are too few",
+                f"gaps longer than {cfg.long_gap_s:g} s ({gapped}) in {whole - seg.roll.shape[0]} of the window's "
+                f"{whole} Welch segments: {seg.roll.shape[0]} whole segments are too few",
                 start,
                 end,
                 roll_std,
