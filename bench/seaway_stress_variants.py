@@ -147,8 +147,8 @@ def wandering_ahrs(name, k, sigma_deg, tau_s, seed_tag):
     "AHRS roll & pitch error wandering (OU σ 0.5-2°, τ 1-10 min)",
 )
 def v_drift(name, k):
-    """An AHRS whose roll and pitch wander slowly (below the roll band); a gyro bias enters the roll
-    through the attitude filter, as in gyro_only."""
+    """An AHRS whose roll and pitch wander slowly (below the roll band). A gyro bias would enter the
+    roll through the attitude filter: gyro_only has one."""
     return wandering_ahrs(name, k, (0.5, 2.0), (60, 600), 77)
 
 

@@ -106,7 +106,7 @@ def test_a_weak_method_confirms_but_neither_moves_t0_nor_sets_its_sigma(monkeypa
 
 def test_the_pitch_response_and_the_roll_spectrum_do_not_give_t0_together(monkeypatch):
     """No heave, 8 s ship (grid 777): the pitch response 7.80 ± 0.10 s and the roll spectrum
-    7.60 ± 0.09 s agreed, both short; their mean, 7.66 ± 0.10 s, was 4.3 % short at 3.3σ. Each
+    7.60 ± 0.09 s agreed, both short; on the bench their mean was 7.66 ± 0.10 s, 4.3 % short at 3.4σ. Each
     finds resonances that are not roll's, so together they give no T0; a roll/pitch ratio that
     agrees with the pitch response does."""
     pair = {"frf": {"pitch": fit(7.80, 0.10 / 7.80)}, "spectrum": fit(7.60, 0.09 / 7.60), "fold": None}

@@ -13,8 +13,10 @@ anti-alias filter) covering the last `window_s`, and on `estimate()` analyses it
    answer the same waves, so the waves' spectrum cancels and |H|² times a smooth factor is left,
    whatever the coherence (short-crested seas, pitch as the only proxy).
 3. On roll alone, the roll spectrum is fitted by a resonance times a power-law sea
-   (`seaway_fit.spectrum_fit`). It never stands alone, and where its sea factor rises steeply
-   through the resonance (the waves' low-frequency flank) it may confirm, not overrule.
+   (`seaway_fit.spectrum_fit`). Like the pitch response, it never gives T0 itself, alone or with
+   the pitch response: it confirms a heave response or a spectral ratio, and where its sea factor
+   rises steeply through the resonance (the waves' low-frequency flank) it may confirm, not
+   overrule.
 
 When the speed and the waves' directions are known (`set_encounter`), a resonance near the
 frequency where the encounter folds (following and quartering seas at speed) is refused, and where

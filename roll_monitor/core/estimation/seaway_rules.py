@@ -2,7 +2,8 @@
 must pass, the confirmation and disagreement rules, and the combination of the methods that agree.
 
 The methods (``seaway_fit``) are ranked: heave response, roll/heave ratio, roll/pitch ratio,
-pitch response, roll spectrum. The first that passes every check is reported when a second one
+pitch response, roll spectrum. The first that passes every check, if it is one of the first three
+(STANDS_ALONE), is reported when a second one
 that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
 no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
 each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance where the waves
@@ -64,7 +65,7 @@ MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on ea
 MAX_SEA_SLOPE = 8.0  # the roll spectrum is weak where its sea factor rises faster than ω^8 through T0
 MAX_RATIO_SLOPE = 5.0  # a spectral ratio's smooth factor may vary at most as ω^±5 (pitch: waves ≥ the ship)
 ALONE_MIN_COHERENCE = 0.6  # and only where roll follows the proxy that closely (mean γ² over the band)
-STANDS_ALONE = ("frf_heave", "ratio_heave", "ratio_pitch")  # below any fold, these need no second method
+STANDS_ALONE = ("frf_heave", "ratio_heave", "ratio_pitch")  # only these lead; below any fold they need no second
 METHOD_ORDER = ("frf_heave", "ratio_heave", "ratio_pitch", "frf_pitch", "roll_spectrum")  # most trusted first
 
 
@@ -122,7 +123,7 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     if best.method not in STANDS_ALONE:
         # two methods that each find resonances not roll's agree by chance: the pitch response
         # 7.80 s and the roll spectrum 7.60 s, both short, made 7.66 ± 0.10 s for a ship of 8 s
-        # (−4.3 %, 3.3σ), in two grids
+        # (−4.3 %, 3.4σ); through a rough IMU another 8 s ship came out 7.65 ± 0.11 s
         return no_estimate(
             f"{best.method} gives T0 ≈ {best.period_s:.1f} s, but neither the heave response nor a spectral "
             f"ratio passes its checks ({'; '.join(reasons)}), and the pitch response and the roll spectrum "
