@@ -184,15 +184,26 @@ def test_a_long_gap_in_the_imu_leaves_its_segments_out():
     assert est.natural_period_s is None or abs(est.natural_period_s / 14.5 - 1) < 0.05, est
 
 
-def test_a_long_gap_in_one_channel_leaves_its_segments_out_too():
-    """The accelerometer drops out for 12 s every 150 s while roll and pitch go on (8 % of the heave
-    missing): every 300 s Welch segment holds a gap of heave longer than 1 s, so none is used,
-    where interpolating the heave across the gaps would hand the fits its slow ramps."""
+def test_a_proxy_with_long_gaps_where_roll_has_none_is_left_out_not_bridged():
+    """The accelerometer drops out for 12 s in every 150 s while roll and pitch go on (8 % of the
+    heave missing). Bridged, the heave would hand the fits its slow ramps; its gaps spoil every
+    300 s Welch segment, so the heave is left out of the window and roll keeps its segments: the
+    estimate is the one without heave. With pitch gone the same way, the reason says so."""
     rec = recording((WaveSystem(3.0, 13.0, 3.3, 120.0),), seed=3)
-    rec.heave_accel_m_s2[(rec.t_s % 150.0) < 12.0] = np.nan
-    est = estimate(rec)
-    assert est.natural_period_s is None
-    assert "gaps longer than 1 s (heave) in 7 of the window's 7 Welch segments" in est.no_estimate_reason
+    clean = estimate(rec)
+    assert clean.method == "frf_heave" and abs(clean.natural_period_s - 14.5) <= 2 * clean.natural_period_std_s
+    heave, gaps = rec.heave_accel_m_s2.copy(), (rec.t_s % 150.0) < 12.0
+    rec.heave_accel_m_s2[gaps] = np.nan
+    gapped = estimate(rec)
+    rec.heave_accel_m_s2[:] = np.nan
+    without_heave = estimate(rec)
+    assert gapped.natural_period_s == without_heave.natural_period_s and gapped.method == "ratio_pitch"
+    assert abs(gapped.natural_period_s - 14.5) <= 2 * gapped.natural_period_std_s
+    rec.heave_accel_m_s2 = np.where(gaps, np.nan, heave)
+    rec.pitch_rad[gaps] = np.nan
+    both = estimate(rec)
+    assert both.natural_period_s is None
+    assert both.no_estimate_reason.startswith("heave and pitch left out (gaps longer than 1 s where roll has none)")
 
 
 def test_an_imu_slower_than_the_bins_is_said_and_its_rate_cures_it():

@@ -212,10 +212,6 @@ class SeawayEstimator:
             return no_estimate(_missing_roll(roll, cfg.analysis_rate_hz), start, end)
         used = [i for i in range(len(CHANNELS)) if np.mean(~np.isfinite(values[:, i])) <= cfg.max_gap_fraction]
         channels = {CHANNELS[i]: _fill(values[:, i]) for i in used}
-        # a bin is missing where any channel the fits use is: interpolated across a long gap, a heave
-        # or pitch channel gains the same slow ramp as roll would
-        longest = cfg.long_gap_s * cfg.analysis_rate_hz
-        long_gaps = _long_gaps((~np.isfinite(values[:, used])).any(axis=1), longest)
         roll = channels["roll"]
         roll_std = float(np.std(roll))
         if roll_std < cfg.min_roll_std_rad:
@@ -230,13 +226,12 @@ class SeawayEstimator:
             name: channels[name] for name in ("heave", "pitch") if name in channels and np.std(channels[name]) > 0
         }
         nperseg = segment_length(roll.size, cfg)
-        seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies, long_gaps)
+        seg, proxies, left_out = _segments(values, used, roll, proxies, nperseg, cfg)
         if seg.roll.shape[0] < MIN_SEGMENTS:
             whole = seaway_fit.segment_starts(roll.size, nperseg).size
-            gapped = ", ".join(CHANNELS[i] for i in used if _long_gaps(~np.isfinite(values[:, i]), longest).any())
             return no_estimate(
-                f"gaps longer than {cfg.long_gap_s:g} s ({gapped}) in {whole - seg.roll.shape[0]} of the window's "
-                f"{whole} Welch segments: {seg.roll.shape[0]} whole segments are too few",
+                f"gaps longer than {cfg.long_gap_s:g} s in {whole - seg.roll.shape[0]} of the window's {whole} "
+                f"Welch segments: {seg.roll.shape[0]} whole segments are too few",
                 start,
                 end,
                 roll_std,
@@ -248,7 +243,28 @@ class SeawayEstimator:
             lowest_fold = fold_omega(speed, (0.0,))  # waves from astern: the lowest fold at this speed
             known_fold = fold_omega(speed, directions) if directions else None
         result = decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold, lowest_fold)
+        if left_out and result.no_estimate_reason is not None:
+            result = replace(result, no_estimate_reason=left_out + result.no_estimate_reason)
         return replace(result, sea_signature=_signature(seg, proxies, omega_range))
+
+
+def _segments(values, used, roll, proxies, nperseg, cfg):
+    """(Welch segments, proxies, note): the segments without those that hold a gap longer than
+    `long_gap_s` in any channel used (interpolated across a long gap, heave or pitch gain the same
+    slow ramp as roll would). Where the proxies' own gaps, where roll has none, would leave fewer
+    than MIN_SEGMENTS, those proxies are left out of the window instead (the note says which),
+    and roll keeps its segments."""
+    longest = cfg.long_gap_s * cfg.analysis_rate_hz
+    gaps = {CHANNELS[i]: _long_gaps(~np.isfinite(values[:, i]), longest) for i in used}
+    long_gaps = _long_gaps((~np.isfinite(values[:, used])).any(axis=1), longest)
+    seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, proxies, long_gaps)
+    if seg.roll.shape[0] >= MIN_SEGMENTS or not (long_gaps & ~gaps["roll"]).any():
+        return seg, proxies, ""
+    gapped = [name for name in proxies if (gaps[name] & ~gaps["roll"]).any()]
+    kept = {name: x for name, x in proxies.items() if name not in gapped}
+    note = f"{' and '.join(gapped)} left out (gaps longer than {cfg.long_gap_s:g} s where roll has none); "
+    seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, nperseg, roll, kept, gaps["roll"])
+    return seg, kept, note if gapped else ""
 
 
 def segment_length(n_samples: int, cfg: SeawayConfig) -> int:
