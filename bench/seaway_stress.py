@@ -143,7 +143,7 @@ def raw_fits(est: SeawayEstimator, cfg: SeawayConfig) -> dict:
 # ----------------------------------------------------------------- reporting
 
 TAGS = (  # (a phrase of a no-estimate reason's first clause, its short name in the tables)
-    ("neither the heave response nor a spectral ratio", "pitch/spectrum only"),
+    ("are not trusted without one", "pitch/spectrum only"),
     ("no independent method confirms", "unconfirmed"),
     ("gaps longer than", "long gaps"),
     ("methods disagree", "disagree"),

@@ -108,26 +108,32 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     if known_fold is not None and math.isfinite(known_fold):
         omega_range = (omega_range[0], min(omega_range[1], FOLD_BAND * known_fold))
     peaks = {name: seaway_fit.peak_omega(seg, name, omega_range) for name in proxies}
-    reasons, fitted, trusted = [], [], []
-    for candidate, problem in _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
+    reasons, fitted, trusted = [], [], []  # reasons: (method, why it gives no T0)
+    for method, candidate, problem in _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
         if candidate is not None:
             fitted.append(candidate)
             if problem is None:
                 trusted.append(candidate)
         if problem:
-            reasons.append(problem)
+            reasons.append((method, problem))
     trusted.sort(key=lambda c: METHOD_ORDER.index(c.method))
     if not trusted:
-        return no_estimate("; ".join(reasons) or "no method applies", start, end, roll_std)
+        return no_estimate("; ".join(why for _, why in reasons), start, end, roll_std)
     best = trusted[0]
     if best.method not in STANDS_ALONE:
         # two methods that each find resonances not roll's agree by chance: the pitch response
         # 7.80 s and the roll spectrum 7.60 s, both short, made 7.66 ± 0.10 s for a ship of 8 s
         # (−4.3 %, 3.4σ); through a rough IMU another 8 s ship came out 7.65 ± 0.11 s
+        leads = (
+            "neither the heave response nor a spectral ratio passes"
+            if "heave" in proxies
+            else "the roll/pitch ratio does not pass"
+        )
+        why = "; ".join(why for method, why in reasons if method in STANDS_ALONE)
         return no_estimate(
-            f"{best.method} gives T0 ≈ {best.period_s:.1f} s, but neither the heave response nor a spectral "
-            f"ratio passes its checks ({'; '.join(reasons)}), and the pitch response and the roll spectrum "
-            "are not trusted without one: they find resonances that are not roll's in some seas",
+            f"{best.method} gives T0 ≈ {best.period_s:.1f} s, but {leads} its checks ({why}), and the pitch "
+            "response and the roll spectrum are not trusted without one: they find resonances that are not "
+            "roll's in some seas",
             start,
             end,
             roll_std,
@@ -174,54 +180,54 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
 
 
 def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
-    """Each method in turn as (candidate, problem): candidate None where there is no fit or its σ is
-    above the limit, problem None where the candidate passes every check (the reason otherwise)."""
+    """Each method in turn as (method, candidate, problem): candidate None where there is no fit or its
+    σ is above the limit, problem None where the candidate passes every check (the reason otherwise)."""
     for name in ("heave", "pitch"):
         if name not in proxies:
             continue
         fit = seaway_fit.frf_fit(seg, name, omega_range, cfg.min_coherence, degree=cfg.gain_degree)
         if fit is None:
-            yield None, f"roll and {name} are not coherent over a band that holds a resonance"
+            yield f"frf_{name}", None, f"roll and {name} are not coherent over a band that holds a resonance"
             continue
         problem = _uncertain(fit, name, cfg)
         if problem is not None:
-            yield None, problem
+            yield f"frf_{name}", None, problem
             continue
         problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
         if name == "pitch" and problem is None:
             problem = _at_peak(fit, peaks.get("pitch"), "pitch")
         # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
         # wavelengths) can make a roll/pitch resonance that is not roll's
-        yield _Candidate(f"frf_{name}", fit, weak=name == "pitch"), problem
+        yield f"frf_{name}", _Candidate(f"frf_{name}", fit, weak=name == "pitch"), problem
     for name in ("heave", "pitch"):
         if name not in proxies:
             continue
         ratio = seaway_fit.ratio_fit(seg, name, omega_range)
         if ratio is None:
-            yield None, f"the roll and {name} spectra stand above their noise in too few bins"
+            yield f"ratio_{name}", None, f"the roll and {name} spectra stand above their noise in too few bins"
             continue
         fit, slope = ratio
         problem = _uncertain(fit, f"roll/{name} spectra", cfg)
         if problem is not None:
-            yield None, problem
+            yield f"ratio_{name}", None, problem
             continue
         problem = _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
-        yield _Candidate(f"ratio_{name}", fit), problem
+        yield f"ratio_{name}", _Candidate(f"ratio_{name}", fit), problem
     result = seaway_fit.spectrum_fit(seg, omega_range)
     if result is None:
-        yield None, "the roll spectrum has too few bins around its peak"
+        yield "roll_spectrum", None, "the roll spectrum has too few bins around its peak"
         return
     fit, sea_slope = result
     problem = _uncertain(fit, "roll spectrum", cfg)
     if problem is not None:
-        yield None, problem
+        yield "roll_spectrum", None, problem
         return
     problem = _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
     for name, peak in peaks.items():
         problem = problem or _at_peak(fit, peak, name)
     # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
     # Pierson–Moskowitz d ln S/d ln ω = −5 + 5 (ωp/ω)⁴, MAX_SEA_SLOPE at Tp = 0.78 T0)
-    yield _Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE), problem
+    yield "roll_spectrum", _Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE), problem
 
 
 def _report(group, cfg, start, end, roll_std) -> SeawayEstimate:
