@@ -19,17 +19,27 @@ def fit(period_s, std=0.01, coherence=0.9, bins=4):
     return seaway_fit.Fit(omega0, 0.05, std, 0.005, (0.6 * omega0, 1.7 * omega0), bins, bins, coherence, 1.0, std)
 
 
-def decide(monkeypatch, frf=None, ratio=None, spectrum=None, peaks=None, fold=math.inf, known_fold=None, sea_slope=0.0):
+def decide(
+    monkeypatch,
+    frf=None,
+    ratio=None,
+    spectrum=None,
+    peaks=None,
+    fold=math.inf,
+    known_fold=None,
+    sea_slope=0.0,
+    channels=("heave", "pitch"),
+):
     """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit,
     its sea factor rising as ω^sea_slope), the proxies' spectral peaks (rad/s), the lowest fold the
     speed allows (math.inf: at rest; None: speed unknown) and the fold the wave directions give
-    (None: directions unknown)."""
+    (None: directions unknown); channels: the proxies the IMU gives."""
     frf, ratio, peaks = frf or {}, ratio or {}, peaks or {}
     monkeypatch.setattr(seaway_fit, "frf_fit", lambda seg, name, *a, **k: frf.get(name))
     monkeypatch.setattr(seaway_fit, "ratio_fit", lambda seg, name, *a: (ratio[name], 0.0) if name in ratio else None)
     monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, sea_slope))
     monkeypatch.setattr(seaway_fit, "peak_omega", lambda seg, name, *a: peaks.get(name))
-    proxies = {"heave": None, "pitch": None}
+    proxies = dict.fromkeys(channels)
     return seaway_rules.decide(None, proxies, RANGE, SeawayConfig(), 0.0, 1800.0, 0.03, known_fold, fold)
 
 
@@ -113,6 +123,11 @@ def test_the_pitch_response_and_the_roll_spectrum_do_not_give_t0_together(monkey
     est = decide(monkeypatch, **pair, sea_slope=-8.6)
     assert est.natural_period_s is None and est.method == "frf_pitch"
     assert "the pitch response and the roll spectrum are not trusted without one" in est.no_estimate_reason
+    assert "neither the heave response nor a spectral ratio passes its checks" in est.no_estimate_reason
+    no_heave = decide(monkeypatch, **pair, sea_slope=-8.6, channels=("pitch",))
+    assert no_heave.natural_period_s is None
+    lead_reason = "but the roll/pitch ratio does not pass its checks (the roll and pitch spectra stand above"
+    assert lead_reason in no_heave.no_estimate_reason
     led = decide(monkeypatch, **pair, ratio={"pitch": fit(7.90, 0.10 / 7.90)}, sea_slope=-8.6)
     assert led.method == "ratio_pitch" and led.natural_period_s == pytest.approx(7.90)
 
