@@ -22,7 +22,7 @@ import numpy as np
 
 from roll_monitor.core.estimation import seaway_fit
 from roll_monitor.core.estimation.gm_change import GmChangeDetector
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator, segment_length
+from roll_monitor.core.estimation.seaway import CHANNELS, SeawayConfig, SeawayEstimator, segment_length
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, Sensors, Ship, WaveSystem, scale_to_roll, simulate_voyage
 
@@ -126,7 +126,8 @@ def raw_fits(est: SeawayEstimator, config: SeawayConfig) -> dict:
     """Each candidate method without the shipped no-estimate rules (only: a fit came out)."""
     t, values = est._window()
     roll = values[:, 0]
-    proxies = {name: values[:, k] for name, k in (("heave", 3), ("pitch", 2)) if np.all(np.isfinite(values[:, k]))}
+    columns = {name: values[:, CHANNELS.index(name)] for name in ("heave", "pitch")}
+    proxies = {name: x for name, x in columns.items() if np.all(np.isfinite(x))}
     seg = seaway_fit.segment_ffts(config.analysis_rate_hz, segment_length(roll.size, config), roll, proxies)
     omega_range = (2 * math.pi / config.period_range_s[1], 2 * math.pi / config.period_range_s[0])
     out = {}

@@ -30,7 +30,7 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from roll_monitor.core.estimation import seaway_fit
-from roll_monitor.core.estimation.seaway import SeawayConfig, SeawayEstimator, _fill, segment_length
+from roll_monitor.core.estimation.seaway import CHANNELS, SeawayConfig, SeawayEstimator, _fill, segment_length
 from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.seaway import Leg, SeawayRecording, simulate_voyage
 
@@ -122,7 +122,8 @@ def raw_fits(est: SeawayEstimator, cfg: SeawayConfig) -> dict:
     usable = [np.mean(~np.isfinite(values[:, c])) <= cfg.max_gap_fraction for c in range(values.shape[1])]
     roll = _fill(values[:, 0])
     proxies = {}
-    for name, c in (("heave", 3), ("pitch", 2)):
+    for name in ("heave", "pitch"):
+        c = CHANNELS.index(name)
         if usable[c] and np.std(_fill(values[:, c])) > 0:
             proxies[name] = _fill(values[:, c])
     seg = seaway_fit.segment_ffts(cfg.analysis_rate_hz, segment_length(roll.size, cfg), roll, proxies)

@@ -106,6 +106,11 @@ def segment_ffts(fs_hz: float, nperseg: int, roll: np.ndarray, proxies: dict, ex
     return Segments(omega, ffts(roll), {name: ffts(x) for name, x in proxies.items()})
 
 
+def _gain_basis(omega, centre, degree):
+    """The slowly varying gain's polynomial terms ((ω − ωc)/ωc)^j, j = 0…degree, on a new last axis."""
+    return ((omega - centre) / centre)[..., None] ** np.arange(degree + 1)
+
+
 def _frf_model(theta, omega, h1, weight, centre, degree):
     """For each row of θ = (ln ω0, ln ζ) (B × 2) with its h1 and weight (B × m): the weighted
     residuals of the frequency-response model with the gains projected out, as [real; imaginary]
@@ -117,8 +122,7 @@ def _frf_model(theta, omega, h1, weight, centre, degree):
     omega0, zeta = np.exp(theta[:, :1]), np.exp(theta[:, 1:2])
     damping = 2j * zeta * omega0 * omega
     resonance = 1.0 / (omega0**2 - omega**2 + damping)
-    powers = ((omega - centre) / centre)[:, None] ** np.arange(degree + 1)
-    a = (resonance * weight)[:, :, None] * powers  # A = W B(θ), B × m × (degree + 1)
+    a = (resonance * weight)[:, :, None] * _gain_basis(omega, centre, degree)  # A = W B(θ), B × m × (degree + 1)
     q, upper = np.linalg.qr(a)
     q_h = np.conj(np.swapaxes(q, 1, 2))
     y = (h1 * weight)[:, :, None]
@@ -297,9 +301,8 @@ class _FrfBand:
         """The fitted gain polynomial's coefficients c (the linear parameters variable projection
         leaves out), by weighted least squares at the solution (ω0, ζ)."""
         omega0, zeta = np.exp(self.best.x)
-        powers = ((self.omega - self.centre) / self.centre)[:, None] ** np.arange(self.degree + 1)
         resonance = 1.0 / (omega0**2 - self.omega**2 + 2j * zeta * omega0 * self.omega)
-        design = (resonance * self.weight)[:, None] * powers
+        design = (resonance * self.weight)[:, None] * _gain_basis(self.omega, self.centre, self.degree)
         return np.linalg.lstsq(design, self.h1 * self.weight, rcond=None)[0]
 
     def _apparent_zeta(self, zeta, gains, bin_width) -> float:
@@ -307,9 +310,7 @@ class _FrfBand:
         omega0 = math.exp(self.best.x[0])
 
         def response(w):
-            return np.polynomial.polynomial.polyval((w - self.centre) / self.centre, gains) / (
-                omega0**2 - w**2 + 2j * zeta * omega0 * w
-            )
+            return (_gain_basis(w, self.centre, self.degree) @ gains) / (omega0**2 - w**2 + 2j * zeta * omega0 * w)
 
         h1 = spectral_window.windowed(response, self.omega, bin_width)
         theta = [[self.best.x[0], math.log(zeta)]]

@@ -183,36 +183,38 @@ def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
     """Each method in turn as (method, candidate, problem): candidate None where there is no fit or its
     σ is above the limit, problem None where the candidate passes every check (the reason otherwise)."""
     for name in ("heave", "pitch"):
+        method = f"frf_{name}"
         if name not in proxies:
             continue
         fit = seaway_fit.frf_fit(seg, name, omega_range, cfg.min_coherence, degree=cfg.gain_degree)
         if fit is None:
-            yield f"frf_{name}", None, f"roll and {name} are not coherent over a band that holds a resonance"
+            yield method, None, f"roll and {name} are not coherent over a band that holds a resonance"
             continue
         problem = _uncertain(fit, name, cfg)
         if problem is not None:
-            yield f"frf_{name}", None, problem
+            yield method, None, problem
             continue
         problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
         if name == "pitch" and problem is None:
             problem = _at_peak(fit, peaks.get("pitch"), "pitch")
         # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
         # wavelengths) can make a roll/pitch resonance that is not roll's
-        yield f"frf_{name}", _Candidate(f"frf_{name}", fit, weak=name == "pitch"), problem
+        yield method, _Candidate(method, fit, weak=name == "pitch"), problem
     for name in ("heave", "pitch"):
+        method = f"ratio_{name}"
         if name not in proxies:
             continue
         ratio = seaway_fit.ratio_fit(seg, name, omega_range)
         if ratio is None:
-            yield f"ratio_{name}", None, f"the roll and {name} spectra stand above their noise in too few bins"
+            yield method, None, f"the roll and {name} spectra stand above their noise in too few bins"
             continue
         fit, slope = ratio
         problem = _uncertain(fit, f"roll/{name} spectra", cfg)
         if problem is not None:
-            yield f"ratio_{name}", None, problem
+            yield method, None, problem
             continue
         problem = _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
-        yield f"ratio_{name}", _Candidate(f"ratio_{name}", fit), problem
+        yield method, _Candidate(method, fit), problem
     result = seaway_fit.spectrum_fit(seg, omega_range)
     if result is None:
         yield "roll_spectrum", None, "the roll spectrum has too few bins around its peak"
