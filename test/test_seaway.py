@@ -97,7 +97,9 @@ def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_t
     """Head-quartering seas at 15 kn, Tp 4.3 s for a ship of 8 s: the waves meet her at 2.8 s,
     below the 4 s the estimator searches, and a noisy 10 Hz IMU leaves the band above 4 s to the
     waves' tail. The heave response found a "resonance" at 4.2 s (σ 0.7 %), confirmed by the
-    pitch response: a resonance that close to the edge of the search is refused."""
+    pitch response. Two rules refuse it: it is narrower than the Welch window shows any resonance
+    (ζ 0.008, the window's least 0.010), and it lies that close to the edge of the search (another
+    method's 3.9 s is refused for that)."""
     ship = Ship(beam_m=12.0, length_m=60.0, draught_m=7.0, zeta=0.053, b2_per_rad=0.29)
     leg = scale_to_roll(Leg(1200.0, 8.0, (WaveSystem(1.0, 4.31, 1.0, 120.0, 6.0),), 15.0), ship, 3.3 * DEG)
     sensors = Sensors(
@@ -114,7 +116,9 @@ def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_t
     est.set_encounter(15.0 * KNOT, [math.radians(120.0)])
     result = est.estimate()
     assert result.natural_period_s is None
-    assert "4.2 s lies at the edge of the periods searched (4.0–35.0 s)" in result.no_estimate_reason
+    reason = result.no_estimate_reason
+    assert "T0 ≈ 4.2 s but the fitted resonance (ζ 0.008) is narrower than the Welch window" in reason
+    assert "lies at the edge of the periods searched (4.0–35.0 s)" in reason
 
 
 def test_a_noisy_accelerometer_at_tp_over_t0_055_never_gives_a_confident_t0():

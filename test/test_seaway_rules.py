@@ -80,6 +80,16 @@ def test_wave_directions_never_let_a_method_stand_alone_above_the_speeds_lowest_
     assert slow.natural_period_s == pytest.approx(30.0)  # below 0.7 g/(4V): it stands alone
 
 
+def test_a_resonance_near_the_edge_of_the_periods_searched_gives_no_t0(monkeypatch):
+    """A heave response at 4.3 s, within 10 % of the 4 s the estimator searches down to: its far side
+    was not looked at (a noisy IMU in head seas at 15 kn put one at 4.2 s for an 8 s ship)."""
+    est = decide(monkeypatch, frf={"heave": fit(4.3)}, ratio={"heave": fit(4.3)}, peaks={"heave": 2 * math.pi / 3.0})
+    assert est.natural_period_s is None
+    assert "T0 ≈ 4.3 s lies at the edge of the periods searched (4.0–35.0 s)" in est.no_estimate_reason
+    inside = decide(monkeypatch, frf={"heave": fit(4.6)}, ratio={"heave": fit(4.6)}, peaks={"heave": 2 * math.pi / 3.0})
+    assert inside.natural_period_s == pytest.approx(4.6)
+
+
 def test_a_ratio_and_the_roll_spectrum_do_not_confirm_each_other(monkeypatch):
     """A roll/pitch ratio and the roll spectrum rest on the same roll spectrum: their agreement (26 s
     ship, both about 5 % short) confirms nothing. A frequency response does confirm the ratio."""
@@ -132,6 +142,30 @@ def test_the_pitch_response_and_the_roll_spectrum_do_not_give_t0_together(monkey
     assert led.method == "ratio_pitch" and led.natural_period_s == pytest.approx(7.90)
 
 
+def test_a_ratio_standing_alone_carries_its_shift_from_the_roll_spectrum_in_its_sigma(monkeypatch):
+    """No heave, a 14.5 s ship in a beam sea at 1.6 T0 (an ergodic simulator, grid 777): the roll/pitch
+    ratio stood alone at 15.28 ± 0.25 s (+5.4 %, 3.2σ), the roll spectrum, sound there, at
+    14.88 ± 0.19 s. Both fit one roll spectrum, so the spectrum cannot confirm the ratio, but where
+    they part one smooth factor is wrong: σ gains ln(15.28/14.88) × T0 in quadrature, 0.47 s. A
+    spectrum on the sea's steep flank (weak) adds nothing, nor does one where a heave response
+    confirms the ratio."""
+    methods = {
+        "ratio": {"pitch": fit(15.28, 0.25 / 15.28)},
+        "spectrum": fit(14.88, 0.19 / 14.88),
+        "peaks": {"pitch": 2 * math.pi / 21.8, "roll": 2 * math.pi / 15.0},
+        "channels": ("pitch",),
+    }
+    alone = decide(monkeypatch, **methods, sea_slope=0.2)
+    assert alone.method == "ratio_pitch" and alone.natural_period_s == pytest.approx(15.28)
+    assert alone.natural_period_std_s == pytest.approx(math.hypot(0.25, 15.28 * math.log(15.28 / 14.88)))
+    assert abs(alone.natural_period_s - 14.5) < 2 * alone.natural_period_std_s
+    assert decide(monkeypatch, **methods, sea_slope=9.0).natural_period_std_s == pytest.approx(0.25)
+    confirmed = decide(
+        monkeypatch, **{**methods, "channels": ("heave", "pitch")}, frf={"heave": fit(15.1, 0.3 / 15.1)}, sea_slope=0.2
+    )
+    assert confirmed.method == "frf_heave" and confirmed.natural_period_std_s < 0.3
+
+
 def test_segments_holding_a_long_gap_are_left_out():
     """With 300-sample segments at 50 % overlap over 1500 samples (9 segments), a gap at samples
     700–760 spoils the three segments that overlap it."""
@@ -164,11 +198,26 @@ def estimate(rec, keep=None, speed_m_s=None, **config):
 def test_waves_at_half_the_roll_period_at_rest_give_no_t0():
     """JONSWAP at Tp/T0 0.5 (7.25 s for the 14.5 s ship) at rest, heave in the IMU: the sea holds
     nothing at the ship's period. At rest no fold can be near, and the heave response stood alone
-    with 4.94 ± 0.02 s, found where the ship filters the heave out."""
+    with 4.94 ± 0.02 s, found where the ship filters the heave out. Two rules refuse it: it lies at
+    periods shorter than the heave's peak where roll does not peak (with placed fits in
+    test_a_heave_response_at_periods_shorter_than_the_heave_peak_stands_alone_only_where_roll_peaks),
+    and, first, it is narrower than the Welch window shows any resonance."""
     rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=1032)
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
-    assert "frf_heave gives T0 ≈ 4.9 s but no independent method confirms it" in est.no_estimate_reason
+    assert "T0 ≈ 4.9 s but the fitted resonance (ζ 0.003) is narrower than the Welch window" in est.no_estimate_reason
+
+
+@pytest.mark.parametrize("seed", [1019, 1038])
+def test_a_resonance_narrower_than_the_welch_window_shows_any_gives_no_t0(seed):
+    """The same sea at Tp/T0 0.5: with other waves the heave response put a resonance at 10.26 and
+    10.24 s (σ 1.2 % and 1.1 %) for the 14.5 s ship, at the long end of the band where roll follows
+    the heave, with ζ 0.003, the least the fit allows. Through the Welch window even an undamped
+    resonance looks wider (ζ 0.021), so no resonance in the data looks like that fit."""
+    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=seed)
+    est = estimate(rec, speed_m_s=0.0)
+    assert est.natural_period_s is None
+    assert "the fitted resonance (ζ 0.003) is narrower than the Welch window shows any" in est.no_estimate_reason
 
 
 def test_a_swell_longer_than_the_roll_period_at_rest_gives_t0_from_one_method():

@@ -80,6 +80,11 @@ class Fit:
         zeta, slope = spectral_window.corrected_damping(self.zeta, ZETA_BOUNDS, self.apparent_zeta)
         return zeta, self.std_zeta * slope
 
+    def window_zeta(self) -> float | None:
+        """The least ζ a resonance can show through the Welch window: what this fit finds in its own
+        model with the least damping it allows (ZETA_BOUNDS[0]), windowed; None without a window model."""
+        return None if self.apparent_zeta is None else self.apparent_zeta(ZETA_BOUNDS[0])
+
 
 def segment_starts(n_samples: int, nperseg: int) -> np.ndarray:
     """The first sample of each half-overlapping Welch segment of nperseg samples in n_samples."""

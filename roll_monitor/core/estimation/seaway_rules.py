@@ -18,6 +18,9 @@ themselves, alone or together. Where they are weak, known to find resonances tha
 overrule nor enter the mean. A spectral ratio and the roll spectrum
 do not confirm each other: both are fits of the roll spectrum. The report is the inverse-variance mean
 of the agreeing methods with the smallest σ scaled up by the Birge ratio (Birge 1932, Phys. Rev. 40).
+A spectral ratio that stands alone adds to its σ, in quadrature, its shift from the roll spectrum
+where that passes every check and is not weak: two models of one spectrum that part show a model
+error that neither fit's σ holds.
 """
 
 from __future__ import annotations
@@ -176,7 +179,16 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     # a weak method vouches for the lead but neither moves T0 nor sets σ: what makes it weak is a
     # bias of its own (the roll spectrum on the sea's steep flank pulled 5.7 % short, σ 1.5 %, and
     # with its σ the mean was 13.71 ± 0.21 s for 14.5 s; without it 13.76 ± 0.30 s)
-    return _report([best, *(c for c in confirming if not c.weak)], cfg, start, end, roll_std)
+    # a spectral ratio that nothing independent confirms, where the roll spectrum (the other fit of
+    # the same spectrum) is sound: where they part, one fit's smooth factor is wrong, and neither σ
+    # holds that. On a single-summation sea a roll/pitch ratio stood alone at 15.28 ± 0.25 s for
+    # 14.5 s (+5.4 %, 3.2σ), the roll spectrum at 14.88 s
+    model_shift = 0.0
+    if not confirming and best.method.startswith("ratio_"):
+        spectrum = next((c for c in trusted if c.method == "roll_spectrum" and not c.weak), None)
+        if spectrum is not None:
+            model_shift = abs(math.log(spectrum.period_s / best.period_s))
+    return _report([best, *(c for c in confirming if not c.weak)], cfg, start, end, roll_std, model_shift)
 
 
 def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
@@ -194,7 +206,12 @@ def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
         if problem is not None:
             yield method, None, problem
             continue
-        problem = _frf_problem(fit, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+        problem = (
+            _frf_problem(fit, name)
+            or _narrower_than_window(fit)
+            or _near_fold(fit, known_fold)
+            or _at_range_edge(fit, omega_range)
+        )
         if name == "pitch" and problem is None:
             problem = _at_peak(fit, peaks.get("pitch"), "pitch")
         # pitch's own response (no pitch in beam seas, zeros where the ship spans whole
@@ -213,7 +230,12 @@ def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
         if problem is not None:
             yield method, None, problem
             continue
-        problem = _ratio_problem(fit, slope, name) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+        problem = (
+            _ratio_problem(fit, slope, name)
+            or _narrower_than_window(fit)
+            or _near_fold(fit, known_fold)
+            or _at_range_edge(fit, omega_range)
+        )
         yield method, _Candidate(method, fit), problem
     result = seaway_fit.spectrum_fit(seg, omega_range)
     if result is None:
@@ -224,7 +246,7 @@ def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
     if problem is not None:
         yield "roll_spectrum", None, problem
         return
-    problem = _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
+    problem = _narrower_than_window(fit) or _near_fold(fit, known_fold) or _at_range_edge(fit, omega_range)
     for name, peak in peaks.items():
         problem = problem or _at_peak(fit, peak, name)
     # on the sea's steeply rising flank the roll peak is pulled towards the waves' (for
@@ -232,16 +254,17 @@ def _checked_methods(seg, proxies, omega_range, cfg, known_fold, peaks):
     yield "roll_spectrum", _Candidate("roll_spectrum", fit, weak=sea_slope > MAX_SEA_SLOPE), problem
 
 
-def _report(group, cfg, start, end, roll_std) -> SeawayEstimate:
+def _report(group, cfg, start, end, roll_std, model_shift=0.0) -> SeawayEstimate:
     """The estimate from the agreeing methods, the lead first: T0 their inverse-variance mean, σ the
-    smallest of theirs scaled by the Birge ratio, D the lead's when its σ allows."""
+    smallest of theirs scaled by the Birge ratio, plus in quadrature model_shift (a shift of ln T0
+    between two models of the same data) times T0; D the lead's when its σ allows."""
     weights = [1 / (c.period_s * c.relative_std) ** 2 for c in group]
     t0 = sum(w * c.period_s for w, c in zip(weights, group, strict=True)) / sum(weights)
     # one window's data behind every method: σ is not shrunk by √n, but scaled up by the Birge ratio
     # when the methods scatter more than their σ say (Birge 1932, Phys. Rev. 40)
     chi2 = sum(w * (c.period_s - t0) ** 2 for w, c in zip(weights, group, strict=True))
     birge = max(1.0, math.sqrt(chi2 / (len(group) - 1))) if len(group) > 1 else 1.0
-    std = birge * min(c.period_s * c.relative_std for c in group)
+    std = math.hypot(birge * min(c.period_s * c.relative_std for c in group), model_shift * t0)
     # which methods confirm changes from window to window in one sea, and with them the mean: their
     # spread is scatter the GM-change test must take as random
     spread = max(abs(c.period_s - t0) for c in group)
@@ -278,6 +301,22 @@ def _at_range_edge(fit, omega_range) -> str | None:
         return (
             f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s lies at the edge of the periods searched "
             f"({shortest:.1f}–{longest:.1f} s): what lies beyond it was not looked at"
+        )
+    return None
+
+
+def _narrower_than_window(fit) -> str | None:
+    """A resonance fitted narrower than the Welch window shows the least-damped one: no resonance
+    looks like that through the window (Percival & Walden 1993, §6.3: the estimate is the spectrum
+    convolved with the window), so the fit has put its peak between bins, on noise or on a shape
+    that is not a resonance. Seen at Tp/T0 0.5 in a short-crested sea at rest: heave responses at
+    9.2–10.9 s with ζ 0.003–0.014 (the window's least 0.020–0.024) for a ship of 14.5 s, σ under
+    2 %. On the bench grids no estimate's lead came within 1.7 times the window's least."""
+    least = fit.window_zeta()
+    if least is not None and fit.zeta < least:
+        return (
+            f"T0 ≈ {2 * math.pi / fit.omega0:.1f} s but the fitted resonance (ζ {fit.zeta:.3f}) is narrower than "
+            f"the Welch window shows any (ζ ≥ {least:.3f}): not a resonance the data can show"
         )
     return None
 
