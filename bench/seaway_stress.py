@@ -148,6 +148,7 @@ TAGS = (  # (a phrase of a no-estimate reason's first clause, its short name in 
     ("no independent method confirms", "unconfirmed"),
     ("gaps longer than", "long gaps"),
     ("methods disagree", "disagree"),
+    ("narrower than the Welch window", "narrower than window"),
     ("has no roll angle", "gaps"),
     ("too little roll", "little roll"),
     ("roll alone", "no proxy"),
