@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from roll_monitor.core.inputs import InputGate, rejection_summary
 from roll_monitor.core.timebase import Stamp, TimeBase, TimeBaseConfig
 
 RATE_HZ = 50.0
@@ -97,3 +98,18 @@ def test_the_majority_of_recent_stamps_wins_over_a_sparse_timeline():
     assert first + 1 <= config.confirm_s * RATE_HZ + 2
     assert all(v is Stamp.ACCEPTED for v in verdicts[first + 1 :])
     assert base.accept(EPOCH_1970_S + 11.0) is Stamp.BEHIND
+
+
+def test_the_rejection_summary_gives_the_offset_of_its_own_cause():
+    """Stamps from 1970 and 2038 interleaved, two ahead for each one behind, the last one behind:
+    the main cause is "ahead of the timeline", so the offset said is the 2038 stamps' 3.8e8 s,
+    not the 1970 stamp's 1.8e9 s that happened to come last."""
+    gate = InputGate(lambda *a, **k: None, lambda *a: None)
+    for k in range(int(10 * RATE_HZ)):
+        assert gate.accept_time(VOYAGE_S + k / RATE_HZ)
+    for k in range(30):
+        gate.accept_time((EPOCH_1970_S if k % 3 == 2 else YEAR_2038_S) + k / RATE_HZ)
+    health = gate.frozen_health()
+    assert health.rejected_time_jump == 20 and health.rejected_time_backwards == 10
+    assert health.time_offset_s < 0  # the last stamp rejected was behind
+    assert rejection_summary(health) == "30 samples rejected: stamps 3.8e8 s ahead of the timeline"

@@ -107,7 +107,9 @@ def rejection_summary(health, run: bool = False) -> str | None:
         count, cause = sum(counts.values()), max(counts, key=counts.__getitem__)
     if not count or cause is None:
         return None
-    offset = seconds_text(health.time_offset_s) if health.time_offset_s is not None else "?"
+    # the offset of a stamp of that cause: with stamps both behind and ahead, the last rejected may be the other
+    offset_s = {"rejected_time_backwards": health.time_behind_s, "rejected_time_jump": health.time_ahead_s}.get(cause)
+    offset = seconds_text(offset_s) if offset_s is not None else "?"
     return f"{count:,} samples rejected: " + REJECTION_CAUSES[cause].format(offset=offset)
 
 
@@ -180,6 +182,7 @@ class InputGate:
             offset = self._base.offset_s
             assert offset is not None  # the time base sets it with every BEHIND or AHEAD verdict
             self.health["time_offset_s"] = offset
+            self.health["time_behind_s" if verdict is Stamp.BEHIND else "time_ahead_s"] = offset
             where = "behind" if verdict is Stamp.BEHIND else "ahead of"
             last_t, noticed_at = self.last_t, self._off_noticed_at
             if (

@@ -61,6 +61,8 @@ class InputHealth:
     gaps: int = 0
     reanchors: int = 0  # clock steps followed (a new timeline)
     time_offset_s: float | None = None  # the last stamp rejected off the timeline minus the timeline's last stamp
+    time_behind_s: float | None = None  # the same for the last stamp rejected behind the timeline
+    time_ahead_s: float | None = None  # and for the last one rejected ahead of it
     timeline_shift_s: float = 0.0  # the voyage's accepted timeline is stamp - timeline_shift_s
     unused_run: int = 0  # IMU samples rejected since the last one used ...
     unused_run_cause: str | None = None  # ... mostly for this rejected_* counter
