@@ -200,10 +200,11 @@ def v_gyro(name, k):
 # ----------------------------------------------------------------- 4. spectra not in the grid
 
 
-def reseated(name, k, waves_fn, roll_deg=None, t0_ship=None):
-    """A bench case with its waves replaced by waves_fn(rng, T0, leg) -> (waves, description) and
-    rescaled to a roll level (roll_deg(rng), or drawn in 0.5-4°); t0_ship (T0, B, L) replaces the ship."""
-    case = bench_case(name, k)
+def reseated(name, k, waves_fn, roll_deg=None, t0_ship=None, case=None):
+    """A bench case (or `case`, one changed from it) with its waves replaced by waves_fn(rng, T0, leg)
+    -> (waves, description) and rescaled to a roll level (roll_deg(rng), or drawn in 0.5-4°);
+    t0_ship (T0, B, L) replaces the ship."""
+    case = case or bench_case(name, k)
     r = rng_for(name, k)
     leg, ship = case.leg, case.ship
     t0 = leg.natural_period_s
@@ -279,6 +280,22 @@ def fixed_ratio(ratio):
 def v_tp05(name, k):
     """Waves much shorter than the roll period (the bench's shortest: Tp/T0 0.55)."""
     return reseated(name, k, fixed_ratio(0.5))
+
+
+@variant("tp0.5_crested", "4 spectra", "Tp/T0 0.5 short-crested (s 2 or 6), heave in the IMU, at rest")
+def v_tp05_crested(name, k):
+    """The seas where heave responses stood alone 22-52 % short: waves at half the roll period from
+    many directions, so the share of heave coherent with the roll moment changes across waves of
+    about the ship's length; at rest no fold can be near, so a proxy method may stand alone."""
+
+    def waves(r, t0, leg):
+        gamma, mu, spreading = float(r.choice([1.0, 3.3])), draw_mu(r), float(r.choice([2.0, 6.0]))
+        system = WaveSystem(1.0, 0.5 * t0, gamma, mu, spreading)
+        return (system,), f"γ {gamma} Tp/T0 0.50 mu {mu:.0f} s {spreading:.0f}"
+
+    case = bench_case(name, k)
+    at_rest = replace(case, leg=replace(case.leg, speed_kn=0.0), sensors=replace(case.sensors, heave=True))
+    return reseated(name, k, waves, case=at_rest)
 
 
 @variant("tp1.7", "4 spectra", "Tp/T0 1.7 (PM or JONSWAP 3.3)")

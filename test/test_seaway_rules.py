@@ -29,12 +29,15 @@ def decide(
     known_fold=None,
     sea_slope=0.0,
     channels=("heave", "pitch"),
+    roll_share=1.0,
 ):
     """decide() with the fits given per method ({"heave": Fit} for frf and ratio; spectrum a Fit,
     its sea factor rising as ω^sea_slope), the proxies' spectral peaks (rad/s), the lowest fold the
     speed allows (math.inf: at rest; None: speed unknown) and the fold the wave directions give
-    (None: directions unknown); channels: the proxies the IMU gives."""
+    (None: directions unknown); channels: the proxies the IMU gives; roll_share: roll's spectrum
+    at any ω0 over its peak near it."""
     frf, ratio, peaks = frf or {}, ratio or {}, peaks or {}
+    monkeypatch.setattr(seaway_fit, "roll_share", lambda seg, *a: roll_share)
     monkeypatch.setattr(seaway_fit, "frf_fit", lambda seg, name, *a, **k: frf.get(name))
     monkeypatch.setattr(seaway_fit, "ratio_fit", lambda seg, name, *a: (ratio[name], 0.0) if name in ratio else None)
     monkeypatch.setattr(seaway_fit, "spectrum_fit", lambda seg, *a: None if spectrum is None else (spectrum, sea_slope))
@@ -48,6 +51,20 @@ def test_a_heave_response_below_the_heave_peak_stands_alone_where_no_fold_can_be
     response sees the ship; at rest no fold can be near, so it stands alone."""
     est = decide(monkeypatch, frf={"heave": fit(13.0)}, peaks={"heave": 2 * math.pi / 10.0})
     assert est.natural_period_s == pytest.approx(13.0) and est.method == "frf_heave"
+
+
+def test_a_resonance_stands_alone_only_where_it_carries_roll(monkeypatch):
+    """The same heave response at 13 s with the waves at 10 s, but roll's spectrum there a tenth of
+    its peak: a resonance the waves excite carries roll (within a third of roll's peak near it),
+    so this one is not trusted alone. Confirmed by a second method it still gives T0."""
+    heave_peak = {"heave": 2 * math.pi / 10.0}
+    quiet = decide(monkeypatch, frf={"heave": fit(13.0)}, peaks=heave_peak, roll_share=0.1)
+    assert quiet.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 13.0 s but no independent method confirms it" in quiet.no_estimate_reason
+    confirmed = decide(
+        monkeypatch, frf={"heave": fit(13.0)}, ratio={"heave": fit(13.1)}, peaks=heave_peak, roll_share=0.1
+    )
+    assert confirmed.natural_period_s == pytest.approx(13.05, abs=0.05)
 
 
 def test_a_heave_response_at_periods_shorter_than_the_heave_peak_stands_alone_only_where_roll_peaks(monkeypatch):
@@ -218,6 +235,19 @@ def test_a_resonance_narrower_than_the_welch_window_shows_any_gives_no_t0(seed):
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
     assert "the fitted resonance (ζ 0.003) is narrower than the Welch window shows any" in est.no_estimate_reason
+
+
+def test_a_heave_response_where_roll_is_quiet_gives_no_t0():
+    """Tp/T0 0.5 at rest, 45° off the bow, short-crested (s = 2), 40 min, an 8 s ship (B 12 m, L 60 m):
+    the heave response stood alone at 6.22 ± 0.07 s, at waves as long as the ship, where roll's
+    spectrum holds about 1 % of its peak (which is with the waves, at 4.1 s). No resonance the
+    waves excite is that quiet (the stress test's tp0.5_crested, case 0)."""
+    ship = Ship(beam_m=12.0, length_m=60.0, zeta=0.0203, b2_per_rad=0.250)
+    leg = Leg(2400.0, 8.0, (WaveSystem(3.778, 4.0, 3.3, 45.0, 2.0),), 0.0)
+    rec = simulate_voyage([leg], ship, Sensors(accel_bias_m_s2=0.045), seed=1030)
+    est = estimate(rec, speed_m_s=0.0)
+    assert est.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 6.2 s but no independent method confirms it" in est.no_estimate_reason
 
 
 def test_a_swell_longer_than_the_roll_period_at_rest_gives_t0_from_one_method():

@@ -462,6 +462,16 @@ def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
     return float(seg.omega[inside][int(np.argmax(gxx[inside]))])
 
 
+def roll_share(seg: Segments, omega0: float, omega_range) -> float:
+    """Roll's Welch spectrum at ω0 (the largest of the bin nearest it and its two neighbours) over
+    roll's largest bin within omega_range: how much of the roll a resonance at ω0 carries."""
+    gyy = np.mean(np.abs(seg.roll) ** 2, axis=0)
+    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    k = int(np.argmin(np.abs(seg.omega - omega0)))
+    top = float(np.max(gyy[inside])) if np.any(inside) else 0.0
+    return float(np.max(gyy[max(k - 1, 0) : k + 2])) / top if top > 0 else 0.0
+
+
 def mean_period(seg: Segments, name: str, omega_range) -> float | None:
     """Mean encounter period 2π m0/m1 of a proxy's Welch spectrum within omega_range (s): the sea's
     own period as the ship meets it, whatever the ship's roll (the mean period T1 of DNV-RP-C205)."""

@@ -7,9 +7,9 @@ pitch response, roll spectrum. The first that passes every check, if it is one o
 that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR of T0), or, where
 no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
 each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance where the waves
-excite it: at periods no shorter than its proxy's spectral peak, or where roll's own spectrum
-peaks), and never when another method that passes every check
-disagrees with it: then the sea does not show one resonance
+excite it: at periods no shorter than its proxy's spectral peak with roll there within
+MIN_ROLL_SHARE of its peak, or where roll's own spectrum peaks), and never when another method
+that passes every check disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
 told). Only a proxy method (STANDS_ALONE) leads: the pitch response (pitch's own response, no
 pitch in beam seas) and the roll spectrum (the waves' peak pulls it) may confirm one, never give T0
@@ -62,6 +62,7 @@ FOLD_LIMIT = 0.7  # and a resonance above FOLD_LIMIT ωf cannot be told from the
 RANGE_MARGIN = 0.1  # a resonance must lie this fraction of ω0 inside the band searched
 PEAK_TOLERANCE = 0.1  # a resonance within this fraction of a proxy's spectral peak may be that peak
 ROLL_PEAK_SPAN = 1.7  # roll's own spectral peak is looked for within ω0 / ROLL_PEAK_SPAN … ω0 × ROLL_PEAK_SPAN
+MIN_ROLL_SHARE = 1 / 3  # a resonance standing alone carries roll within this fraction of roll's peak there
 AGREEMENT_FLOOR = 0.01  # two methods agree within 2 σ combined plus this fraction of T0
 MIN_FRF_SUPPORT_BINS = 2  # a frequency response needs this many coherent bins on each side of ω0 (within ±30 %)
 MIN_SUPPORT_BINS = 3  # a spectral ratio needs this many usable Welch bins on each side of ω0 (within ±30 %)
@@ -342,18 +343,22 @@ def _independent(a: _Candidate, b: _Candidate) -> bool:
 def _excited(candidate: _Candidate, peaks: dict, seg) -> bool:
     """Whether a proxy method's resonance is one the waves excite, as its response model is written
     for: at periods no shorter than its proxy's spectral peak (within PEAK_TOLERANCE), where roll and
-    the proxy answer the long waves (heave RAO → 1, pitch following the slope); or where roll's own
-    spectrum peaks (within PEAK_TOLERANCE of ω0, looked for within ω0/1.7–1.7 ω0, the span of the
-    fits), as it does when a sea of longer period (Tp/T0 > 1) drives the resonance from its falling
-    flank. Beyond the proxy's peak, towards short periods, the ship filters the proxy (waves shorter
+    the proxy answer the long waves (heave RAO → 1, pitch following the slope), and carrying roll:
+    roll's spectrum there at least MIN_ROLL_SHARE of its peak near it (Tp/T0 0.5 at rest in
+    short-crested seas: heave responses and roll/heave ratios stood alone 22–39 % short where roll's
+    spectrum held 1–26 % of its peak; on the bench grids every lone resonance held 44 % or more); or
+    where roll's own spectrum peaks (within PEAK_TOLERANCE of ω0, looked for within ω0/1.7–1.7 ω0,
+    the span of the fits), as it does when a sea of longer period (Tp/T0 > 1) drives the resonance
+    from its falling flank. Beyond the proxy's peak, towards short periods, the ship filters the proxy (waves shorter
     than the ship) and the sea's spectrum falls, and the shape of that filter may pass for a
     resonance; but roll does not peak there, it peaks with the waves (seen at Tp/T0 0.5 at rest: a
     heave response at 4.9 s with γ² 0.64 for a ship of 14.5 s, in waves of 7.25 s)."""
     peak = peaks.get(candidate.method.split("_", 1)[1])
     omega0 = candidate.fit.omega0
+    span = (omega0 / ROLL_PEAK_SPAN, omega0 * ROLL_PEAK_SPAN)
     if peak is not None and omega0 <= (1 + PEAK_TOLERANCE) * peak:
-        return True
-    roll_peak = seaway_fit.peak_omega(seg, "roll", (omega0 / ROLL_PEAK_SPAN, omega0 * ROLL_PEAK_SPAN))
+        return seaway_fit.roll_share(seg, omega0, span) >= MIN_ROLL_SHARE
+    roll_peak = seaway_fit.peak_omega(seg, "roll", span)
     return roll_peak is not None and abs(omega0 / roll_peak - 1) < PEAK_TOLERANCE
 
 
