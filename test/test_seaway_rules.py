@@ -67,6 +67,22 @@ def test_a_resonance_stands_alone_only_where_it_carries_roll(monkeypatch):
     assert confirmed.natural_period_s == pytest.approx(13.05, abs=0.05)
 
 
+def test_a_heave_method_on_a_proxys_peak_does_not_stand_alone(monkeypatch):
+    """Tp/T0 0.5 at rest, an 11 s ship (L 110 m): the heave response stood alone at 5.70 ± 0.11 s, where
+    roll peaked with the waves at 5.7 s and pitch at 6.15 s, while the ship's filtering pushed the
+    heave's own peak to 6.8 s. A heave method on any proxy's peak needs the other heave method to
+    confirm it; a roll/pitch ratio there, at Tp/T0 ≈ 1 without heave, still stands alone."""
+    peaks = {"heave": 2 * math.pi / 6.76, "pitch": 2 * math.pi / 6.15, "roll": 2 * math.pi / 5.68}
+    est = decide(monkeypatch, frf={"heave": fit(5.70, 0.11 / 5.70)}, peaks=peaks)
+    assert est.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 5.7 s but no independent method confirms it" in est.no_estimate_reason
+    both = decide(monkeypatch, frf={"heave": fit(5.70, 0.11 / 5.70)}, ratio={"heave": fit(5.75, 0.01)}, peaks=peaks)
+    assert both.natural_period_s == pytest.approx(5.72, abs=0.03)
+    synchronous = {"pitch": 2 * math.pi / 14.6, "roll": 2 * math.pi / 14.6}
+    ratio = decide(monkeypatch, ratio={"pitch": fit(14.6)}, peaks=synchronous, channels=("pitch",))
+    assert ratio.natural_period_s == pytest.approx(14.6) and ratio.method == "ratio_pitch"
+
+
 def test_a_heave_response_at_periods_shorter_than_the_heave_peak_stands_alone_only_where_roll_peaks(monkeypatch):
     """Waves peaking at 7.25 s for a ship of 14.5 s (Tp/T0 0.5) at rest: the heave response put a
     resonance at 4.9 s, where the ship filters the heave out (γ² 0.64, three bins each side), while
@@ -248,6 +264,15 @@ def test_a_heave_response_where_roll_is_quiet_gives_no_t0():
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
     assert "frf_heave gives T0 ≈ 6.2 s but no independent method confirms it" in est.no_estimate_reason
+
+
+def test_a_heave_response_on_the_waves_peak_at_rest_gives_no_t0():
+    """The same sea at Tp/T0 0.5 with other waves: the heave response stood alone at 6.90 ± 0.10 s
+    for the 14.5 s ship, on the waves' own peak, where roll peaks too. Nothing confirms it."""
+    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=1016)
+    est = estimate(rec, speed_m_s=0.0)
+    assert est.natural_period_s is None
+    assert "frf_heave gives T0 ≈ 6.9 s but no independent method confirms it" in est.no_estimate_reason
 
 
 def test_a_swell_longer_than_the_roll_period_at_rest_gives_t0_from_one_method():

@@ -355,6 +355,13 @@ def _excited(candidate: _Candidate, peaks: dict, seg) -> bool:
     heave response at 4.9 s with γ² 0.64 for a ship of 14.5 s, in waves of 7.25 s)."""
     peak = peaks.get(candidate.method.split("_", 1)[1])
     omega0 = candidate.fit.omega0
+    # a heave method with its resonance on a proxy's spectral peak is the issue's trap ("the roll
+    # peak coincides with the heave peak"): the other heave method can confirm a true one, so it
+    # does not stand alone (roll/pitch ratios do, at Tp/T0 ≈ 1 without heave nothing else can)
+    if candidate.method.endswith("_heave") and any(
+        p is not None and abs(omega0 / p - 1) < PEAK_TOLERANCE for p in peaks.values()
+    ):
+        return False
     span = (omega0 / ROLL_PEAK_SPAN, omega0 * ROLL_PEAK_SPAN)
     if peak is not None and omega0 <= (1 + PEAK_TOLERANCE) * peak:
         return seaway_fit.roll_share(seg, omega0, span) >= MIN_ROLL_SHARE
