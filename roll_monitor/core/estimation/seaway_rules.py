@@ -8,7 +8,8 @@ that passes every check agrees with it (within 2σ combined plus AGREEMENT_FLOOR
 no encounter fold can be near it, a proxy method alone (STANDS_ALONE, with MIN_SUPPORT_BINS on
 each side, for a frequency response γ² ≥ ALONE_MIN_COHERENCE, and the resonance where the waves
 excite it: at periods no shorter than its proxy's spectral peak with roll there within
-MIN_ROLL_SHARE of its peak, or where roll's own spectrum peaks), and never when another method
+MIN_ROLL_SHARE of its peak, or where roll's own spectrum peaks; a heave method never on a
+proxy's spectral peak), and never when another method
 that passes every check disagrees with it: then the sea does not show one resonance
 (swell and wind sea from other directions bend one method's smooth factor, and which cannot be
 told). Only a proxy method (STANDS_ALONE) leads: the pitch response (pitch's own response, no
@@ -342,7 +343,8 @@ def _independent(a: _Candidate, b: _Candidate) -> bool:
 
 def _excited(candidate: _Candidate, peaks: dict, seg) -> bool:
     """Whether a proxy method's resonance is one the waves excite, as its response model is written
-    for: at periods no shorter than its proxy's spectral peak (within PEAK_TOLERANCE), where roll and
+    for. Not a heave method's on any proxy's spectral peak (within PEAK_TOLERANCE), the trap; else
+    at periods no shorter than its proxy's spectral peak (within PEAK_TOLERANCE), where roll and
     the proxy answer the long waves (heave RAO → 1, pitch following the slope), and carrying roll:
     roll's spectrum there at least MIN_ROLL_SHARE of its peak near it (Tp/T0 0.5 at rest in
     short-crested seas: heave responses and roll/heave ratios stood alone 22–39 % short where roll's
