@@ -452,11 +452,15 @@ def ratio_fit(seg: Segments, proxy: str, omega_range, span=(0.6, 1.7)) -> tuple[
     return _with_support(fit, omega, usable), slope
 
 
+def _spectrum_within(seg: Segments, name: str, omega_range) -> tuple[np.ndarray, np.ndarray]:
+    """(Welch spectrum of a proxy or of "roll" at every bin, mask of the bins within omega_range)."""
+    x = seg.roll if name == "roll" else seg.proxies[name]
+    return np.mean(np.abs(x) ** 2, axis=0), (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+
+
 def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
     """Frequency of the largest Welch-spectrum bin of a proxy (or of "roll") within omega_range (rad/s)."""
-    x = seg.roll if name == "roll" else seg.proxies[name]
-    gxx = np.mean(np.abs(x) ** 2, axis=0)
-    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    gxx, inside = _spectrum_within(seg, name, omega_range)
     if not np.any(inside) or not np.any(gxx[inside] > 0):
         return None
     return float(seg.omega[inside][int(np.argmax(gxx[inside]))])
@@ -465,8 +469,7 @@ def peak_omega(seg: Segments, name: str, omega_range) -> float | None:
 def roll_share(seg: Segments, omega0: float, omega_range) -> float:
     """Roll's Welch spectrum at ω0 (the largest of the bin nearest it and its two neighbours) over
     roll's largest bin within omega_range: how much of the roll a resonance at ω0 carries."""
-    gyy = np.mean(np.abs(seg.roll) ** 2, axis=0)
-    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    gyy, inside = _spectrum_within(seg, "roll", omega_range)
     k = int(np.argmin(np.abs(seg.omega - omega0)))
     top = float(np.max(gyy[inside])) if np.any(inside) else 0.0
     return float(np.max(gyy[max(k - 1, 0) : k + 2])) / top if top > 0 else 0.0
@@ -475,8 +478,6 @@ def roll_share(seg: Segments, omega0: float, omega_range) -> float:
 def mean_period(seg: Segments, name: str, omega_range) -> float | None:
     """Mean encounter period 2π m0/m1 of a proxy's Welch spectrum within omega_range (s): the sea's
     own period as the ship meets it, whatever the ship's roll (the mean period T1 of DNV-RP-C205)."""
-    x = seg.proxies[name]
-    gxx = np.mean(np.abs(x) ** 2, axis=0)
-    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    gxx, inside = _spectrum_within(seg, name, omega_range)
     m0, m1 = float(np.sum(gxx[inside])), float(np.sum(gxx[inside] * seg.omega[inside]))
     return 2 * math.pi * m0 / m1 if m1 > 0 else None
