@@ -96,10 +96,10 @@ def test_swell_and_wind_sea_from_two_directions_is_never_a_confident_wrong_t0():
 def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_the_search():
     """Head-quartering seas at 15 kn, Tp 4.3 s for a ship of 8 s: the waves meet her at 2.8 s,
     below the 4 s the estimator searches, and a noisy 10 Hz IMU leaves the band above 4 s to the
-    waves' tail. The heave response found a "resonance" at 4.2 s (σ 0.7 %), confirmed by the
-    pitch response. Two rules refuse it: it is narrower than the Welch window shows any resonance
-    (ζ 0.008, the window's least 0.010), and it lies that close to the edge of the search (another
-    method's 3.9 s is refused for that)."""
+    waves' tail. The heave response finds a "resonance" at 4.4 s, at the edge of the search, and
+    the pitch response one at 5.4 s with ζ 0.003, narrower than the Welch window shows any
+    resonance (its least ζ here is 0.010). On the double-summation simulator of before the heave
+    response put one at 4.2 s (σ 0.7 %), confirmed by the pitch response."""
     ship = Ship(beam_m=12.0, length_m=60.0, draught_m=7.0, zeta=0.053, b2_per_rad=0.29)
     leg = scale_to_roll(Leg(1200.0, 8.0, (WaveSystem(1.0, 4.31, 1.0, 120.0, 6.0),), 15.0), ship, 3.3 * DEG)
     sensors = Sensors(
@@ -117,8 +117,8 @@ def test_waves_met_shorter_than_the_periods_searched_give_no_t0_at_the_edge_of_t
     result = est.estimate()
     assert result.natural_period_s is None
     reason = result.no_estimate_reason
-    assert "T0 ≈ 4.2 s but the fitted resonance (ζ 0.008) is narrower than the Welch window" in reason
-    assert "lies at the edge of the periods searched (4.0–35.0 s)" in reason
+    assert "T0 ≈ 4.4 s lies at the edge of the periods searched (4.0–35.0 s)" in reason
+    assert "T0 ≈ 5.4 s but the fitted resonance (ζ 0.003) is narrower than the Welch window shows any" in reason
 
 
 def test_a_noisy_accelerometer_at_tp_over_t0_055_never_gives_a_confident_t0():
@@ -359,6 +359,38 @@ def test_in_one_sea_the_change_test_uses_the_statistical_sigma_and_stays_quiet_o
         assert detector.update(_in_sea(t0 * (1 + 0.005 * rng.standard_normal()), 0.02 * t0, 0.005 * t0, sea, k)) is None
     change = detector.update(_in_sea(t0 / math.sqrt(0.9), 0.02 * t0, 0.005 * t0, sea, 3))
     assert change is not None and change.period_after_s == pytest.approx(t0 / math.sqrt(0.9), rel=0.01)
+
+
+def test_the_jackknife_sigma_of_a_mean_period_is_its_scatter_from_window_to_window():
+    """Sixty independent 30-min windows of one Gaussian sea (JONSWAP, Tp 9 s, γ 3.3, at 4 Hz, Welch
+    segments of 300 s): the delete-one-segment jackknife σ of ln T1 in a window is what ln T1
+    scatters by between the windows (1.3 % here, and an rms σ of 1.6 %)."""
+    rng = np.random.default_rng(3)
+    n, fs = 7200, 4.0
+    omega = 2 * np.pi * np.fft.rfftfreq(n, 1 / fs)
+    amplitude = np.sqrt(jonswap(np.maximum(omega, 1e-3), 1.0, 9.0, 3.3)) * (omega > 0)
+    log_periods, sigmas = [], []
+    for _ in range(60):
+        x = np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * amplitude, n)
+        period, std_ln = seaway_fit.mean_period(seaway_fit.segment_ffts(fs, 1200, x, {"heave": x}), "heave", (0.1, 3.0))
+        log_periods.append(math.log(period))
+        sigmas.append(std_ln)
+    scatter, rms_sigma = np.std(log_periods, ddof=1), math.sqrt(np.mean(np.square(sigmas)))
+    assert 0.005 < scatter < 0.05
+    assert rms_sigma == pytest.approx(scatter, rel=0.3)
+
+
+def test_windows_whose_mean_periods_differ_within_their_jackknife_sigma_are_one_sea():
+    """Two windows of one steady sea from the bench's GM-change voyage (an 18 s ship, JONSWAP at
+    23.5 s from 120°, single-summation simulator): heave mean periods 13.77 and 12.78 s, 7 % apart
+    but 1.5 σ of their jackknife σ (4.4 % and 2.1 %), are one sea. With a jackknife σ of 0.5 %
+    each, or none (a signature of three values), 7 % is another sea."""
+    detector = GmChangeDetector()
+    before, after = (13.77, 16.02, -3.03, 0.044, 0.024), (12.78, 15.63, -2.99, 0.021, 0.020)
+    assert detector._same_sea(before, after)
+    assert not detector._same_sea((*before[:3], 0.005, 0.005), (*after[:3], 0.005, 0.005))
+    assert not detector._same_sea(before[:3], after[:3])
+    assert not detector._same_sea(before, (*after[:2], before[2] + 0.3, *after[3:]))  # another heading
 
 
 def test_a_reference_that_is_itself_off_does_not_grow_into_a_flag():

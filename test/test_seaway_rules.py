@@ -228,51 +228,41 @@ def estimate(rec, keep=None, speed_m_s=None, **config):
     return est.estimate()
 
 
-def test_waves_at_half_the_roll_period_at_rest_give_no_t0():
-    """JONSWAP at Tp/T0 0.5 (7.25 s for the 14.5 s ship) at rest, heave in the IMU: the sea holds
-    nothing at the ship's period. At rest no fold can be near, and the heave response stood alone
-    with 4.94 ± 0.02 s, found where the ship filters the heave out. Two rules refuse it: it lies at
-    periods shorter than the heave's peak where roll does not peak (with placed fits in
-    test_a_heave_response_at_periods_shorter_than_the_heave_peak_stands_alone_only_where_roll_peaks),
-    and, first, it is narrower than the Welch window shows any resonance."""
-    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=1032)
-    est = estimate(rec, speed_m_s=0.0)
-    assert est.natural_period_s is None
-    assert "T0 ≈ 4.9 s but the fitted resonance (ζ 0.003) is narrower than the Welch window" in est.no_estimate_reason
-
-
-@pytest.mark.parametrize("seed", [1019, 1038])
+@pytest.mark.parametrize("seed", [1019, 1036])
 def test_a_resonance_narrower_than_the_welch_window_shows_any_gives_no_t0(seed):
-    """The same sea at Tp/T0 0.5: with other waves the heave response put a resonance at 10.26 and
-    10.24 s (σ 1.2 % and 1.1 %) for the 14.5 s ship, at the long end of the band where roll follows
-    the heave, with ζ 0.003, the least the fit allows. Through the Welch window even an undamped
-    resonance looks wider (ζ 0.021), so no resonance in the data looks like that fit."""
+    """JONSWAP at Tp/T0 0.5 (7.25 s for the 14.5 s ship) at rest, short-crested (s = 2), heave in the
+    IMU: the sea holds nothing at the ship's period. Without this rule the heave response stood alone
+    at 10.93 ± 0.16 and 10.64 ± 0.15 s (25 % short, σ 1.5 %), at the long end of the band where
+    roll follows the heave, with ζ 0.014 and 0.003. Through the Welch window even an undamped
+    resonance looks wider (ζ 0.024 and 0.023), so no resonance in the data looks like that fit."""
     rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=seed)
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
-    assert "the fitted resonance (ζ 0.003) is narrower than the Welch window shows any" in est.no_estimate_reason
+    assert "is narrower than the Welch window shows any" in est.no_estimate_reason
 
 
-def test_a_heave_response_where_roll_is_quiet_gives_no_t0():
+def test_a_heave_response_narrower_than_the_welch_window_on_a_small_ship_gives_no_t0():
     """Tp/T0 0.5 at rest, 45° off the bow, short-crested (s = 2), 40 min, an 8 s ship (B 12 m, L 60 m):
-    the heave response stood alone at 6.22 ± 0.07 s, at waves as long as the ship, where roll's
-    spectrum holds about 1 % of its peak (which is with the waves, at 4.1 s). No resonance the
-    waves excite is that quiet (the stress test's tp0.5_crested, case 0)."""
+    without the rule the heave response stood alone at 6.00 ± 0.10 s (25 % short, σ 1.7 %) with
+    ζ 0.003, where the window's least is 0.010."""
     ship = Ship(beam_m=12.0, length_m=60.0, zeta=0.0203, b2_per_rad=0.250)
     leg = Leg(2400.0, 8.0, (WaveSystem(3.778, 4.0, 3.3, 45.0, 2.0),), 0.0)
-    rec = simulate_voyage([leg], ship, Sensors(accel_bias_m_s2=0.045), seed=1030)
+    rec = simulate_voyage([leg], ship, Sensors(accel_bias_m_s2=0.045), seed=1032)
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
-    assert "frf_heave gives T0 ≈ 6.2 s but no independent method confirms it" in est.no_estimate_reason
+    assert "T0 ≈ 6.0 s but the fitted resonance (ζ 0.003) is narrower than the Welch window" in est.no_estimate_reason
 
 
-def test_a_heave_response_on_the_waves_peak_at_rest_gives_no_t0():
-    """The same sea at Tp/T0 0.5 with other waves: the heave response stood alone at 6.90 ± 0.10 s
-    for the 14.5 s ship, on the waves' own peak, where roll peaks too. Nothing confirms it."""
-    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=1016)
+@pytest.mark.parametrize(("seed", "period"), [(1009, "10.7"), (1010, "10.0")])
+def test_a_heave_response_where_roll_is_quiet_gives_no_t0(seed, period):
+    """The same sea at Tp/T0 0.5 with other waves: the heave response stood alone at 10.71 ± 0.28 and
+    10.02 ± 0.33 s for the 14.5 s ship (26 and 31 % short), at periods longer than the heave's
+    peak, where roll's spectrum holds under a third of its peak (which is with the waves). A
+    resonance the waves excite is amplified about 1/(2ζ)² over the sea around it; this is not."""
+    rec = recording((WaveSystem(15.28, 7.25, 3.3, 60.0, 2.0),), zeta=0.0391, b2=0.250, bias=0.0765, seed=seed)
     est = estimate(rec, speed_m_s=0.0)
     assert est.natural_period_s is None
-    assert "frf_heave gives T0 ≈ 6.9 s but no independent method confirms it" in est.no_estimate_reason
+    assert f"frf_heave gives T0 ≈ {period} s but no independent method confirms it" in est.no_estimate_reason
 
 
 def test_a_swell_longer_than_the_roll_period_at_rest_gives_t0_from_one_method():

@@ -45,7 +45,7 @@ from roll_monitor.core.risk.encounter import KNOT
 from roll_monitor.sim.simulate import G, jonswap
 
 STEPS_PER_PERIOD = 20
-DIRECTIONS = 8  # directional waves per frequency component in a short-crested sea
+DIRECTIONS = 8  # waves per frequency component in a short-crested sea, each its own frequency and direction
 
 
 @dataclass(frozen=True)
@@ -116,28 +116,35 @@ def spreading_angles(s: float, n: int, rng) -> np.ndarray:
     return np.interp(rng.random(n), cdf, grid)
 
 
-def wave_components(system: WaveSystem, rng):
-    """Per frequency component: (ω, a, μ̄, ε_roll, a_roll, ε_heave, a_heave, ε_pitch, a_pitch).
+def wave_count(system: WaveSystem) -> int:
+    """How many waves the system is simulated with: its components, DIRECTIONS times as many when
+    short-crested."""
+    return system.components * (DIRECTIONS if system.spreading_s > 0 else 1)
 
-    Random frequencies in equal bins over 0.5–4 ωp, Hs = 4 √m0 exactly. A short-crested component
-    is the sum of DIRECTIONS waves of equal energy whose directions μj are drawn from the spreading
-    function; they share the encounter frequency at the mean direction μ̄ (the Doppler spread
-    across the spreading is neglected). Their sums weighted by sin μj (roll moment), 1 (heave) and
-    cos μj (pitch) have different amplitudes and phases: that is what lowers the coherence.
-    """
-    n = system.components
+
+def wave_components(system: WaveSystem, rng):
+    """Per wave: (ω, a, μ̄, ε_roll, a_roll, ε_heave, a_heave, ε_pitch, a_pitch).
+
+    Random frequencies in equal bins over 0.5–4 ωp, Hs = 4 √m0 exactly. A short-crested system
+    has DIRECTIONS times as many waves, each at its own frequency and in its own direction μj,
+    drawn from the spreading function (single summation: many directions on one frequency would
+    not give an ergodic sea, Jefferys 1987, *Applied Ocean Research* 9). All meet the ship at the
+    encounter frequency of the mean direction μ̄ (the Doppler spread across the spreading is
+    neglected). Weighted by sin μj (roll moment), 1 (heave) and cos μj (pitch), the waves of one
+    Welch bin sum to roll, heave and pitch of different amplitudes and phases: that is what
+    lowers the coherence."""
+    n = wave_count(system)
     wp = 2 * math.pi / system.tp_s
     edges = np.linspace(0.5 * wp, 4.0 * wp, n + 1)
     omega = edges[:-1] + rng.random(n) * np.diff(edges)
     amp = np.sqrt(2 * jonswap(omega, system.hs_m, system.tp_s, system.gamma) * np.diff(edges))
     amp *= system.hs_m / (4 * math.sqrt(np.sum(amp**2) / 2))
     mean_mu = math.radians(system.mu_deg)
-    directions = DIRECTIONS if system.spreading_s > 0 else 1
-    mu = mean_mu + spreading_angles(system.spreading_s, n * directions, rng).reshape(n, directions)
-    phase = np.exp(1j * rng.random((n, directions)) * 2 * math.pi) / math.sqrt(directions)
+    mu = mean_mu + spreading_angles(system.spreading_s, n, rng)
+    phase = np.exp(1j * rng.random(n) * 2 * math.pi)
 
     def weighted(weights):
-        z = np.sum(weights * phase, axis=1)
+        z = weights * phase
         return np.angle(z), np.abs(z)
 
     return (omega, amp, np.full(n, mean_mu)) + weighted(np.sin(mu)) + weighted(np.ones_like(mu)) + weighted(np.cos(mu))
@@ -172,11 +179,13 @@ def _rk4(omega0, zeta, b2, c3, phi, rate, step, m_half, every):
     return np.array(out_phi), np.array(out_rate), phi, rate
 
 
-def _sums(dt, n, omega_e, phase, amp, kind="sin", chunk=2048):
+def _sums(dt, n, omega_e, phase, amp, kind="sin"):
     """Σ amp sin (or cos)(ωe t + ε) on the uniform grid t = j dt, j = 0…n−1.
 
     exp(i ωe (t_c + j dt)) = exp(i ωe t_c) · exp(i ωe j dt): the chunk matrix is computed once and
-    each chunk is one complex matrix–vector product."""
+    each chunk is one complex matrix–vector product. The chunk matrix holds at most 2²⁰ entries
+    (16 MB), whatever the number of waves."""
+    chunk = max(16, min(2048, 2**20 // max(omega_e.size, 1)))
     base = np.exp(1j * np.outer(np.arange(min(chunk, n)) * dt, omega_e))
     out = np.empty(n)
     for start in range(0, n, chunk):
@@ -211,7 +220,7 @@ def simulate_voyage(legs, ship: Ship = Ship(), sensors: Sensors = Sensors(), see
         wavelength = 2 * math.pi / k
         pitch_amp = ship.pitch_gain * k * amp * w_pitch * wavelength**2 / (wavelength**2 + ship.length_m**2)
         pitch = _sums(dt, n + 1, omega_e, ph_pitch, pitch_amp)[1:]
-        mean_mu = np.concatenate([np.full(s.components, math.radians(s.mu_deg)) for s in leg.waves])
+        mean_mu = np.concatenate([np.full(wave_count(s), math.radians(s.mu_deg)) for s in leg.waves])
         reach = ship.length_m * np.abs(np.cos(mean_mu)) + ship.beam_m * np.abs(np.sin(mean_mu))
         heave_acc = _sums(
             dt,

@@ -21,8 +21,10 @@ sea-to-sea floor ε) is a bias set by the sea as the ship meets it, not by the s
 sea stays the same it is common to the reference and the new window and cancels in T_i − T_ref;
 only the statistical part (the segment jackknife) is then independent from window to window.
 So when the sea signatures of windows j… (the heave and pitch mean encounter periods, within
-`same_sea_period_tolerance`, and the pitch/heave amplitude ratio, within `same_sea_ratio_tolerance`
-in ln) all match every reference window's, v_i = σr_i² + (ε_same T_ref)² and σ_ref is the
+`same_sea_period_tolerance` in ln or within `same_sea_sigmas` of their combined delete-one-segment
+jackknife σ, since in a real sea two windows' mean periods scatter by a few per cent; and the
+pitch/heave amplitude ratio, within `same_sea_ratio_tolerance` in ln) all match every reference
+window's, v_i = σr_i² + (ε_same T_ref)² and σ_ref is the
 reference's statistical σ, with σr the statistical σ of a window and ε_same = `same_sea_floor`;
 otherwise the full σ and ε above. After a change is declared, the reference restarts from the
 post-change estimates. Only estimates whose windows do not overlap the previous accepted one
@@ -72,7 +74,8 @@ class GmChangeDetector:
     model_floor: float = 0.01  # ε: relative bias of one window's T0 from sea to sea
     max_history: int = 8  # change onsets searched over the last this many windows
     same_sea_floor: float = 0.005  # ε_same: what is left of the bias between windows in one sea
-    same_sea_period_tolerance: float = 0.05  # mean encounter periods within this fraction: the same sea
+    same_sea_period_tolerance: float = 0.05  # mean encounter periods within this (in ln): the same sea
+    same_sea_sigmas: float = 3.0  # or within this many of their combined jackknife σ
     same_sea_ratio_tolerance: float = 0.15  # ln(σ pitch / σ heave) within this: the same heading
     _reference: list = field(default_factory=list)
     _after: list = field(default_factory=list)
@@ -131,12 +134,23 @@ class GmChangeDetector:
         return all(self._same_sea(window.signature, r.signature) for r in self._reference)
 
     def _same_sea(self, a, b) -> bool:
+        """Two windows met the same sea: every mean encounter period both carry agrees within
+        `same_sea_period_tolerance` or within `same_sea_sigmas` of their combined jackknife σ, and
+        the pitch/heave ratio within `same_sea_ratio_tolerance`."""
         if a is None or b is None:
             return False
-        pairs = [(x, y) for x, y in zip(a[:2], b[:2], strict=False) if math.isfinite(x) and math.isfinite(y)]
-        if not pairs or any(abs(x / y - 1) > self.same_sea_period_tolerance for x, y in pairs):
-            return False
-        return not (math.isfinite(a[2]) and math.isfinite(b[2]) and abs(a[2] - b[2]) > self.same_sea_ratio_tolerance)
+        shared = [k for k in range(2) if math.isfinite(a[k]) and math.isfinite(b[k])]
+        for k in shared:
+            scatter = math.hypot(_period_sigma(a, k), _period_sigma(b, k))
+            if abs(math.log(a[k] / b[k])) > max(self.same_sea_period_tolerance, self.same_sea_sigmas * scatter):
+                return False
+        ratio_differs = math.isfinite(a[2]) and math.isfinite(b[2]) and abs(a[2] - b[2]) > self.same_sea_ratio_tolerance
+        return bool(shared) and not ratio_differs
+
+
+def _period_sigma(signature, k) -> float:
+    """σ(ln T1) of the signature's k-th mean period (0 where it carries none)."""
+    return signature[k + 3] if len(signature) > k + 3 and math.isfinite(signature[k + 3]) else 0.0
 
 
 @dataclass(frozen=True)

@@ -335,12 +335,15 @@ def fold_omega(speed_m_s: float, wave_directions_rad) -> float:
 
 
 def _signature(seg, proxies, omega_range) -> tuple:
-    periods = tuple(
+    """The sea as the ship meets it, for the GM-change test: (T1 of heave, T1 of pitch,
+    ln(σ pitch / σ heave), σ(ln T1) of heave, σ(ln T1) of pitch), NaN where a proxy is absent."""
+    periods = [
         seaway_fit.mean_period(seg, name, omega_range) if name in proxies else None for name in ("heave", "pitch")
-    )
+    ]
     ratio = (
         math.log(np.std(proxies["pitch"]) / np.std(proxies["heave"]))
         if "heave" in proxies and "pitch" in proxies
         else None
     )
-    return tuple(math.nan if v is None else float(v) for v in (*periods, ratio))
+    values = [p[0] if p else None for p in periods] + [ratio] + [p[1] if p else None for p in periods]
+    return tuple(math.nan if v is None else float(v) for v in values)

@@ -191,14 +191,19 @@ def _std_from_cov(result, n_params_total):
     return cov, s2
 
 
+def jackknife_variance(estimates: np.ndarray) -> np.ndarray:
+    """Delete-one jackknife variance of each column of K leave-one-out estimates (rows):
+    (K − 1)/K Σ (θ_(i) − θ̄)² (Efron & Stein 1981, *Ann. Statist.* 9)."""
+    k = estimates.shape[0]
+    return (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+
+
 def _fit_with_sigma(best, cov, s2, jackknife_rows, richer, resolution, band_omega, coherence) -> Fit:
     """The Fit at the solution θ = (ln ω0, ln ζ, …) with σ(ln ω0): the larger of the delete-one-segment
     jackknife (Efron & Stein 1981: (K − 1)/K Σ (θ_(i) − θ̄)²) and the misfit-scaled covariance, with
     the resolution floor and the shift to the richer model's ω0 in quadrature; σ(ln ζ) the same way,
     with the shift of the richer model's ζ in quadrature."""
-    k = len(jackknife_rows)
-    estimates = np.asarray(jackknife_rows)
-    jack_var = (k - 1) / k * np.sum((estimates - estimates.mean(axis=0)) ** 2, axis=0)
+    jack_var = jackknife_variance(np.asarray(jackknife_rows))
     omega0, zeta = math.exp(best.x[0]), math.exp(best.x[1])
     std_ln_w = math.sqrt(
         max(cov[0, 0], jack_var[0]) + (RESOLUTION_FRACTION * resolution / omega0) ** 2 + (richer.x[0] - best.x[0]) ** 2
@@ -475,9 +480,19 @@ def roll_share(seg: Segments, omega0: float, omega_range) -> float:
     return float(np.max(gyy[max(k - 1, 0) : k + 2])) / top if top > 0 else 0.0
 
 
-def mean_period(seg: Segments, name: str, omega_range) -> float | None:
-    """Mean encounter period 2π m0/m1 of a proxy's Welch spectrum within omega_range (s): the sea's
-    own period as the ship meets it, whatever the ship's roll (the mean period T1 of DNV-RP-C205)."""
-    gxx, inside = _spectrum_within(seg, name, omega_range)
-    m0, m1 = float(np.sum(gxx[inside])), float(np.sum(gxx[inside] * seg.omega[inside]))
-    return 2 * math.pi * m0 / m1 if m1 > 0 else None
+def mean_period(seg: Segments, name: str, omega_range) -> tuple[float, float] | None:
+    """(T1, σ(ln T1)): the mean encounter period 2π m0/m1 of a proxy's Welch spectrum within
+    omega_range (s), the sea's own period as the ship meets it whatever her roll (T1 of
+    DNV-RP-C205), and the delete-one-segment jackknife σ of its logarithm: how far two windows in
+    one sea may differ."""
+    x = seg.roll if name == "roll" else seg.proxies[name]
+    inside = (seg.omega >= omega_range[0]) & (seg.omega <= omega_range[1])
+    power = np.abs(x[:, inside]) ** 2  # one row per Welch segment
+    m0, m1 = power.sum(axis=1), power @ seg.omega[inside]
+    if not m1.sum() > 0:
+        return None
+    std_ln = 0.0
+    if m0.size > 1:
+        left_out = np.log(np.maximum(m0.sum() - m0, 1e-300) / np.maximum(m1.sum() - m1, 1e-300))
+        std_ln = math.sqrt(float(jackknife_variance(left_out[:, None])[0]))
+    return 2 * math.pi * float(m0.sum() / m1.sum()), std_ln

@@ -50,7 +50,8 @@ class SeawayEstimate:
     # covariance, the resolution floor and the gain-model term: biases that stay put while the sea does
     natural_period_random_std_s: float | None = None
     # what the sea looks like to the ship, independent of its roll: (mean encounter period of the
-    # heave acceleration s, of pitch s, ln(σ pitch / σ heave)); NaN where a channel is absent
+    # heave acceleration s, of pitch s, ln(σ pitch / σ heave), the jackknife σ of the two periods'
+    # logarithms); NaN where a channel is absent
     sea_signature: tuple | None = None
 
 
