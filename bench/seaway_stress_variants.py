@@ -266,6 +266,31 @@ def v_two(name, k):
     return reseated(name, k, waves)
 
 
+@variant(
+    "mixed_sea",
+    "4 spectra",
+    "a wind sea (PM, Tp/T0 0.5-0.9) with one or two swells (γ 2-10, Tp/T0 0.8-2.2) from anywhere",
+)
+def v_mixed(name, k):
+    """Seas of two or three systems in proportions and directions the bench does not draw: a
+    short-crested wind sea, a swell that may come from any side, and sometimes a second swell
+    longer than the roll period (the shapes of Ochi–Hubble and Torsethaugen spectra, as systems)."""
+
+    def waves(r, t0, leg):
+        mu = draw_mu(r)
+        wind = WaveSystem(1.0, r.uniform(0.5, 0.9) * t0, 1.0, mu, 2.0)
+        systems = [wind]
+        for _ in range(int(r.integers(1, 3))):
+            ratio = r.uniform(0.8, 2.2)
+            systems.append(
+                WaveSystem(r.uniform(0.3, 1.5), ratio * t0, r.uniform(2, 10), mu + r.uniform(-180, 180), 6.0)
+            )
+        desc = " + ".join(f"{w.tp_s / t0:.2f}@{w.mu_deg:.0f}° Hs×{w.hs_m:.1f}" for w in systems)
+        return tuple(systems), f"wind + swell(s) Tp/T0 {desc}"
+
+    return reseated(name, k, waves)
+
+
 def fixed_ratio(ratio):
     """Waves at Tp = ratio T0, Pierson–Moskowitz or JONSWAP γ 3.3."""
 

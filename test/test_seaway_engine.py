@@ -83,8 +83,8 @@ def test_the_trap_never_gives_the_wave_period(tmp_path, capsys):
 
 def test_a_gm_drop_at_sea_raises_gm_change_with_t0_and_gm_before_and_after(tmp_path, capsys):
     """An hour at T0 10 s, then two at 10/√0.9 s (GM 10 % down), short-crested bow-quarter seas at
-    5 kn: gm_change within three 30-min windows of the change (the issue's target is two: see
-    docs/seaway.md), with T0 and GM before and after."""
+    5 kn: gm_change within two 30-min windows of the change (the issue's target; it comes at
+    4,966 s, in the first window that holds mostly the new GM), with T0 and GM before and after."""
     ship = Ship(beam_m=16.0, length_m=90.0, zeta=0.03, b2_per_rad=0.1)
     waves = (WaveSystem(1.0, 11.0, 3.3, 110.0, 2.0),)
     legs = [
@@ -96,7 +96,7 @@ def test_a_gm_drop_at_sea_raises_gm_change_with_t0_and_gm_before_and_after(tmp_p
     changes = [e for e in result["events"] if e["kind"] == "gm_change" and e["level"] == "WARN"]
     assert changes, [e["message"] for e in result["events"]]
     first = changes[0]
-    assert 3600.0 < first["time_s"] <= 3600.0 + 3 * 1800.0
+    assert 3600.0 < first["time_s"] <= 3600.0 + 2 * 1800.0
     inputs = first["inputs"]
     assert inputs["natural_period_after_s"] / inputs["natural_period_before_s"] == pytest.approx(
         1 / math.sqrt(0.9), abs=0.03
