@@ -323,3 +323,20 @@ def test_an_imu_slower_than_the_bins_is_said_and_its_rate_cures_it():
     assert slow.natural_period_s is None and "seaway.analysis_rate_hz" in slow.no_estimate_reason
     matched = estimate(rec, analysis_rate_hz=2.0)
     assert matched.natural_period_s == pytest.approx(14.5, rel=0.02), matched.no_estimate_reason
+
+
+def test_the_roll_spectrum_does_not_overrule_three_methods_on_two_proxies(monkeypatch):
+    """An 8 s ship in a swell of 1.2 T0 with a wind sea from 60° off it, at rest (grid 9001): the heave
+    response (7.99 s), the roll/heave ratio (8.04 s) and the roll/pitch ratio (8.01 s) agree; the
+    roll spectrum, which takes the sea for a power law across its band, has 8.50 ± 0.18 s. Against
+    three such methods its dissent is its sea model's. Against one or two it still leaves no
+    estimate."""
+    three = {"frf": {"heave": fit(7.99, 0.006)}, "ratio": {"heave": fit(8.04, 0.009), "pitch": fit(8.01, 0.016)}}
+    est = decide(monkeypatch, **three, spectrum=fit(8.50, 0.021))
+    assert est.natural_period_s == pytest.approx(8.0, abs=0.05) and est.method == "frf_heave"
+    two = decide(
+        monkeypatch, frf={"heave": fit(7.99, 0.006)}, ratio={"heave": fit(8.04, 0.009)}, spectrum=fit(8.50, 0.021)
+    )
+    assert two.natural_period_s is None and "the methods disagree" in two.no_estimate_reason
+    one = decide(monkeypatch, ratio={"pitch": fit(8.01, 0.01)}, spectrum=fit(8.50, 0.021), channels=("pitch",))
+    assert one.natural_period_s is None and "the methods disagree" in one.no_estimate_reason

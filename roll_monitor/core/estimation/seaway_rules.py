@@ -17,7 +17,9 @@ pitch in beam seas) and the roll spectrum (the waves' peak pulls it) may confirm
 themselves, alone or together. Where they are weak, known to find resonances that are not roll's
 (the pitch response always, the roll spectrum on the waves' steeply rising flank), they neither
 overrule nor enter the mean. A spectral ratio and the roll spectrum
-do not confirm each other: both are fits of the roll spectrum. The report is the inverse-variance mean
+do not confirm each other: both are fits of the roll spectrum; and the roll spectrum, whose sea is
+a power law where a ratio has the measured proxy, does not overrule the heave response and both
+ratios agreeing. The report is the inverse-variance mean
 of the agreeing methods with the smallest σ scaled up by the Birge ratio (Birge 1932, Phys. Rev. 40).
 A spectral ratio that stands alone adds to its σ, in quadrature, its shift from the roll spectrum
 where that passes every check and is not weak: two models of one spectrum that part show a model
@@ -97,8 +99,9 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     (STANDS_ALONE), is kept if another method that passes every check agrees with it, or, when the
     lowest fold the speed allows (lowest_fold, g/4V in rad/s; None: speed unknown) is well above it,
     alone; but never when another method that passes every check, and is not weak, disagrees with
-    it. T0 is the inverse-variance mean of the agreeing methods that are not weak, σ the smallest
-    of theirs scaled by the Birge ratio. With the waves' directions
+    it (the roll spectrum does not, against two confirming methods). T0 is the inverse-variance
+    mean of the agreeing methods that are not weak, σ the smallest of theirs scaled by the Birge
+    ratio. With the waves' directions
     known, the fold is where it is (known_fold, rad/s; None: directions unknown): fits stay below
     it and a resonance near it is refused. The directions
     only ever make the rules stricter: a wave direction from a forecast or a wave radar may be off,
@@ -149,7 +152,14 @@ def decide(seg, proxies, omega_range, cfg, start, end, roll_std, known_fold=None
     confirming = [c for c in trusted if c is not best and _agree(best, c) and _independent(best, c)]
     # two methods that pass every check and disagree: a sea of more than one system (swell and wind
     # sea from other directions) bends one method's smooth factor; which one cannot be told
-    conflicting = [c for c in trusted if c is not best and not c.weak and not _agree(best, c)]
+    # the roll spectrum takes the sea for a power law where a ratio divides the measured proxy out:
+    # against three methods on two proxies that agree, its dissent is its sea model's
+    outvoted = len([c for c in confirming if not c.weak]) >= 2
+    conflicting = [
+        c
+        for c in trusted
+        if c is not best and not c.weak and not _agree(best, c) and not (outvoted and c.method == "roll_spectrum")
+    ]
     if conflicting:
         others = ", ".join(f"{c.method} {c.period_s:.1f} ± {c.period_s * c.relative_std:.1f} s" for c in conflicting)
         return no_estimate(
