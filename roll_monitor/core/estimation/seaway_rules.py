@@ -371,19 +371,22 @@ def _excited(candidate: _Candidate, peaks: dict, seg) -> bool:
     # a heave method with its resonance on a proxy's spectral peak is the issue's trap ("the roll
     # peak coincides with the heave peak"): the other heave method can confirm a true one, so it
     # does not stand alone (roll/pitch ratios do, at Tp/T0 ≈ 1 without heave nothing else can)
-    if candidate.method.endswith("_heave") and any(
-        p is not None and abs(omega0 / p - 1) < PEAK_TOLERANCE for p in peaks.values()
-    ):
+    if candidate.method.endswith("_heave") and any(_on_peak(omega0, p) for p in peaks.values()):
         return False
     span = (omega0 / ROLL_PEAK_SPAN, omega0 * ROLL_PEAK_SPAN)
     if peak is not None and omega0 <= (1 + PEAK_TOLERANCE) * peak:
         return seaway_fit.roll_share(seg, omega0, span) >= MIN_ROLL_SHARE
     roll_peak = seaway_fit.peak_omega(seg, "roll", span)
-    return roll_peak is not None and abs(omega0 / roll_peak - 1) < PEAK_TOLERANCE
+    return _on_peak(omega0, roll_peak)
+
+
+def _on_peak(omega0: float, peak_omega: float | None) -> bool:
+    """Whether a resonance at omega0 lies within PEAK_TOLERANCE of a spectral peak (None: no peak)."""
+    return peak_omega is not None and abs(omega0 / peak_omega - 1) < PEAK_TOLERANCE
 
 
 def _at_peak(fit, peak_omega, label) -> str | None:
-    if peak_omega is not None and abs(fit.omega0 / peak_omega - 1) < PEAK_TOLERANCE:
+    if _on_peak(fit.omega0, peak_omega):
         return (
             f"the roll peak ({2 * math.pi / fit.omega0:.1f} s) coincides with the {label} peak "
             f"({2 * math.pi / peak_omega:.1f} s): the waves' period, not the ship's"
